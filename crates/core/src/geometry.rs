@@ -1,0 +1,264 @@
+//! The geometry stage: world → clip → (clipping) → screen, snapped to fixed point.
+//!
+//! Each scene triangle is transformed by the camera's view-projection matrix. A triangle wholly
+//! outside one clip plane is dropped; one wholly inside every plane is passed on as it is; the rest
+//! are clipped in homogeneous space (Sutherland–Hodgman) against the near and far planes and
+//! against a guard band [`GUARD_BAND`] viewports wide in x and y, and the clipped polygon is fanned
+//! into triangles. The guard band keeps snapped coordinates small enough that edge functions never
+//! overflow, while most triangles that only poke over the screen edge are not split.
+//!
+//! Every output vertex carries the barycentric weights of its source triangle's three vertices
+//! ("clip barycentrics"), so attributes interpolated over a clipped piece equal those of the
+//! whole triangle. Clip-plane intersections are computed from the endpoints in a canonical order,
+//! so two triangles that share an edge get bit-identical new vertices on it (no cracks).
+
+use glam::{IVec2, Vec3, Vec4};
+
+use crate::buffer::FrameSize;
+use crate::camera::Camera;
+use crate::id::TriangleId;
+use crate::raster::SUBPIXEL_ONE;
+use crate::scene::Scene;
+
+/// Half-width of the guard band in viewports: clip x and y are limited to `±GUARD_BAND · w`.
+pub const GUARD_BAND: f32 = 2.0;
+
+/// The screen triangles table: one row per post-clip triangle.
+///
+/// Screen coordinates are fixed point with [`crate::raster::SUBPIXEL_BITS`] fractional bits,
+/// origin at the top-left corner of the frame, x right, y down. Vertex order is the source
+/// triangle's (a clipped piece keeps its winding), so the signed area tells the facing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ScreenTriangles {
+    /// The frame the coordinates refer to.
+    pub size: FrameSize,
+    /// The scene triangle each row came from.
+    pub source: Vec<TriangleId>,
+    /// Snapped screen positions of the three vertices.
+    pub xy: Vec<[IVec2; 3]>,
+    /// Screen-space depth of each vertex, 0 at near, 1 at far.
+    pub z: Vec<[f32; 3]>,
+    /// `1 / w` of each vertex (1 for parallel projection), for perspective-correct interpolation.
+    pub inv_w: Vec<[f32; 3]>,
+    /// Weights of the source triangle's vertices at each vertex (rows of the identity when the
+    /// triangle was not clipped).
+    pub bary: Vec<[Vec3; 3]>,
+}
+
+impl ScreenTriangles {
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.source.len()
+    }
+
+    /// True when the table has no rows.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.source.is_empty()
+    }
+
+    /// Empties every column and sets the frame size.
+    pub fn clear(&mut self, size: FrameSize) {
+        self.size = size;
+        self.source.clear();
+        self.xy.clear();
+        self.z.clear();
+        self.inv_w.clear();
+        self.bary.clear();
+    }
+
+    /// Twice the signed area of row `i` in fixed-point units (y down: counter-clockwise on
+    /// screen, i.e. a glTF front face, is negative).
+    #[must_use]
+    pub fn signed_area2(&self, i: usize) -> i64 {
+        let [a, b, c] = self.xy[i];
+        crate::raster::orient2d(a, b, c)
+    }
+
+    /// Depth range `(min, max)` of row `i`.
+    #[must_use]
+    pub fn depth_range(&self, i: usize) -> (f32, f32) {
+        let [a, b, c] = self.z[i];
+        (a.min(b).min(c), a.max(b).max(c))
+    }
+
+    fn push(&mut self, source: TriangleId, v: [&ClipVertex; 3], size: FrameSize) -> bool {
+        let xy = v.map(|c| snap(c.pos, size));
+        if crate::raster::orient2d(xy[0], xy[1], xy[2]) == 0 {
+            return false;
+        }
+        self.source.push(source);
+        self.xy.push(xy);
+        self.z.push(v.map(|c| (c.pos.z / c.pos.w).clamp(0.0, 1.0)));
+        self.inv_w.push(v.map(|c| 1.0 / c.pos.w));
+        self.bary.push(v.map(|c| c.bary));
+        true
+    }
+}
+
+/// What the geometry stage did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GeometryStats {
+    /// Scene triangles read.
+    pub input: usize,
+    /// Dropped because they lie wholly outside one clip plane.
+    pub outside: usize,
+    /// That needed clipping against a plane.
+    pub clipped: usize,
+    /// Pieces dropped because they snapped to zero area.
+    pub degenerate: usize,
+    /// Rows written.
+    pub output: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct ClipVertex {
+    pos: Vec4,
+    bary: Vec3,
+}
+
+/// Runs the geometry stage into a new table.
+#[must_use]
+pub fn transform(scene: &Scene, camera: &Camera) -> ScreenTriangles {
+    let mut out = ScreenTriangles::default();
+    transform_into(scene, camera, &mut out);
+    out
+}
+
+/// Runs the geometry stage into `out` (cleared first) and returns what it did.
+///
+/// # Panics
+/// If the scene is not valid ([`Scene::validate`]).
+pub fn transform_into(scene: &Scene, camera: &Camera, out: &mut ScreenTriangles) -> GeometryStats {
+    let size = camera.size;
+    out.clear(size);
+    let vp = camera.view_projection();
+    let clip: Vec<Vec4> = scene.vertices.position.iter().map(|&p| vp * p.extend(1.0)).collect();
+    let mut stats = GeometryStats { input: scene.triangles.len(), ..GeometryStats::default() };
+    let mut poly = Vec::with_capacity(12);
+    let mut scratch = Vec::with_capacity(12);
+    for (row, tri) in scene.triangles.vertices.iter().enumerate() {
+        let source = TriangleId(row as u32);
+        let v = [0, 1, 2].map(|k| ClipVertex { pos: clip[tri[k] as usize], bary: Vec3::AXES[k] });
+        let out_codes = v.map(|c| outcode(c.pos));
+        if out_codes[0] & out_codes[1] & out_codes[2] != 0 || !v.iter().all(|c| c.pos.is_finite()) {
+            stats.outside += 1;
+            continue;
+        }
+        if out_codes[0] | out_codes[1] | out_codes[2] == 0 {
+            if out.push(source, [&v[0], &v[1], &v[2]], size) {
+                stats.output += 1;
+            } else {
+                stats.degenerate += 1;
+            }
+            continue;
+        }
+        stats.clipped += 1;
+        poly.clear();
+        poly.extend_from_slice(&v);
+        for plane in 0..PLANES {
+            clip_polygon(&poly, plane, &mut scratch);
+            std::mem::swap(&mut poly, &mut scratch);
+            if poly.len() < 3 {
+                break;
+            }
+        }
+        if poly.len() < 3 {
+            stats.outside += 1;
+            continue;
+        }
+        for k in 1..poly.len() - 1 {
+            if out.push(source, [&poly[0], &poly[k], &poly[k + 1]], size) {
+                stats.output += 1;
+            } else {
+                stats.degenerate += 1;
+            }
+        }
+    }
+    stats
+}
+
+const PLANES: usize = 6;
+
+/// Signed distance of a clip-space point to plane `plane` (inside when ≥ 0).
+#[inline]
+fn plane_distance(p: Vec4, plane: usize) -> f32 {
+    let g = GUARD_BAND * p.w;
+    match plane {
+        0 => p.z,         // near: z ≥ 0
+        1 => p.w - p.z,   // far: z ≤ w
+        2 => g + p.x,     // left guard band
+        3 => g - p.x,     // right
+        4 => g + p.y,     // bottom
+        _ => g - p.y,     // top
+    }
+}
+
+#[inline]
+fn outcode(p: Vec4) -> u8 {
+    let mut code = 0;
+    for plane in 0..PLANES {
+        // A NaN distance counts as outside, so such triangles never reach the raster.
+        if !(plane_distance(p, plane) >= 0.0) {
+            code |= 1 << plane;
+        }
+    }
+    code
+}
+
+fn clip_polygon(input: &[ClipVertex], plane: usize, output: &mut Vec<ClipVertex>) {
+    output.clear();
+    let n = input.len();
+    for i in 0..n {
+        let a = input[i];
+        let b = input[(i + 1) % n];
+        let da = plane_distance(a.pos, plane);
+        let db = plane_distance(b.pos, plane);
+        let a_in = da >= 0.0;
+        let b_in = db >= 0.0;
+        if a_in {
+            output.push(a);
+        }
+        if a_in != b_in {
+            output.push(intersect(a, b, plane));
+        }
+    }
+}
+
+/// The point where edge a–b crosses `plane`, computed from the endpoints in a canonical order so
+/// that the shared edge of two triangles gives the same point whichever way it is walked.
+fn intersect(a: ClipVertex, b: ClipVertex, plane: usize) -> ClipVertex {
+    let key = |v: &ClipVertex| v.pos.to_array().map(f32::to_bits);
+    let (p, q, swapped) = if key(&a) <= key(&b) { (a, b, false) } else { (b, a, true) };
+    let dp = plane_distance(p.pos, plane);
+    let dq = plane_distance(q.pos, plane);
+    let t = dp / (dp - dq);
+    let pos = p.pos + (q.pos - p.pos) * t;
+    // The barycentric weights belong to each triangle, so lerp them with the same t (the positions
+    // are shared, the weights are not).
+    let bary = if swapped { b.bary + (a.bary - b.bary) * t } else { a.bary + (b.bary - a.bary) * t };
+    let mut pos = pos;
+    // Put the point exactly on the plane it was clipped to, so later planes see it inside.
+    match plane {
+        0 => pos.z = 0.0,
+        1 => pos.z = pos.w,
+        _ => {}
+    }
+    ClipVertex { pos, bary }
+}
+
+/// Clip → snapped screen position.
+fn snap(p: Vec4, size: FrameSize) -> IVec2 {
+    let inv_w = 1.0 / p.w;
+    let sx = (p.x * inv_w * 0.5 + 0.5) * size.width() as f32;
+    let sy = (0.5 - p.y * inv_w * 0.5) * size.height() as f32;
+    let one = SUBPIXEL_ONE as f32;
+    // Inside the guard band |sx| < (2·GUARD_BAND + 1) · MAX_SIDE, so the cast cannot saturate;
+    // clamping keeps the bound explicit for NaN-free rounding noise.
+    let limit = ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * one) as i32;
+    IVec2::new(
+        ((sx * one).round() as i32).clamp(-limit, limit),
+        ((sy * one).round() as i32).clamp(-limit, limit),
+    )
+}

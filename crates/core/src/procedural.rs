@@ -1,0 +1,194 @@
+//! Procedural meshes for the built-in scene, tests and benches (all seeded or exact, no files).
+
+use glam::{Vec2, Vec3};
+
+/// An indexed triangle mesh: positions and counter-clockwise (front-facing) index triples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles as vertex index triples, counter-clockwise seen from outside.
+    pub indices: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// Number of triangles.
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Appends another mesh.
+    pub fn append(&mut self, other: &Mesh) {
+        let base = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.indices.extend(other.indices.iter().map(|t| t.map(|i| i + base)));
+    }
+}
+
+/// A closed UV sphere with `stacks ≥ 2` latitude bands and `slices ≥ 3` longitude segments
+/// (`2·slices·(stacks − 1)` triangles).
+#[must_use]
+pub fn uv_sphere(center: Vec3, radius: f32, stacks: u32, slices: u32) -> Mesh {
+    let stacks = stacks.max(2);
+    let slices = slices.max(3);
+    let mut positions = vec![center + Vec3::Y * radius];
+    for i in 1..stacks {
+        let theta = std::f32::consts::PI * i as f32 / stacks as f32;
+        for j in 0..slices {
+            let phi = std::f32::consts::TAU * j as f32 / slices as f32;
+            let dir = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            positions.push(center + dir * radius);
+        }
+    }
+    positions.push(center - Vec3::Y * radius);
+    let bottom = positions.len() as u32 - 1;
+    let ring = |i: u32, j: u32| 1 + (i - 1) * slices + (j % slices);
+    let mut indices = Vec::new();
+    for j in 0..slices {
+        indices.push([0, ring(1, j), ring(1, j + 1)]);
+    }
+    for i in 1..stacks - 1 {
+        for j in 0..slices {
+            let (a, b, c, d) = (ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1));
+            indices.push([a, b, c]);
+            indices.push([a, c, d]);
+        }
+    }
+    for j in 0..slices {
+        indices.push([ring(stacks - 1, j), bottom, ring(stacks - 1, j + 1)]);
+    }
+    Mesh { positions, indices }
+}
+
+/// A closed axis-aligned box (12 triangles, 24 vertices so each face has its own normals).
+#[must_use]
+pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
+    let mut mesh = Mesh::default();
+    // Each face: an origin corner and two edge vectors whose cross product points outwards.
+    let d = max - min;
+    let faces = [
+        (Vec3::new(min.x, min.y, max.z), Vec3::X * d.x, Vec3::Y * d.y), // +Z
+        (Vec3::new(max.x, min.y, min.z), Vec3::NEG_X * d.x, Vec3::Y * d.y), // −Z
+        (Vec3::new(max.x, min.y, max.z), Vec3::NEG_Z * d.z, Vec3::Y * d.y), // +X
+        (Vec3::new(min.x, min.y, min.z), Vec3::Z * d.z, Vec3::Y * d.y), // −X
+        (Vec3::new(min.x, max.y, max.z), Vec3::X * d.x, Vec3::NEG_Z * d.z), // +Y
+        (Vec3::new(min.x, min.y, min.z), Vec3::X * d.x, Vec3::Z * d.z), // −Y
+    ];
+    for (o, u, v) in faces {
+        mesh.append(&quad(o, u, v));
+    }
+    mesh
+}
+
+/// A parallelogram `o, o+u, o+u+v, o+v` (2 triangles), front face towards `u × v`.
+#[must_use]
+pub fn quad(o: Vec3, u: Vec3, v: Vec3) -> Mesh {
+    Mesh { positions: vec![o, o + u, o + u + v, o + v], indices: vec![[0, 1, 2], [0, 2, 3]] }
+}
+
+/// A grid of `n × n` cells over `[−size/2, size/2]²` in x–z at height `y = f(x, z)`, facing +Y
+/// (`2·n²` triangles).
+#[must_use]
+pub fn height_field(n: u32, size: f32, f: impl Fn(f32, f32) -> f32) -> Mesh {
+    let n = n.max(1);
+    let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
+    for i in 0..=n {
+        for j in 0..=n {
+            let x = (j as f32 / n as f32 - 0.5) * size;
+            let z = (i as f32 / n as f32 - 0.5) * size;
+            positions.push(Vec3::new(x, f(x, z), z));
+        }
+    }
+    let at = |i: u32, j: u32| i * (n + 1) + j;
+    let mut indices = Vec::with_capacity((2 * n * n) as usize);
+    for i in 0..n {
+        for j in 0..n {
+            // Rows run towards +z: (i, j) → (i+1, j) → (i+1, j+1) is counter-clockwise from +Y.
+            indices.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            indices.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    Mesh { positions, indices }
+}
+
+/// A wavy height field (the benches' "terrain").
+#[must_use]
+pub fn wavy_field(n: u32, size: f32, amplitude: f32) -> Mesh {
+    height_field(n, size, |x, z| amplitude * ((x * 3.0).sin() * (z * 2.0).cos() + 0.5 * (x * 7.0 + z * 5.0).sin()))
+}
+
+/// A closed torus around the y axis (`2·rings·sides` triangles).
+#[must_use]
+pub fn torus(center: Vec3, major: f32, minor: f32, rings: u32, sides: u32) -> Mesh {
+    let rings = rings.max(3);
+    let sides = sides.max(3);
+    let mut positions = Vec::new();
+    for i in 0..rings {
+        let u = std::f32::consts::TAU * i as f32 / rings as f32;
+        for j in 0..sides {
+            let v = std::f32::consts::TAU * j as f32 / sides as f32;
+            let r = major + minor * v.cos();
+            positions.push(center + Vec3::new(r * u.cos(), minor * v.sin(), -r * u.sin()));
+        }
+    }
+    let at = |i: u32, j: u32| (i % rings) * sides + (j % sides);
+    let mut indices = Vec::new();
+    for i in 0..rings {
+        for j in 0..sides {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            indices.push([a, b, c]);
+            indices.push([a, c, d]);
+        }
+    }
+    Mesh { positions, indices }
+}
+
+/// A small, fast, seeded generator (SplitMix64) for reproducible procedural scenes.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed.
+    #[must_use]
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform `f32` in `[0, 1)`.
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// A uniform `f32` in `[lo, hi)`.
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next_f32()
+    }
+
+    /// A uniform point in a 2D box.
+    pub fn vec2(&mut self, lo: Vec2, hi: Vec2) -> Vec2 {
+        Vec2::new(self.range(lo.x, hi.x), self.range(lo.y, hi.y))
+    }
+}
+
+/// `count` UV spheres at seeded random places inside a cube of side `spread`, each with
+/// `stacks × slices` resolution: depth complexity grows with `count`.
+#[must_use]
+pub fn sphere_cloud(count: u32, spread: f32, radius: f32, stacks: u32, slices: u32, seed: u64) -> Mesh {
+    let mut rng = Rng::new(seed);
+    let mut mesh = Mesh::default();
+    for _ in 0..count {
+        let c = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)) * spread;
+        mesh.append(&uv_sphere(c, radius, stacks, slices));
+    }
+    mesh
+}
