@@ -1,1 +1,329 @@
-fn main() {}
+//! The `prism` command: render a scene to a PNG, compare hidden-surface algorithms, and work with
+//! colour. Run `prism --help` or `prism render --help`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use prism::pipeline::{self, Frame, FrameConfig, FrameStats, HsrAlgorithm};
+use prism::{Camera, FrameSize, Projection, Scene};
+
+#[derive(Parser)]
+#[command(
+    name = "prism",
+    version,
+    about = "A data-oriented CPU renderer: colour, illumination, shading and hidden-surface removal",
+    long_about = "Prism renders triangle scenes on the CPU with the classic algorithms of a graphics \
+                  textbook.\n\nStart with `prism render -o prism.png` (the built-in scene), then try \
+                  `prism render path/to/model.gltf -o model.png`."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (the built-in one, or a glTF 2.0 / OBJ file) to a PNG.
+    Render(RenderArgs),
+}
+
+/// Which projection the camera uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ProjectionArg {
+    /// Perspective: distant things look smaller.
+    Perspective,
+    /// Parallel (orthographic): no foreshortening.
+    Parallel,
+}
+
+/// The hidden-surface algorithm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum HsrArg {
+    /// Depth buffer (the reference).
+    Zbuffer,
+}
+
+impl From<HsrArg> for HsrAlgorithm {
+    fn from(value: HsrArg) -> Self {
+        match value {
+            HsrArg::Zbuffer => HsrAlgorithm::ZBuffer,
+        }
+    }
+}
+
+/// The shading algorithm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ShadingArg {
+    /// One colour per triangle from its face normal.
+    Flat,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A .gltf, .glb or .obj file; without it, the built-in scene.
+    scene: Option<PathBuf>,
+    /// Where to write the picture (PNG, sRGB).
+    #[arg(short, long, default_value = "prism.png")]
+    output: PathBuf,
+    /// Frame size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "960x540", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Hidden-surface algorithm.
+    #[arg(long, value_enum, default_value_t = HsrArg::Zbuffer)]
+    hsr: HsrArg,
+    /// Shading algorithm.
+    #[arg(long, value_enum, default_value_t = ShadingArg::Flat)]
+    shading: ShadingArg,
+    /// Camera projection (default: the file's camera, else perspective).
+    #[arg(long, value_enum)]
+    projection: Option<ProjectionArg>,
+    /// Camera position X,Y,Z (replaces the file's camera).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    eye: Option<Vec3>,
+    /// Point the camera looks at, X,Y,Z (default: the scene's centre).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    target: Option<Vec3>,
+    /// Camera up direction X,Y,Z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
+    up: Vec3,
+    /// Vertical field of view in degrees (perspective).
+    #[arg(long)]
+    fov: Option<f32>,
+    /// Replace the scene's lights by one directional light travelling along X,Y,Z: `dir:X,Y,Z`.
+    #[arg(long, value_parser = parse_light, allow_hyphen_values = true)]
+    light: Option<Vec3>,
+    /// Keep back faces (no culling).
+    #[arg(long)]
+    no_cull: bool,
+    /// Write the visibility buffer: width×height little-endian u32, row-major from the top-left,
+    /// the scene triangle id of the visible surface, 4294967295 for background.
+    #[arg(long, value_name = "FILE")]
+    ids: Option<PathBuf>,
+    /// Write the triangle ids as a false-colour PNG.
+    #[arg(long, value_name = "FILE")]
+    id_image: Option<PathBuf>,
+    /// Write the depth buffer as a grey PNG (near is bright).
+    #[arg(long, value_name = "FILE")]
+    depth: Option<PathBuf>,
+    /// Render this many frames and report the median times.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    frames: u32,
+    /// Print one JSON object of statistics on stdout.
+    #[arg(long)]
+    stats: bool,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected WIDTHxHEIGHT, got `{s}`"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("bad width `{w}` in `{s}`"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("bad height `{h}` in `{s}`"))?;
+    Ok((w, h))
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("expected X,Y,Z, got `{s}`"));
+    }
+    let mut v = [0.0f32; 3];
+    for (slot, p) in v.iter_mut().zip(&parts) {
+        *slot = p.trim().parse().map_err(|_| format!("bad number `{p}` in `{s}`"))?;
+        if !slot.is_finite() {
+            return Err(format!("`{p}` in `{s}` is not a finite number"));
+        }
+    }
+    Ok(Vec3::from(v))
+}
+
+fn parse_light(s: &str) -> Result<Vec3, String> {
+    let rest = s.strip_prefix("dir:").ok_or_else(|| format!("expected dir:X,Y,Z, got `{s}`"))?;
+    let d = parse_vec3(rest)?;
+    if d.length_squared() == 0.0 {
+        return Err("the light direction must not be zero".into());
+    }
+    Ok(d.normalize())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(args) => render(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("prism: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Loads the scene named on the command line, or builds the built-in one.
+fn load_scene(path: Option<&Path>) -> Result<Scene> {
+    match path {
+        None => Ok(prism::builtin::scene()),
+        Some(path) => {
+            let loaded = prism::io::load(path)?;
+            Ok(loaded.scene)
+        }
+    }
+}
+
+/// The camera: `--eye` wins, then the file's camera, then one fitted to the scene's bounds.
+fn choose_camera(scene: &Scene, args: &RenderArgs, size: FrameSize) -> Camera {
+    let fov = args.fov.map(|d| d.clamp(1.0, 170.0).to_radians());
+    let bounds = scene.bounds();
+    let parallel = args.projection == Some(ProjectionArg::Parallel);
+    let fitted = |dir: Vec3| {
+        let projection = if parallel {
+            Projection::parallel_default()
+        } else {
+            Projection::Perspective { fov_y: fov.unwrap_or(45f32.to_radians()), near: 0.1, far: 100.0 }
+        };
+        match &bounds {
+            Some(b) => Camera::fit_from(b, dir, projection, size),
+            None => Camera::look_at(dir * 5.0, Vec3::ZERO, Vec3::Y, projection, size),
+        }
+    };
+    if let Some(eye) = args.eye {
+        let center = bounds.map_or(Vec3::ZERO, |b| b.center());
+        let radius = bounds.map_or(1.0, |b| b.radius().max(1e-3));
+        let target = args.target.unwrap_or(center);
+        let distance = (eye - center).length();
+        let near = (distance - radius * 1.5).max((distance + radius) * 1e-3).max(1e-3);
+        let far = (distance + radius * 1.5).max(near * 2.0);
+        let projection = if parallel {
+            Projection::Parallel { height: 2.1 * radius, near: 0.0f32.max(near * 0.5), far }
+        } else {
+            Projection::Perspective { fov_y: fov.unwrap_or(45f32.to_radians()), near, far }
+        };
+        return Camera::look_at(eye, target, args.up, projection, size);
+    }
+    match scene.camera {
+        Some(camera) if args.projection.is_none_or(|p| (p == ProjectionArg::Parallel) == camera.projection.is_parallel()) => {
+            let mut camera = camera.with_size(size);
+            if let (Some(f), Projection::Perspective { near, far, .. }) = (fov, camera.projection) {
+                camera.projection = Projection::Perspective { fov_y: f, near, far };
+            }
+            camera
+        }
+        Some(camera) => fitted(-camera.forward()),
+        None => fitted(Vec3::new(0.45, 0.35, 1.0)),
+    }
+}
+
+/// Gives a scene without lights a light to see by: a key light from over the viewer's shoulder.
+fn light_scene(scene: &mut Scene, camera: &Camera, light: Option<Vec3>) {
+    if let Some(dir) = light {
+        let ambient = scene.lights.ambient;
+        scene.lights = prism::Lights { ambient, ..Default::default() };
+        scene.lights.push_directional(dir, Vec3::ONE);
+    } else if scene.lights.is_empty() {
+        let f = camera.forward();
+        let right = f.cross(Vec3::Y).normalize_or(Vec3::X);
+        scene.lights.push_directional(f - Vec3::Y * 0.6 - right * 0.4, Vec3::ONE);
+    }
+    if scene.lights.ambient == Vec3::ZERO {
+        scene.lights.ambient = Vec3::splat(0.1);
+    }
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    }
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    let size = FrameSize::new(args.size.0, args.size.1).context("--size")?;
+    let t = Instant::now();
+    let mut scene = load_scene(args.scene.as_deref())?;
+    let load_ms = t.elapsed().as_secs_f64() * 1e3;
+    let camera = choose_camera(&scene, args, size);
+    if !camera.is_valid() {
+        bail!("the camera is degenerate (check --eye, --target, --up and --fov)");
+    }
+    light_scene(&mut scene, &camera, args.light);
+    scene.validate().context("scene")?;
+
+    let config = FrameConfig {
+        hsr: args.hsr.into(),
+        cull_backfaces: !args.no_cull,
+        shade: prism::shade::ShadeConfig {
+            shading: match args.shading {
+                ShadingArg::Flat => prism::shade::Shading::Flat,
+            },
+            ..Default::default()
+        },
+    };
+    let mut frame = Frame::new(&camera);
+    let mut all: Vec<FrameStats> = Vec::with_capacity(args.frames as usize);
+    for _ in 0..args.frames {
+        all.push(pipeline::render(&scene, &camera, &config, &mut frame));
+    }
+    let t = Instant::now();
+    prism::io::png::write_image(&args.output, &frame.image)?;
+    let encode_ms = t.elapsed().as_secs_f64() * 1e3;
+    if let Some(path) = &args.ids {
+        prism::io::png::write_ids_raw(path, &frame.vis, &frame.screen.source)?;
+    }
+    if let Some(path) = &args.id_image {
+        prism::io::png::write_ids(path, &frame.vis, &frame.screen.source)?;
+    }
+    if let Some(path) = &args.depth {
+        prism::io::png::write_depth(path, &frame.vis)?;
+    }
+
+    let last = all.last().cloned().context("no frame rendered")?;
+    let pick = |f: fn(&FrameStats) -> f64| median(&mut all.iter().map(f).collect::<Vec<_>>());
+    if args.stats {
+        println!(
+            "{{\"triangles\":{},\"triangles_front\":{},\"triangles_clipped\":{},\"pixels_covered\":{},\
+             \"width\":{},\"height\":{},\"frames\":{},\"hsr\":\"{}\",\
+             \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"encode\":{:.3},\"frame\":{:.3}}},\
+             \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"{}\":{}}}",
+            last.triangles,
+            last.triangles_front,
+            last.triangles_clipped,
+            last.pixels_covered,
+            size.width(),
+            size.height(),
+            args.frames,
+            config.hsr.name(),
+            load_ms,
+            pick(|s| s.ms.geometry),
+            pick(|s| s.ms.backface),
+            pick(|s| s.ms.hsr),
+            pick(|s| s.ms.shade),
+            encode_ms,
+            pick(|s| s.ms.frame),
+            last.geometry.outside,
+            last.geometry.clipped,
+            last.geometry.degenerate,
+            last.geometry.output,
+            config.hsr.name(),
+            last.hsr.json(),
+        );
+    } else {
+        eprintln!(
+            "prism: wrote {} ({}x{}, {} triangles, {} visible rows, frame {:.1} ms)",
+            args.output.display(),
+            size.width(),
+            size.height(),
+            last.triangles,
+            last.triangles_clipped,
+            pick(|s| s.ms.frame),
+        );
+    }
+    Ok(())
+}
