@@ -86,7 +86,7 @@ pub fn scene() -> Scene {
     lights.push_spot(
         spot_pos,
         spot_target - spot_pos,
-        Vec3::splat(30.0),
+        Vec3::splat(16.0),
         Attenuation::InverseSquare,
         4.0,
         Some(Cone { inner: 0.40, outer: 0.45 }),

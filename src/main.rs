@@ -156,10 +156,25 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("prism: {err:#}");
+            eprintln!("prism: {}", one_line(&err));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes on one line, leaving out a cause whose text the message already holds.
+fn one_line(err: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if !line.contains(&text) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&text);
+        }
+    }
+    line.replace('\n', " ")
 }
 
 /// Loads the scene named on the command line, or builds the built-in one.
@@ -225,7 +240,7 @@ fn light_scene(scene: &mut Scene, camera: &Camera, light: Option<Vec3>) {
     } else if scene.lights.is_empty() {
         let f = camera.forward();
         let right = f.cross(Vec3::Y).normalize_or(Vec3::X);
-        scene.lights.push_directional(f - Vec3::Y * 0.6 - right * 0.4, Vec3::ONE);
+        scene.lights.push_directional(f - Vec3::Y * 0.9 + right * 0.7, Vec3::splat(0.9));
     }
     if scene.lights.ambient == Vec3::ZERO {
         scene.lights.ambient = Vec3::splat(0.1);
