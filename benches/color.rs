@@ -1,1 +1,161 @@
-fn main() {}
+//! Bulk colour conversion, prism-color against palette 0.7 on the same pixels, single-threaded.
+//!
+//! Every group converts one seeded 512 × 512 image; throughput is in pixels (`Elements`), so
+//! criterion reports Mpix/s. prism-color works on three `f32` planes; palette on its own
+//! interleaved colour types, which is how each is meant to be used.
+
+// `criterion_group!` generates an undocumented public function.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use palette::{FromColor, Hsv, LinSrgb, Srgb, Xyz};
+use prism_color::hsv;
+use prism_color::rgb::{self, RgbPlanes};
+
+const W: u32 = 512;
+const H: u32 = 512;
+
+/// Seeded xorshift bytes: an `W × H` interleaved 8-bit sRGB image.
+fn image() -> Vec<u8> {
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    (0..W as usize * H as usize * 3)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 24) as u8
+        })
+        .collect()
+}
+
+fn benches(c: &mut Criterion) {
+    let bytes = image();
+    let n = (W * H) as usize;
+    let pal_in: &[Srgb<u8>] = palette::cast::from_component_slice(&bytes);
+
+    // Inputs prepared once for the later stages.
+    let lin = RgbPlanes::from_srgb8(W, H, &bytes);
+    let mut xyz = RgbPlanes::new(W, H);
+    rgb::linear_srgb_to_xyz_planes(lin.planes(), xyz.planes_mut());
+    let mut unit = RgbPlanes::new(W, H);
+    rgb::srgb8_to_unit_planes(&bytes, unit.planes_mut());
+    let mut hsvp = RgbPlanes::new(W, H);
+    hsv::rgb_to_hsv_planes(unit.planes(), hsvp.planes_mut());
+    let pal_lin: Vec<LinSrgb<f32>> = pal_in.iter().map(|p| p.into_linear()).collect();
+    let pal_xyz: Vec<Xyz> = pal_lin.iter().map(|&l| Xyz::from_color(l)).collect();
+    let pal_hsv: Vec<Hsv> = pal_in
+        .iter()
+        .map(|p| Hsv::from_color(p.into_format::<f32>()))
+        .collect();
+
+    let mut out_planes = RgbPlanes::new(W, H);
+    let mut tmp_planes = RgbPlanes::new(W, H);
+    let mut out_bytes = vec![0u8; n * 3];
+
+    let mut g = c.benchmark_group("srgb8_to_linear");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| rgb::srgb8_to_linear_planes(black_box(&bytes), out_planes.planes_mut()));
+    });
+    let mut pal_out = vec![LinSrgb::new(0.0f32, 0.0, 0.0); n];
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
+                *o = p.into_linear();
+            }
+        });
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("linear_to_xyz");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| {
+            rgb::linear_srgb_to_xyz_planes(black_box(&lin).planes(), out_planes.planes_mut())
+        });
+    });
+    let mut pal_out = vec![Xyz::new(0.0f32, 0.0, 0.0); n];
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, &l) in pal_out.iter_mut().zip(black_box(&pal_lin)) {
+                *o = Xyz::from_color(l);
+            }
+        });
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("srgb8_to_xyz");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| {
+            rgb::srgb8_to_linear_planes(black_box(&bytes), tmp_planes.planes_mut());
+            rgb::linear_srgb_to_xyz_planes(tmp_planes.planes(), out_planes.planes_mut());
+        });
+    });
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
+                *o = Xyz::from_color(p.into_linear::<f32>());
+            }
+        });
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("srgb8_to_hsv");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| {
+            rgb::srgb8_to_unit_planes(black_box(&bytes), tmp_planes.planes_mut());
+            hsv::rgb_to_hsv_planes(tmp_planes.planes(), out_planes.planes_mut());
+        });
+    });
+    let mut pal_out = vec![Hsv::new(0.0f32, 0.0, 0.0); n];
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
+                *o = Hsv::from_color(p.into_format::<f32>());
+            }
+        });
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("xyz_to_srgb8");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| {
+            rgb::xyz_to_linear_srgb_planes(black_box(&xyz).planes(), tmp_planes.planes_mut());
+            rgb::linear_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
+        });
+    });
+    let mut pal_out = vec![Srgb::new(0u8, 0, 0); n];
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, &x) in pal_out.iter_mut().zip(black_box(&pal_xyz)) {
+                *o = Srgb::from_linear(LinSrgb::<f32>::from_color(x));
+            }
+        });
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("hsv_to_srgb8");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function(BenchmarkId::new("prism", n), |b| {
+        b.iter(|| {
+            hsv::hsv_to_rgb_planes(black_box(&hsvp).planes(), tmp_planes.planes_mut());
+            rgb::unit_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
+        });
+    });
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, &h) in pal_out.iter_mut().zip(black_box(&pal_hsv)) {
+                *o = Srgb::<f32>::from_color(h).into_format::<u8>();
+            }
+        });
+    });
+    g.finish();
+}
+
+criterion_group!(color, benches);
+criterion_main!(color);

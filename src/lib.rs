@@ -16,6 +16,7 @@
 #![forbid(unsafe_code)]
 
 pub mod builtin;
+pub mod overlay;
 pub mod pipeline;
 
 pub use prism_color as color;

@@ -29,6 +29,8 @@ struct Cli {
 enum Command {
     /// Render a scene (the built-in one, or a glTF 2.0 / OBJ file) to a PNG.
     Render(RenderArgs),
+    /// Render with every hidden-surface algorithm and measure how far each agrees with the z-buffer.
+    Compare(RenderArgs),
 }
 
 /// Which projection the camera uses.
@@ -45,14 +47,40 @@ enum ProjectionArg {
 enum HsrArg {
     /// Depth buffer (the reference).
     Zbuffer,
+    /// Depth sort: Newell's tests, cycles broken by splitting.
+    Painter,
+    /// Warnock's area subdivision, candidates from a BVH.
+    Warnock,
+    /// Warnock's area subdivision, candidate lists passed down.
+    WarnockList,
+    /// One primary ray per pixel against a world-space BVH.
+    Raycast,
+    /// Every algorithm, compared with the z-buffer (like `prism compare`).
+    All,
 }
 
-impl From<HsrArg> for HsrAlgorithm {
-    fn from(value: HsrArg) -> Self {
-        match value {
+impl HsrArg {
+    fn algorithm(self) -> Option<HsrAlgorithm> {
+        Some(match self {
             HsrArg::Zbuffer => HsrAlgorithm::ZBuffer,
-        }
+            HsrArg::Painter => HsrAlgorithm::Painter,
+            HsrArg::Warnock => HsrAlgorithm::Warnock,
+            HsrArg::WarnockList => HsrAlgorithm::WarnockList,
+            HsrArg::Raycast => HsrAlgorithm::Raycast,
+            HsrArg::All => return None,
+        })
     }
+}
+
+/// An overlay over the picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum OverlayArg {
+    /// Warnock's final windows coloured by decision (use with --hsr warnock or warnock-list).
+    Windows,
+    /// The painter's paint order, blue first to red last, split pieces striped (--hsr painter).
+    Order,
+    /// Tint what back-face removal dropped.
+    Culled,
 }
 
 /// The shading algorithm.
@@ -99,6 +127,9 @@ struct RenderArgs {
     /// Keep back faces (no culling).
     #[arg(long)]
     no_cull: bool,
+    /// Draw an overlay that shows the algorithm at work.
+    #[arg(long, value_enum)]
+    overlay: Option<OverlayArg>,
     /// Write the visibility buffer: width×height little-endian u32, row-major from the top-left,
     /// the scene triangle id of the visible surface, 4294967295 for background.
     #[arg(long, value_name = "FILE")]
@@ -151,7 +182,9 @@ fn parse_light(s: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Render(args) if args.hsr == HsrArg::All => compare(args),
         Command::Render(args) => render(args),
+        Command::Compare(args) => compare(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -259,7 +292,19 @@ fn median(values: &mut [f64]) -> f64 {
     }
 }
 
-fn render(args: &RenderArgs) -> Result<()> {
+/// The frame configuration the flags ask for.
+fn frame_config(args: &RenderArgs, hsr: HsrAlgorithm) -> FrameConfig {
+    let mut config = FrameConfig::with_hsr(hsr);
+    config.backface.cull = !args.no_cull;
+    config.record_overlay = args.overlay.is_some();
+    config.shade.shading = match args.shading {
+        ShadingArg::Flat => prism::shade::Shading::Flat,
+    };
+    config
+}
+
+/// Loads the scene, picks the camera and lights it: what `render` and `compare` share.
+fn setup(args: &RenderArgs) -> Result<(Scene, Camera, f64)> {
     let size = FrameSize::new(args.size.0, args.size.1).context("--size")?;
     let t = Instant::now();
     let mut scene = load_scene(args.scene.as_deref())?;
@@ -270,21 +315,74 @@ fn render(args: &RenderArgs) -> Result<()> {
     }
     light_scene(&mut scene, &camera, args.light);
     scene.validate().context("scene")?;
+    Ok((scene, camera, load_ms))
+}
 
-    let config = FrameConfig {
-        hsr: args.hsr.into(),
-        cull_backfaces: !args.no_cull,
-        shade: prism::shade::ShadeConfig {
-            shading: match args.shading {
-                ShadingArg::Flat => prism::shade::Shading::Flat,
-            },
-            ..Default::default()
-        },
-    };
+/// `prism compare`: every algorithm against the z-buffer, with mismatches sorted by cause.
+fn compare(args: &RenderArgs) -> Result<()> {
+    use prism::hsr::agreement;
+    let (scene, camera, _) = setup(args)?;
+    let mut reference = Frame::new(&camera);
+    let zconfig = frame_config(args, HsrAlgorithm::ZBuffer);
+    pipeline::prepare(&scene, &camera, &zconfig, &mut reference);
+    pipeline::visibility(&scene, &camera, &zconfig, &mut reference);
+    let mut rows = Vec::new();
+    let mut failed = Vec::new();
+    for hsr in HsrAlgorithm::ALL {
+        let config = frame_config(args, hsr);
+        let mut frame = Frame::new(&camera);
+        pipeline::prepare(&scene, &camera, &config, &mut frame);
+        let t = Instant::now();
+        pipeline::visibility(&scene, &camera, &config, &mut frame);
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let a = agreement::compare(&frame.screen, &reference.vis, &frame.vis);
+        if let Err(why) = agreement::check_contract(hsr.contract(), &a) {
+            failed.push(format!("{}: {why}", hsr.name()));
+        }
+        rows.push((hsr, a, ms));
+    }
+    if args.stats {
+        let parts: Vec<String> =
+            rows.iter().map(|(h, a, ms)| format!("\"{}\":{{\"ms\":{ms:.3},\"agreement\":{}}}", h.name(), a.json())).collect();
+        println!("{{{}}}", parts.join(","));
+    } else {
+        println!("{:<13} {:>9} {:>10} {:>9} {:>13} {:>8} {:>12}", "algorithm", "ms", "equal %", "near-tie", "intersection", "edge", "unexplained");
+        for (h, a, ms) in &rows {
+            println!(
+                "{:<13} {:>9.2} {:>10.4} {:>9} {:>13} {:>8} {:>12}",
+                h.name(),
+                ms,
+                a.rate() * 100.0,
+                a.near_tie,
+                a.intersection,
+                a.edge,
+                a.unexplained
+            );
+        }
+    }
+    if !failed.is_empty() {
+        bail!("visibility contract broken: {}", failed.join("; "));
+    }
+    Ok(())
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    let (scene, camera, load_ms) = setup(args)?;
+    let size = camera.size;
+
+    let config = frame_config(args, args.hsr.algorithm().unwrap_or_default());
     let mut frame = Frame::new(&camera);
     let mut all: Vec<FrameStats> = Vec::with_capacity(args.frames as usize);
     for _ in 0..args.frames {
         all.push(pipeline::render(&scene, &camera, &config, &mut frame));
+    }
+    if let Some(overlay) = args.overlay {
+        let overlay = match overlay {
+            OverlayArg::Windows => prism::overlay::Overlay::Windows,
+            OverlayArg::Order => prism::overlay::Overlay::Order,
+            OverlayArg::Culled => prism::overlay::Overlay::Culled,
+        };
+        prism::overlay::draw(overlay, &frame.overlay, &frame.screen, &frame.vis, &mut frame.image);
     }
     let t = Instant::now();
     prism::io::png::write_image(&args.output, &frame.image)?;
@@ -306,7 +404,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             "{{\"triangles\":{},\"triangles_front\":{},\"triangles_clipped\":{},\"pixels_covered\":{},\
              \"width\":{},\"height\":{},\"frames\":{},\"hsr\":\"{}\",\
              \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"encode\":{:.3},\"frame\":{:.3}}},\
-             \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"{}\":{}}}",
+             \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"backface\":{},\"{}\":{}}}",
             last.triangles,
             last.triangles_front,
             last.triangles_clipped,
@@ -326,8 +424,9 @@ fn render(args: &RenderArgs) -> Result<()> {
             last.geometry.clipped,
             last.geometry.degenerate,
             last.geometry.output,
+            last.backface.json(),
             config.hsr.name(),
-            last.hsr.json(),
+            last.hsr_json,
         );
     } else {
         eprintln!(

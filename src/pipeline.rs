@@ -4,52 +4,105 @@
 //! Scene ─geometry─▶ ScreenTriangles ─backface─▶ selection ─hsr─▶ VisibilityBuffer ─shade─▶ Image
 //! ```
 //!
-//! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once.
+//! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once. The
+//! hidden-surface algorithm is picked with an enum matched once per frame, outside every loop.
 
 use std::time::Instant;
 
 use prism_core::geometry::{self, GeometryStats};
 use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
-use prism_hsr::zbuffer::{self, ZBufferStats};
+use prism_hsr::backface::{self, BackfaceConfig, BackfaceStats, Selection};
+use prism_hsr::painter::{self, PainterConfig, PainterOutput};
+use prism_hsr::raycast::{self, RaycastConfig};
+use prism_hsr::warnock::{self, FinalWindow, WarnockConfig};
+use prism_hsr::zbuffer;
 use prism_shade::ShadeConfig;
 
 /// The hidden-surface algorithm a frame uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum HsrAlgorithm {
-    /// The depth buffer.
+    /// The depth buffer (the reference).
     #[default]
     ZBuffer,
+    /// Depth sort with Newell's tests and splitting.
+    Painter,
+    /// Warnock's area subdivision with BVH candidate queries.
+    Warnock,
+    /// Warnock's area subdivision passing candidate lists down (the classic form).
+    WarnockList,
+    /// One primary ray per pixel against a world-space BVH.
+    Raycast,
 }
 
 impl HsrAlgorithm {
     /// Every algorithm, the reference first.
-    pub const ALL: [HsrAlgorithm; 1] = [HsrAlgorithm::ZBuffer];
+    pub const ALL: [HsrAlgorithm; 5] = [
+        HsrAlgorithm::ZBuffer,
+        HsrAlgorithm::Painter,
+        HsrAlgorithm::Warnock,
+        HsrAlgorithm::WarnockList,
+        HsrAlgorithm::Raycast,
+    ];
 
     /// The name used on the command line and in statistics.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             HsrAlgorithm::ZBuffer => "zbuffer",
+            HsrAlgorithm::Painter => "painter",
+            HsrAlgorithm::Warnock => "warnock",
+            HsrAlgorithm::WarnockList => "warnock-list",
+            HsrAlgorithm::Raycast => "raycast",
+        }
+    }
+
+    /// The visibility contract this algorithm is held to against the z-buffer.
+    #[must_use]
+    pub fn contract(self) -> prism_hsr::agreement::ContractKind {
+        use prism_hsr::agreement::ContractKind;
+        match self {
+            HsrAlgorithm::ZBuffer | HsrAlgorithm::Warnock | HsrAlgorithm::WarnockList => ContractKind::Exact,
+            HsrAlgorithm::Painter => ContractKind::Painter,
+            HsrAlgorithm::Raycast => ContractKind::Raycast,
         }
     }
 }
 
 /// How to render a frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameConfig {
     /// The hidden-surface algorithm.
     pub hsr: HsrAlgorithm,
-    /// Remove back faces (double-sided materials are always kept).
-    pub cull_backfaces: bool,
+    /// Back-face selection (double-sided materials are always kept).
+    pub backface: BackfaceConfig,
     /// Shading options.
     pub shade: ShadeConfig,
+    /// Keep what overlays need: Warnock's final windows, the painter's order, the culled rows.
+    pub record_overlay: bool,
+}
+
+impl Default for FrameConfig {
+    fn default() -> Self {
+        FrameConfig {
+            hsr: HsrAlgorithm::ZBuffer,
+            backface: BackfaceConfig::default(),
+            shade: ShadeConfig::default(),
+            record_overlay: false,
+        }
+    }
 }
 
 impl FrameConfig {
-    /// The default: z-buffer, back faces culled, flat shading.
+    /// The default: z-buffer, back faces culled in object space, default shading.
     #[must_use]
     pub fn new() -> Self {
-        FrameConfig { cull_backfaces: true, ..Default::default() }
+        Self::default()
+    }
+
+    /// The default with another hidden-surface algorithm.
+    #[must_use]
+    pub fn with_hsr(hsr: HsrAlgorithm) -> Self {
+        FrameConfig { hsr, ..Self::default() }
     }
 }
 
@@ -68,26 +121,6 @@ pub struct PassTimes {
     pub frame: f64,
 }
 
-/// The algorithm-specific statistics of a frame.
-#[derive(Clone, Debug, PartialEq)]
-pub enum HsrStats {
-    /// From the z-buffer.
-    ZBuffer(ZBufferStats),
-}
-
-impl HsrStats {
-    /// One JSON object.
-    #[must_use]
-    pub fn json(&self) -> String {
-        match self {
-            HsrStats::ZBuffer(s) => format!(
-                "{{\"triangles\":{},\"fragments\":{},\"writes\":{}}}",
-                s.triangles, s.fragments, s.writes
-            ),
-        }
-    }
-}
-
 /// What a frame did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameStats {
@@ -99,12 +132,25 @@ pub struct FrameStats {
     pub triangles_clipped: usize,
     /// Geometry stage statistics.
     pub geometry: GeometryStats,
+    /// Back-face statistics over the screen rows.
+    pub backface: BackfaceStats,
     /// Pixels some triangle covers.
     pub pixels_covered: usize,
     /// Per-pass times.
     pub ms: PassTimes,
-    /// The algorithm's own statistics.
-    pub hsr: HsrStats,
+    /// The algorithm's own statistics as one JSON object.
+    pub hsr_json: String,
+}
+
+/// Data for the overlays, filled when [`FrameConfig::record_overlay`] is set.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OverlayData {
+    /// Warnock's final windows and their decisions.
+    pub windows: Vec<FinalWindow>,
+    /// The painter's paint order.
+    pub order: PainterOutput,
+    /// Screen rows that back-face removal dropped.
+    pub culled: Vec<u32>,
 }
 
 /// Every buffer of a frame, reused across frames.
@@ -113,11 +159,13 @@ pub struct Frame {
     /// The geometry stage's output.
     pub screen: ScreenTriangles,
     /// Rows of `screen` that hidden-surface removal sees.
-    pub selection: Vec<u32>,
+    pub selection: Selection,
     /// The visibility buffer.
     pub vis: VisibilityBuffer,
     /// The shaded image (linear RGB).
     pub image: Image,
+    /// Overlay data (empty unless recorded).
+    pub overlay: OverlayData,
 }
 
 impl Frame {
@@ -126,9 +174,10 @@ impl Frame {
     pub fn new(camera: &Camera) -> Self {
         Frame {
             screen: ScreenTriangles::default(),
-            selection: Vec::new(),
+            selection: Selection::default(),
             vis: VisibilityBuffer::new(camera.size),
             image: Image::new(camera.size, glam::Vec3::ZERO),
+            overlay: OverlayData::default(),
         }
     }
 }
@@ -137,30 +186,49 @@ fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// Runs the geometry stage and back-face selection into `frame` (the part every algorithm shares).
+pub fn prepare(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> (GeometryStats, f64, f64) {
+    let t = Instant::now();
+    let geometry = geometry::transform_into(scene, camera, &mut frame.screen);
+    let geometry_ms = ms_since(t);
+    let t = Instant::now();
+    backface::select_into(scene, camera, &frame.screen, &config.backface, &mut frame.selection);
+    let backface_ms = ms_since(t);
+    (geometry, geometry_ms, backface_ms)
+}
+
+/// Runs one hidden-surface algorithm over the prepared frame; returns its statistics as JSON.
+pub fn visibility(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> String {
+    let rows = &frame.selection.rows;
+    let screen = &frame.screen;
+    let vis = &mut frame.vis;
+    match config.hsr {
+        HsrAlgorithm::ZBuffer => zbuffer::render_into(screen, rows, vis).json(),
+        HsrAlgorithm::Painter => {
+            let stats = painter::render_ordered_into(screen, rows, vis, &PainterConfig::default(), &mut frame.overlay.order);
+            stats.json()
+        }
+        HsrAlgorithm::Warnock | HsrAlgorithm::WarnockList => {
+            let mut wc = if config.hsr == HsrAlgorithm::Warnock { WarnockConfig::default() } else { WarnockConfig::list() };
+            wc.record_windows = config.record_overlay;
+            let mut stats = warnock::render_into(screen, rows, vis, &wc);
+            frame.overlay.windows = std::mem::take(&mut stats.windows);
+            stats.json()
+        }
+        HsrAlgorithm::Raycast => raycast::render_into(scene, camera, screen, rows, vis, &RaycastConfig::default()).json(),
+    }
+}
+
 /// Renders one frame of a validated scene into `frame`.
 pub fn render(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> FrameStats {
     let start = Instant::now();
     let mut ms = PassTimes::default();
+    let (geometry, geometry_ms, backface_ms) = prepare(scene, camera, config, frame);
+    ms.geometry = geometry_ms;
+    ms.backface = backface_ms;
 
     let t = Instant::now();
-    let geometry = geometry::transform_into(scene, camera, &mut frame.screen);
-    ms.geometry = ms_since(t);
-
-    let t = Instant::now();
-    let front = front_facing(scene, camera);
-    let triangles_front = front.iter().filter(|&&f| f).count();
-    frame.selection.clear();
-    frame.selection.extend((0..frame.screen.len() as u32).filter(|&row| {
-        !config.cull_backfaces || front[frame.screen.source[row as usize].index()]
-    }));
-    ms.backface = ms_since(t);
-
-    let t = Instant::now();
-    let hsr = match config.hsr {
-        HsrAlgorithm::ZBuffer => {
-            HsrStats::ZBuffer(zbuffer::render_into(&frame.screen, &frame.selection, &mut frame.vis))
-        }
-    };
+    let hsr_json = visibility(scene, camera, config, frame);
     ms.hsr = ms_since(t);
 
     let t = Instant::now();
@@ -168,27 +236,28 @@ pub fn render(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut 
     ms.shade = ms_since(t);
     ms.frame = ms_since(start);
 
+    if config.record_overlay {
+        let kept = &frame.selection.rows;
+        frame.overlay.culled.clear();
+        let mut k = 0;
+        for row in 0..frame.screen.len() as u32 {
+            if k < kept.len() && kept[k] == row {
+                k += 1;
+            } else {
+                frame.overlay.culled.push(row);
+            }
+        }
+    }
+
+    let front = backface::scene_stats(scene, camera);
     FrameStats {
         triangles: scene.triangles.len(),
-        triangles_front,
-        triangles_clipped: frame.selection.len(),
+        triangles_front: front.front + front.double_sided_kept,
+        triangles_clipped: frame.selection.rows.len(),
         geometry,
+        backface: frame.selection.stats,
         pixels_covered: frame.vis.covered(),
         ms,
-        hsr,
+        hsr_json,
     }
-}
-
-/// Object-space facing of every scene triangle (placeholder until `prism_hsr::backface` lands).
-fn front_facing(scene: &Scene, camera: &Camera) -> Vec<bool> {
-    (0..scene.triangles.len())
-        .map(|i| {
-            if scene.triangles.double_sided[i] {
-                return true;
-            }
-            let [a, b, c] = scene.triangle_positions(i);
-            let n = (b - a).cross(c - b);
-            n.dot(camera.to_viewer(a)) >= 0.0
-        })
-        .collect()
 }

@@ -19,4 +19,9 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod agreement;
+pub mod backface;
+pub mod painter;
+pub mod raycast;
+pub mod warnock;
 pub mod zbuffer;

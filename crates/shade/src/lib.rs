@@ -1,17 +1,82 @@
-//! `prism-shade`: illumination models and shading algorithms that run after visibility, once per
-//! visible pixel (deferred), over a [`prism_core::VisibilityBuffer`]; output is linear RGB.
+//! `prism-shade`: illumination models, shading algorithms and halftoning for Prism.
+//!
+//! Shading runs after visibility, once per visible pixel (deferred), over a
+//! [`prism_core::VisibilityBuffer`] filled by any hidden-surface algorithm, and writes linear RGB
+//! into an [`Image`]; only the final encode (prism-io) applies the sRGB transfer function.
+//!
+//! - [`light`]: the illumination model as pure functions — ambient, Lambert diffuse, Phong and
+//!   Blinn-Phong specular, attenuation, the sum over lights ([`light::illuminate`]).
+//! - [`warn`]: Warn's studio spotlight — `cosᶜγ` concentration, cone with a soft edge, flaps.
+//! - [`shade_into`] with [`Shading`]: flat (face normal, once per triangle), Gouraud (model per
+//!   vertex, colours interpolated) and Phong (normals interpolated, model per pixel).
+//! - [`halftone`]: clustered-dot AM screens, Bayer ordered dither, error diffusion, blue noise;
+//!   one ink or CMY/CMYK separations; a filtered-PSNR quality measure.
+//!
+//! Shading is parallel over bands of rows with rayon and bit-identical for any thread count:
+//! every pixel depends only on its own visibility entry and on per-row tables computed first.
+//!
+//! ```
+//! use glam::Vec3;
+//! use prism_core::{geometry, procedural, Camera, FrameSize, Image, Projection, SceneBuilder};
+//! use prism_core::raster::TriangleSetup;
+//! use prism_core::VisibilityBuffer;
+//! use prism_shade::{shade_into, Lighting, ShadeConfig, Shading};
+//!
+//! let mut builder = SceneBuilder::new();
+//! let grey = builder.material(Vec3::ZERO, Vec3::splat(0.8), Vec3::ZERO, 1.0);
+//! builder.add_mesh(&procedural::uv_sphere(Vec3::ZERO, 1.0, 16, 32), grey, false);
+//! builder.lights().push_directional(Vec3::NEG_Z, Vec3::ONE);
+//! let scene = builder.build().unwrap();
+//!
+//! let size = FrameSize::new(32, 32).unwrap();
+//! let camera = Camera::fit_from(&scene.bounds().unwrap(), Vec3::Z, Projection::parallel_default(), size);
+//! let screen = geometry::transform(&scene, &camera);
+//!
+//! // A tiny z-buffer (prism-hsr has the real ones).
+//! let mut vis = VisibilityBuffer::new(size);
+//! for row in 0..screen.len() {
+//!     let Some(s) = TriangleSetup::new(&screen, row) else { continue };
+//!     for y in s.bbox.y0..s.bbox.y1 {
+//!         for x in s.bbox.x0..s.bbox.x1 {
+//!             if s.covers(x, y) {
+//!                 vis.test_and_set((y * 32 + x) as usize, row as u32, s.depth_at(x, y));
+//!             }
+//!         }
+//!     }
+//! }
+//!
+//! let config = ShadeConfig { shading: Shading::Phong, lighting: Lighting::Blinn, ..ShadeConfig::default() };
+//! let mut image = Image::new(size, Vec3::ZERO);
+//! shade_into(&scene, &screen, &vis, &camera, &config, &mut image);
+//! // The sphere's centre faces the light head-on: Kd · I.
+//! let centre = image.get(16 * 32 + 16);
+//! assert!((centre.x - 0.8).abs() < 0.01);
+//! ```
 #![forbid(unsafe_code)]
 
+mod flat;
+mod frame;
+mod gouraud;
+pub mod halftone;
+pub mod light;
+mod phong;
+pub mod warn;
+
 use glam::Vec3;
-use prism_core::raster::TriangleSetup;
-use prism_core::{Camera, Image, LightKind, Scene, ScreenTriangles, VisibilityBuffer};
+use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
+
+pub use light::{Lighting, Reflectance, illuminate};
 
 /// The shading algorithm.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Shading {
-    /// One intensity per triangle from its face normal.
+    /// One colour per triangle from its face normal, evaluated at the centroid.
     #[default]
     Flat,
+    /// The model evaluated per vertex with the vertex normals; colours interpolated.
+    Gouraud,
+    /// Normals and positions interpolated and renormalised; the model evaluated per pixel.
+    Phong,
 }
 
 /// Options for [`shade_into`].
@@ -19,17 +84,33 @@ pub enum Shading {
 pub struct ShadeConfig {
     /// The shading algorithm.
     pub shading: Shading,
+    /// The specular law of the illumination model.
+    pub lighting: Lighting,
     /// Colour of pixels no triangle covers (linear RGB).
     pub background: Vec3,
+    /// Use rayon's current thread pool (the result is bit-identical either way).
+    pub parallel: bool,
 }
 
 impl Default for ShadeConfig {
     fn default() -> Self {
-        ShadeConfig { shading: Shading::Flat, background: Vec3::new(0.05, 0.06, 0.08) }
+        ShadeConfig {
+            shading: Shading::Flat,
+            lighting: Lighting::Phong,
+            background: Vec3::new(0.05, 0.06, 0.08),
+            parallel: true,
+        }
     }
 }
 
-/// Shades every visible pixel of `vis` into `image` (resized and cleared to the background).
+/// Shades every visible pixel of `vis` into `image` (resized to `vis` and cleared to the
+/// background first).
+///
+/// `screen` must be the table `vis` was rendered from and `scene` the scene `screen` came from
+/// (validated, see [`Scene::validate`]); `camera` is the camera of the frame.
+///
+/// # Panics
+/// If a visibility id is not a row of `screen`, or a row's source is not a triangle of `scene`.
 pub fn shade_into(
     scene: &Scene,
     screen: &ScreenTriangles,
@@ -38,47 +119,58 @@ pub fn shade_into(
     config: &ShadeConfig,
     image: &mut Image,
 ) {
-    let _ = camera;
     image.clear(vis.size(), config.background);
-    let width = vis.width() as usize;
-    let mut cache: Option<(u32, Vec3)> = None;
-    for (i, &row) in vis.id.iter().enumerate() {
-        if row == VisibilityBuffer::NONE {
-            continue;
-        }
-        let color = match cache {
-            Some((r, c)) if r == row => c,
-            _ => {
-                let c = flat_lambert(scene, screen, row as usize);
-                cache = Some((row, c));
-                c
-            }
-        };
-        let _ = (i % width, TriangleSetup::new);
-        image.set(i, color);
+    match config.lighting {
+        Lighting::Phong => shade_with::<false>(scene, screen, vis, camera, config, image),
+        Lighting::Blinn => shade_with::<true>(scene, screen, vis, camera, config, image),
     }
 }
 
-fn flat_lambert(scene: &Scene, screen: &ScreenTriangles, row: usize) -> Vec3 {
-    let tri = screen.source[row].index();
-    let [a, b, c] = scene.triangle_positions(tri);
-    let n = (b - a).cross(c - a).normalize_or_zero();
-    let centroid = (a + b + c) / 3.0;
-    let m = scene.triangles.material[tri].index();
-    let kd = scene.materials.diffuse[m];
-    let ka = scene.materials.ambient[m];
-    let lights = &scene.lights;
-    let mut sum = ka * lights.ambient;
-    for l in 0..lights.len() {
-        let to_light = match lights.kind[l] {
-            LightKind::Directional => -lights.direction[l],
-            _ => (lights.position[l] - centroid).normalize_or_zero(),
-        };
-        let mut ndotl = n.dot(to_light);
-        if scene.triangles.double_sided[tri] {
-            ndotl = ndotl.abs();
+/// [`shade_into`] into a new image.
+#[must_use]
+pub fn shade(scene: &Scene, screen: &ScreenTriangles, vis: &VisibilityBuffer, camera: &Camera, config: &ShadeConfig) -> Image {
+    let mut image = Image::new(vis.size(), config.background);
+    shade_into(scene, screen, vis, camera, config, &mut image);
+    image
+}
+
+fn shade_with<const BLINN: bool>(
+    scene: &Scene,
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    camera: &Camera,
+    config: &ShadeConfig,
+    image: &mut Image,
+) {
+    let parallel = config.parallel;
+    let viewer = frame::Viewer::new(camera);
+    let rows = frame::visible_rows(screen, vis, parallel);
+    match config.shading {
+        Shading::Flat => {
+            let colors = flat::row_colors::<BLINN>(scene, screen, &rows, &viewer, parallel);
+            frame::for_each_pixel(vis, image, parallel, |_, _, row| colors[row]);
         }
-        sum += kd * lights.color[l] * ndotl.max(0.0);
+        Shading::Gouraud => {
+            let corners = gouraud::corner_colors::<BLINN>(scene, &rows, &viewer, parallel);
+            frame::for_each_pixel(vis, image, parallel, |x, y, row| {
+                let Some(setup) = &rows.setup[row] else { return config.background };
+                let w = frame::weights(screen, row, setup, x, y);
+                let [a, b, c] = corners[screen.source[row].index()];
+                a * w.x + b * w.y + c * w.z
+            });
+        }
+        Shading::Phong => {
+            let flips: Vec<bool> = rows
+                .setup
+                .iter()
+                .enumerate()
+                .map(|(row, s)| s.is_some() && frame::face(scene, &viewer, screen.source[row].index()).2)
+                .collect();
+            frame::for_each_pixel(vis, image, parallel, |x, y, row| {
+                let Some(setup) = &rows.setup[row] else { return config.background };
+                let w = frame::weights(screen, row, setup, x, y);
+                phong::pixel::<BLINN>(scene, &viewer, screen.source[row].index(), flips[row], w)
+            });
+        }
     }
-    sum
 }

@@ -1,0 +1,913 @@
+//! Depth sort: the painter's algorithm of Newell, Newell and Sancha (1972), with the full set of
+//! tests, reordering, cycle detection and splitting.
+//!
+//! # Space
+//! Everything runs in *screen space* `(u, v, z)`: `u, v` are pixel coordinates as `f64` taken from
+//! the snapped 24.8 fixed-point vertices, shifted by half a pixel so that the centre of pixel
+//! `(x, y)` is exactly `(x, y)`; `z` is the screen depth (0 near, 1 far). After the perspective
+//! divide the depth of a triangle is an exact plane `z = a·u + b·v + c` in this space (that is what
+//! [`prism_core::raster::DepthPlane`] samples), and the projection is parallel along `z`, so
+//! Newell's plane tests run here with "in front" meaning "smaller z" at the same `(u, v)`.
+//! Geometry is `f64`.
+//!
+//! # Order
+//! Polygons (initially the selected rows) are sorted by their farthest depth, farthest first (ties:
+//! higher row first). The list is a stack of polygons moved to the front on top of a heap of the
+//! rest, both ordered as Newell's list. For the head `P` and every other remaining polygon `Q`
+//! that can touch it (candidates from a grid of screen tiles: each tile lists the polygons whose
+//! pixel box meets it, sorted by farthest depth so a scan stops at the first `Q` whose farthest
+//! point is nearer than `P`'s nearest), the tests run cheapest first:
+//!
+//! 1. depth extents disjoint (`P.zmin > Q.zmax`); 2. pixel x extents disjoint; 3. pixel y extents
+//!    disjoint; 4. `P` wholly behind `Q`'s plane; 5. `Q` wholly in front of `P`'s plane;
+//! 6. the projections do not overlap.
+//!
+//! Plane tests use [`PainterConfig::plane_epsilon`]: a vertex within it of a plane counts as on
+//! it. When every vertex of a polygon is on the other's plane the two are *coplanar* and ordered by
+//! row id (the higher row painted first, so the lower row ends on top, the tie rule of
+//! [`VisibilityBuffer::closer`]).
+//!
+//! If one test holds for every `Q`, `P` is painted. Otherwise, for the first failing `Q`, the
+//! swapped tests (`Q` behind `P`'s plane, `P` in front of `Q`'s plane) are tried; if one holds, `Q`
+//! moves to the front of the list and is marked. A marked polygon that would move again closes a
+//! cycle; it is split — by `P`'s plane if it straddles it, else `P` by `Q`'s plane if that
+//! straddles, else (a cycle of three or more in which this pair does not straddle) the larger of
+//! the two is bisected by a screen line through its centroid. When neither order works (they
+//! interpenetrate) one is split by the other's plane, which is the split along their intersection.
+//!
+//! # Test 6: projection overlap
+//! The exact, conservative test on the snapped integer coordinates: a separating-axis test over
+//! the six edge lines of the two *original* triangles in `i64`, where touching counts as separated.
+//! This is exact for the fill rule because a sample is covered under the top-left rule iff the
+//! sample moved by a fixed infinitesimal offset lies in the open interior; two triangles with
+//! disjoint interiors therefore never share a pixel centre. When either polygon is a split piece and
+//! the originals overlap, an `f64` separating-axis test on the pieces' polygons follows, which only
+//! claims separation with a gap of at least 1e-7 pixels.
+//!
+//! # Pieces cover their triangle's pixels exactly once
+//! A piece is not re-rasterised from its own (re-snapped) vertices. It is the original row plus a
+//! list of half-planes `a·u + b·v + c > 0` (or its complement, `≤ 0` or NaN), one per split it went
+//! through; for a plane split the line is `z_P(u, v) − z_Q(u, v) = 0`, the intersection of the two
+//! depth planes seen on screen, for a bisection a plain screen line. A pixel belongs to a piece iff
+//! the original row's [`TriangleSetup`] covers it and its centre is on the piece's side of each
+//! line, evaluated with the same `f64` expression for both sides of a split: the two pieces of a
+//! split partition exactly the pixels of their parent, so all pieces of a triangle partition
+//! exactly its covered pixel centres. The depth written is the original row's `depth_at`, the
+//! z-buffer's depth, and the id written is the original row. The pieces' polygons (`f64`, not
+//! snapped) are used only for the geometric tests.
+//!
+//! # Termination and fallback
+//! Every move marks a polygon and a marked polygon is never moved again, only split; splits are
+//! bounded by [`PainterConfig::split_budget`] (default `4·n + 1024`) and all work (candidate scans,
+//! pair tests and painted pixel boxes) by [`PainterConfig::work_budget`] (default
+//! `256·n + 2²²`). When a budget runs out, `budget_exhausted` is set and the remaining polygons are
+//! painted in list order *with* a per-pixel depth test ([`VisibilityBuffer::test_and_set`]) against
+//! what is already in the buffer: the z-buffer's answer for the rest.
+//!
+//! Painting otherwise overwrites (no depth test); the depth column still receives each painted
+//! piece's depth so the buffer can be compared with the z-buffer's.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use prism_core::raster::{SUBPIXEL_ONE, TriangleSetup};
+use prism_core::{ScreenTriangles, VisibilityBuffer};
+
+/// Options of the depth sort.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PainterConfig {
+    /// Most splits before the fallback; `None`: `4·n + 1024` for `n` selected rows.
+    pub split_budget: Option<u64>,
+    /// Most work units (candidate scans, pair tests, painted pixel-box pixels / 64) before the
+    /// fallback; `None`: `256·n + 2²²`.
+    pub work_budget: Option<u64>,
+    /// Depth distance within which a vertex counts as on a plane.
+    pub plane_epsilon: f64,
+    /// Side of the candidate tiles in pixels (at least 4).
+    pub tile_size: u32,
+}
+
+impl Default for PainterConfig {
+    fn default() -> Self {
+        PainterConfig { split_budget: None, work_budget: None, plane_epsilon: 1e-7, tile_size: 32 }
+    }
+}
+
+/// How often one of Newell's tests ran and how often it held.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TestCount {
+    /// Times run.
+    pub run: u64,
+    /// Times it held.
+    pub passed: u64,
+}
+
+impl TestCount {
+    #[inline]
+    fn record(&mut self, passed: bool) -> bool {
+        self.run += 1;
+        self.passed += u64::from(passed);
+        passed
+    }
+}
+
+/// What the depth sort did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PainterStats {
+    /// Selected rows that cover some pixel centre (the initial polygons).
+    pub triangles: usize,
+    /// Test 1, depth extents disjoint (counted for every scanned candidate).
+    pub depth: TestCount,
+    /// Test 2, x extents disjoint.
+    pub x: TestCount,
+    /// Test 3, y extents disjoint.
+    pub y: TestCount,
+    /// Test 4, `P` wholly behind `Q`'s plane.
+    pub behind_plane: TestCount,
+    /// Test 5, `Q` wholly in front of `P`'s plane.
+    pub front_plane: TestCount,
+    /// Test 6, projections disjoint.
+    pub projection: TestCount,
+    /// The swapped tests (may `Q` be painted before `P`?).
+    pub swapped: TestCount,
+    /// Polygons moved to the front of the list.
+    pub swaps: u64,
+    /// Splits made (plane splits plus bisections).
+    pub splits: u64,
+    /// Splits by another polygon's plane.
+    pub plane_splits: u64,
+    /// Splits by a screen line through a polygon's centroid (cycles without a straddling pair).
+    pub bisections: u64,
+    /// Cycles found (a marked polygon that would move again).
+    pub cycles: u64,
+    /// Pieces painted (polygons, split or not), including the fallback's.
+    pub pieces_painted: u64,
+    /// Pixels written.
+    pub pixels_written: u64,
+    /// Work units spent.
+    pub work: u64,
+    /// True when a budget ran out and the fallback painted the rest.
+    pub budget_exhausted: bool,
+    /// Pieces painted by the depth-tested fallback.
+    pub fallback_pieces: u64,
+}
+
+impl PainterStats {
+    /// The statistics as one JSON object.
+    #[must_use]
+    pub fn json(&self) -> String {
+        let t = |name: &str, c: &TestCount| format!("\"{name}_run\":{},\"{name}_passed\":{}", c.run, c.passed);
+        format!(
+            "{{\"triangles\":{},{},{},{},{},{},{},{},\"swaps\":{},\"splits\":{},\"plane_splits\":{},\"bisections\":{},\"cycles\":{},\"pieces_painted\":{},\"pixels_written\":{},\"work\":{},\"budget_exhausted\":{},\"fallback_pieces\":{}}}",
+            self.triangles,
+            t("depth", &self.depth),
+            t("x", &self.x),
+            t("y", &self.y),
+            t("behind_plane", &self.behind_plane),
+            t("front_plane", &self.front_plane),
+            t("projection", &self.projection),
+            t("swapped", &self.swapped),
+            self.swaps,
+            self.splits,
+            self.plane_splits,
+            self.bisections,
+            self.cycles,
+            self.pieces_painted,
+            self.pixels_written,
+            self.work,
+            u8::from(self.budget_exhausted),
+            self.fallback_pieces
+        )
+    }
+}
+
+/// One painted polygon, in paint order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PaintedPiece {
+    /// The original `ScreenTriangles` row (the id it wrote).
+    pub row: u32,
+    /// True when it is a piece of a split triangle.
+    pub split: bool,
+    /// True when the fallback painted it with a depth test.
+    pub depth_tested: bool,
+    /// Pixel centres it covered (whether or not the fallback's depth test let it write them).
+    pub pixels: u64,
+}
+
+/// The paint order, for overlays.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PainterOutput {
+    /// Painted pieces, first painted first.
+    pub order: Vec<PaintedPiece>,
+}
+
+/// Renders the rows in `selection` of `tris` by depth sort into a new buffer.
+#[must_use]
+pub fn render(tris: &ScreenTriangles, selection: &[u32], config: &PainterConfig) -> (VisibilityBuffer, PainterStats) {
+    let mut vis = VisibilityBuffer::new(tris.size);
+    let stats = render_into(tris, selection, &mut vis, config);
+    (vis, stats)
+}
+
+/// Renders the rows in `selection` of `tris` by depth sort into `vis` (cleared first).
+///
+/// # Panics
+/// If a selected row is out of range.
+pub fn render_into(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    vis: &mut VisibilityBuffer,
+    config: &PainterConfig,
+) -> PainterStats {
+    let mut out = PainterOutput::default();
+    render_ordered_into(tris, selection, vis, config, &mut out)
+}
+
+/// [`render_into`] that also records the paint order in `out` (cleared first).
+///
+/// # Panics
+/// If a selected row is out of range.
+pub fn render_ordered_into(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    vis: &mut VisibilityBuffer,
+    config: &PainterConfig,
+    out: &mut PainterOutput,
+) -> PainterStats {
+    vis.clear(tris.size);
+    out.order.clear();
+    let mut s = Sorter::new(tris, selection, config);
+    s.run(vis, out);
+    s.stats
+}
+
+/// `z = a·u + b·v + c`.
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Plane {
+    #[inline]
+    fn at(&self, u: f64, v: f64) -> f64 {
+        self.a * u + self.b * v + self.c
+    }
+}
+
+/// A piece's side of a split line: `a·u + b·v + c > 0` when `positive`, else its complement.
+#[derive(Clone, Copy, Debug)]
+struct HalfPlane {
+    a: f64,
+    b: f64,
+    c: f64,
+    positive: bool,
+}
+
+impl HalfPlane {
+    #[inline]
+    fn value(&self, u: f64, v: f64) -> f64 {
+        self.a * u + self.b * v + self.c
+    }
+
+    #[inline]
+    fn inside(&self, x: i32, y: i32) -> bool {
+        (self.value(f64::from(x), f64::from(y)) > 0.0) == self.positive
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Side {
+    Behind,
+    Front,
+    Coplanar,
+    Straddle,
+}
+
+const MOVED: u8 = 1;
+const DONE: u8 = 2;
+const PIECE: u8 = 4;
+const IN_FRONT: u8 = 8;
+
+/// Heap key: farthest first, then higher row first, then older polygon first.
+#[derive(Clone, Copy, Debug)]
+struct Key {
+    zmax: f64,
+    row: u32,
+    id: u32,
+}
+
+impl PartialEq for Key {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.zmax.total_cmp(&other.zmax).then(self.row.cmp(&other.row)).then(other.id.cmp(&self.id))
+    }
+}
+
+enum Action {
+    Paint,
+    Move(u32),
+    Split { p: u32, q: u32, cycle: bool, side_p: Side, side_q: Side },
+}
+
+/// The polygon table (structure of arrays) and the list.
+struct Sorter<'a> {
+    tris: &'a ScreenTriangles,
+    eps: f64,
+    split_budget: u64,
+    work_budget: u64,
+    // Per local row (index into `setups`).
+    setups: Vec<TriangleSetup>,
+    planes: Vec<Plane>,
+    rows: Vec<u32>,
+    // Per polygon.
+    local: Vec<u32>,
+    state: Vec<u8>,
+    zmin: Vec<f64>,
+    zmax: Vec<f64>,
+    bbox: Vec<[i32; 4]>,
+    vrange: Vec<(u32, u32)>,
+    hrange: Vec<(u32, u32)>,
+    stamp: Vec<u32>,
+    verts: Vec<[f64; 3]>,
+    halves: Vec<HalfPlane>,
+    // Tiles.
+    tile: i32,
+    tiles_x: i32,
+    tiles_y: i32,
+    tile_main: Vec<Vec<u32>>,
+    tile_cursor: Vec<usize>,
+    tile_extra: Vec<Vec<u32>>,
+    // List.
+    front: Vec<u32>,
+    heap: BinaryHeap<Key>,
+    cands: Vec<u32>,
+    scratch: Vec<[f64; 3]>,
+    visit: u32,
+    stats: PainterStats,
+}
+
+fn to_uv(p: glam::IVec2) -> (f64, f64) {
+    let one = f64::from(SUBPIXEL_ONE);
+    (f64::from(p.x) / one - 0.5, f64::from(p.y) / one - 0.5)
+}
+
+impl<'a> Sorter<'a> {
+    fn new(tris: &'a ScreenTriangles, selection: &[u32], config: &PainterConfig) -> Self {
+        let n = selection.len() as u64;
+        let tile = config.tile_size.max(4) as i32;
+        let (w, h) = (tris.size.width() as i32, tris.size.height() as i32);
+        let tiles_x = (w + tile - 1) / tile;
+        let tiles_y = (h + tile - 1) / tile;
+        let ntiles = (tiles_x * tiles_y) as usize;
+        let mut s = Sorter {
+            tris,
+            eps: if config.plane_epsilon.is_finite() { config.plane_epsilon.abs() } else { 0.0 },
+            split_budget: config.split_budget.unwrap_or(4 * n + 1024),
+            work_budget: config.work_budget.unwrap_or(256 * n + (1 << 22)),
+            setups: Vec::with_capacity(selection.len()),
+            planes: Vec::with_capacity(selection.len()),
+            rows: Vec::with_capacity(selection.len()),
+            local: Vec::new(),
+            state: Vec::new(),
+            zmin: Vec::new(),
+            zmax: Vec::new(),
+            bbox: Vec::new(),
+            vrange: Vec::new(),
+            hrange: Vec::new(),
+            stamp: Vec::new(),
+            verts: Vec::new(),
+            halves: Vec::new(),
+            tile,
+            tiles_x,
+            tiles_y,
+            tile_main: vec![Vec::new(); ntiles],
+            tile_cursor: vec![0; ntiles],
+            tile_extra: vec![Vec::new(); ntiles],
+            front: Vec::new(),
+            heap: BinaryHeap::new(),
+            cands: Vec::new(),
+            scratch: Vec::new(),
+            visit: 0,
+            stats: PainterStats::default(),
+        };
+        for &row in selection {
+            let Some(setup) = TriangleSetup::new(tris, row as usize) else { continue };
+            if setup.bbox.is_empty() {
+                continue;
+            }
+            let xy = tris.xy[row as usize];
+            let z = tris.z[row as usize].map(f64::from);
+            let p = [0, 1, 2].map(|k| {
+                let (u, v) = to_uv(xy[k]);
+                [u, v, z[k]]
+            });
+            // The plane through the three vertices; the uv products are exact (multiples of 1/256).
+            let (e1, e2) = (sub(p[1], p[0]), sub(p[2], p[0]));
+            let nz = e1[0] * e2[1] - e1[1] * e2[0];
+            let nx = e1[1] * e2[2] - e1[2] * e2[1];
+            let ny = e1[2] * e2[0] - e1[0] * e2[2];
+            let a = -nx / nz;
+            let b = -ny / nz;
+            let plane = Plane { a, b, c: p[0][2] - a * p[0][0] - b * p[0][1] };
+            let local = s.setups.len() as u32;
+            s.setups.push(setup);
+            s.planes.push(plane);
+            s.rows.push(row);
+            let b = setup.bbox;
+            let id = s.push_polygon(local, &p, (0, 0), [b.x0, b.y0, b.x1, b.y1], 0);
+            debug_assert_eq!(id, local);
+        }
+        s.stats.triangles = s.setups.len();
+        // Initial list and tiles in list order, so every tile's main list is sorted farthest first.
+        let mut order: Vec<Key> = (0..s.local.len() as u32).map(|id| s.key(id)).collect();
+        order.sort_unstable_by(|a, b| b.cmp(a));
+        for k in &order {
+            s.for_tiles(k.id, |t, list, _| list[t].push(k.id));
+        }
+        s.heap = BinaryHeap::from(order);
+        s
+    }
+
+    fn key(&self, id: u32) -> Key {
+        Key { zmax: self.zmax[id as usize], row: self.rows[self.local[id as usize] as usize], id }
+    }
+
+    fn row_of(&self, id: u32) -> u32 {
+        self.rows[self.local[id as usize] as usize]
+    }
+
+    /// Appends a polygon; its z range comes from its vertices, its pixel box is given.
+    fn push_polygon(&mut self, local: u32, poly: &[[f64; 3]], hrange: (u32, u32), bbox: [i32; 4], flags: u8) -> u32 {
+        let id = self.local.len() as u32;
+        let vstart = self.verts.len() as u32;
+        self.verts.extend_from_slice(poly);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in poly {
+            lo = lo.min(p[2]);
+            hi = hi.max(p[2]);
+        }
+        self.local.push(local);
+        self.state.push(flags);
+        self.zmin.push(lo);
+        self.zmax.push(hi);
+        self.bbox.push(bbox);
+        self.vrange.push((vstart, poly.len() as u32));
+        self.hrange.push(hrange);
+        self.stamp.push(0);
+        id
+    }
+
+    fn tile_range(&self, id: u32) -> [i32; 4] {
+        let [x0, y0, x1, y1] = self.bbox[id as usize];
+        let t = self.tile;
+        [
+            (x0 / t).clamp(0, self.tiles_x - 1),
+            (y0 / t).clamp(0, self.tiles_y - 1),
+            ((x1 - 1) / t).clamp(0, self.tiles_x - 1),
+            ((y1 - 1) / t).clamp(0, self.tiles_y - 1),
+        ]
+    }
+
+    fn for_tiles(&mut self, id: u32, mut f: impl FnMut(usize, &mut Vec<Vec<u32>>, &mut Vec<Vec<u32>>)) {
+        let [tx0, ty0, tx1, ty1] = self.tile_range(id);
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                f((ty * self.tiles_x + tx) as usize, &mut self.tile_main, &mut self.tile_extra);
+            }
+        }
+    }
+
+    fn verts_of(&self, id: u32) -> &[[f64; 3]] {
+        let (s, n) = self.vrange[id as usize];
+        &self.verts[s as usize..(s + n) as usize]
+    }
+
+    fn run(&mut self, vis: &mut VisibilityBuffer, out: &mut PainterOutput) {
+        loop {
+            if self.stats.work > self.work_budget || self.stats.splits >= self.split_budget {
+                if self.head().is_some() {
+                    self.stats.budget_exhausted = true;
+                    self.fallback(vis, out);
+                }
+                return;
+            }
+            let Some(p) = self.head() else { return };
+            self.collect(p);
+            let action = self.decide(p);
+            match action {
+                Action::Paint => {
+                    self.front.pop();
+                    self.paint(p, vis, out, false);
+                }
+                Action::Move(q) => {
+                    self.stats.swaps += 1;
+                    let st = &mut self.state[q as usize];
+                    *st |= MOVED;
+                    if *st & IN_FRONT != 0 {
+                        if let Some(i) = self.front.iter().rposition(|&f| f == q) {
+                            self.front.remove(i);
+                        }
+                    }
+                    self.state[q as usize] |= IN_FRONT;
+                    self.front.push(q);
+                }
+                Action::Split { p, q, cycle, side_p, side_q } => {
+                    if cycle {
+                        self.stats.cycles += 1;
+                    }
+                    // side_p: P relative to Q's plane; side_q: Q relative to P's plane.
+                    if cycle && side_q == Side::Straddle {
+                        self.split_by_plane(q, p);
+                    } else if side_p == Side::Straddle {
+                        self.split_by_plane(p, q);
+                    } else if side_q == Side::Straddle {
+                        self.split_by_plane(q, p);
+                    } else {
+                        let area = |id: u32| {
+                            let [x0, y0, x1, y1] = self.bbox[id as usize];
+                            i64::from(x1 - x0) * i64::from(y1 - y0)
+                        };
+                        let victim = if area(q) > area(p) { q } else { p };
+                        self.bisect(victim);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The head of the list (kept on top of the front stack), or `None` when the list is empty.
+    fn head(&mut self) -> Option<u32> {
+        if let Some(&p) = self.front.last() {
+            return Some(p);
+        }
+        while let Some(k) = self.heap.pop() {
+            let st = &mut self.state[k.id as usize];
+            if *st & (DONE | IN_FRONT) == 0 {
+                *st |= IN_FRONT;
+                self.front.push(k.id);
+                return Some(k.id);
+            }
+        }
+        None
+    }
+
+    /// Candidates `Q` for `P`: remaining polygons of other rows in `P`'s tiles whose farthest point
+    /// is not nearer than `P`'s nearest.
+    fn collect(&mut self, p: u32) {
+        self.visit = self.visit.wrapping_add(1);
+        if self.visit == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.visit = 1;
+        }
+        let visit = self.visit;
+        self.cands.clear();
+        let pz = self.zmin[p as usize];
+        let prow = self.row_of(p);
+        let [tx0, ty0, tx1, ty1] = self.tile_range(p);
+        let mut work = 0u64;
+        let mut depth = TestCount::default();
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                let t = (ty * self.tiles_x + tx) as usize;
+                let main = &self.tile_main[t];
+                let mut c = self.tile_cursor[t];
+                while c < main.len() && self.state[main[c] as usize] & DONE != 0 {
+                    c += 1;
+                }
+                self.tile_cursor[t] = c;
+                for &q in &main[c..] {
+                    work += 1;
+                    let qi = q as usize;
+                    if self.zmax[qi] < pz {
+                        // Test 1 holds for this and every later entry of the sorted list.
+                        depth.record(true);
+                        break;
+                    }
+                    if q == p || self.state[qi] & DONE != 0 || self.stamp[qi] == visit {
+                        continue;
+                    }
+                    self.stamp[qi] = visit;
+                    if self.rows[self.local[qi] as usize] == prow {
+                        continue;
+                    }
+                    depth.record(false);
+                    self.cands.push(q);
+                }
+                let extra = &mut self.tile_extra[t];
+                let mut dead = 0;
+                for &q in extra.iter() {
+                    work += 1;
+                    let qi = q as usize;
+                    if self.state[qi] & DONE != 0 {
+                        dead += 1;
+                        continue;
+                    }
+                    if q == p || self.stamp[qi] == visit {
+                        continue;
+                    }
+                    self.stamp[qi] = visit;
+                    if self.rows[self.local[qi] as usize] == prow {
+                        continue;
+                    }
+                    if depth.record(self.zmax[qi] < pz) {
+                        continue;
+                    }
+                    self.cands.push(q);
+                }
+                if dead > 16 && dead * 2 > extra.len() {
+                    let state = &self.state;
+                    extra.retain(|&q| state[q as usize] & DONE == 0);
+                }
+            }
+        }
+        self.stats.work += work;
+        self.stats.depth.run += depth.run;
+        self.stats.depth.passed += depth.passed;
+    }
+
+    /// Side of polygon `x`'s vertices relative to polygon `y`'s plane.
+    fn side(&self, x: u32, y: u32) -> Side {
+        let plane = self.planes[self.local[y as usize] as usize];
+        let (mut front, mut behind) = (false, false);
+        for v in self.verts_of(x) {
+            let d = v[2] - plane.at(v[0], v[1]);
+            front |= d < -self.eps;
+            behind |= d > self.eps;
+        }
+        match (front, behind) {
+            (true, true) => Side::Straddle,
+            (true, false) => Side::Front,
+            (false, true) => Side::Behind,
+            (false, false) => Side::Coplanar,
+        }
+    }
+
+    fn decide(&mut self, p: u32) -> Action {
+        let prow = self.row_of(p);
+        let pb = self.bbox[p as usize];
+        let cands = std::mem::take(&mut self.cands);
+        let mut action = Action::Paint;
+        for &q in &cands {
+            self.stats.work += 1;
+            let qb = self.bbox[q as usize];
+            if self.stats.x.record(pb[2] <= qb[0] || qb[2] <= pb[0]) {
+                continue;
+            }
+            if self.stats.y.record(pb[3] <= qb[1] || qb[3] <= pb[1]) {
+                continue;
+            }
+            let qrow = self.row_of(q);
+            let side_p = self.side(p, q);
+            let coplanar_p = side_p == Side::Coplanar;
+            if self.stats.behind_plane.record(side_p == Side::Behind || (coplanar_p && prow > qrow)) {
+                continue;
+            }
+            let side_q = self.side(q, p);
+            let coplanar_q = side_q == Side::Coplanar;
+            if self.stats.front_plane.record(side_q == Side::Front || (coplanar_q && prow > qrow)) {
+                continue;
+            }
+            if self.stats.projection.record(!self.overlap(p, q)) {
+                continue;
+            }
+            let swapped = side_q == Side::Behind
+                || (coplanar_q && qrow > prow)
+                || side_p == Side::Front
+                || (coplanar_p && qrow > prow);
+            self.stats.swapped.record(swapped);
+            action = if swapped {
+                if self.state[q as usize] & MOVED != 0 {
+                    Action::Split { p, q, cycle: true, side_p, side_q }
+                } else {
+                    Action::Move(q)
+                }
+            } else {
+                Action::Split { p, q, cycle: false, side_p, side_q }
+            };
+            break;
+        }
+        self.cands = cands;
+        action
+    }
+
+    /// Test 6 negated: may the projections of `p` and `q` share a pixel centre?
+    fn overlap(&self, p: u32, q: u32) -> bool {
+        let (lp, lq) = (self.local[p as usize] as usize, self.local[q as usize] as usize);
+        let a = self.tris.xy[self.rows[lp] as usize];
+        let b = self.tris.xy[self.rows[lq] as usize];
+        if !triangles_overlap(a, b) {
+            return false;
+        }
+        let pieces = (self.state[p as usize] | self.state[q as usize]) & PIECE != 0;
+        !(pieces && polygons_separated(self.verts_of(p), self.verts_of(q)))
+    }
+
+    /// Splits `victim` by `by`'s plane along the line where their depth planes meet.
+    fn split_by_plane(&mut self, victim: u32, by: u32) {
+        let pv = self.planes[self.local[victim as usize] as usize];
+        let pb = self.planes[self.local[by as usize] as usize];
+        let line = HalfPlane { a: pv.a - pb.a, b: pv.b - pb.b, c: pv.c - pb.c, positive: true };
+        self.stats.plane_splits += 1;
+        self.split(victim, line);
+    }
+
+    /// Splits `victim` in two by a screen line through its centroid across its longer extent.
+    fn bisect(&mut self, victim: u32) {
+        let vs = self.verts_of(victim);
+        let n = vs.len() as f64;
+        let (mut cu, mut cv) = (0.0, 0.0);
+        let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for v in vs {
+            cu += v[0] / n;
+            cv += v[1] / n;
+            u0 = u0.min(v[0]);
+            u1 = u1.max(v[0]);
+            v0 = v0.min(v[1]);
+            v1 = v1.max(v[1]);
+        }
+        let line = if u1 - u0 >= v1 - v0 {
+            HalfPlane { a: 1.0, b: 0.0, c: -cu, positive: true }
+        } else {
+            HalfPlane { a: 0.0, b: 1.0, c: -cv, positive: true }
+        };
+        self.stats.bisections += 1;
+        self.split(victim, line);
+    }
+
+    fn split(&mut self, victim: u32, line: HalfPlane) {
+        self.stats.splits += 1;
+        let vi = victim as usize;
+        let local = self.local[vi];
+        let plane = self.planes[local as usize];
+        let obox = self.bbox[vi];
+        let (hs, hn) = self.hrange[vi];
+        // Retire the victim.
+        self.state[vi] |= DONE;
+        if self.state[vi] & IN_FRONT != 0 {
+            if let Some(i) = self.front.iter().rposition(|&f| f == victim) {
+                self.front.remove(i);
+            }
+        }
+        for positive in [true, false] {
+            let half = HalfPlane { positive, ..line };
+            let mut piece = std::mem::take(&mut self.scratch);
+            clip(self.verts_of(victim), &half, &plane, &mut piece);
+            if piece.len() < 3 {
+                // Degenerate in f64: keep the parent's polygon as a conservative bound.
+                piece.clear();
+                piece.extend_from_slice(self.verts_of(victim));
+            }
+            let bbox = pixel_box(&piece, obox);
+            if bbox[2] > bbox[0] && bbox[3] > bbox[1] {
+                let hstart = self.halves.len() as u32;
+                self.halves.extend_from_within(hs as usize..(hs + hn) as usize);
+                self.halves.push(half);
+                let id = self.push_polygon(local, &piece, (hstart, hn + 1), bbox, PIECE);
+                self.for_tiles(id, |t, _, extra| extra[t].push(id));
+                self.heap.push(self.key(id));
+            }
+            self.scratch = piece;
+        }
+    }
+
+    fn paint(&mut self, id: u32, vis: &mut VisibilityBuffer, out: &mut PainterOutput, depth_test: bool) {
+        let i = id as usize;
+        self.state[i] |= DONE;
+        let local = self.local[i] as usize;
+        let setup = &self.setups[local];
+        let row = self.rows[local];
+        let [x0, y0, x1, y1] = self.bbox[i];
+        let (hs, hn) = self.hrange[i];
+        let halves = &self.halves[hs as usize..(hs + hn) as usize];
+        let width = vis.width() as usize;
+        let mut written = 0u64;
+        let mut covered = 0u64;
+        for y in y0..y1 {
+            let line = y as usize * width;
+            for x in x0..x1 {
+                if setup.covers(x, y) && halves.iter().all(|h| h.inside(x, y)) {
+                    covered += 1;
+                    let k = line + x as usize;
+                    let d = setup.depth_at(x, y);
+                    if depth_test {
+                        written += u64::from(vis.test_and_set(k, row, d));
+                    } else {
+                        vis.id[k] = row;
+                        vis.depth[k] = d;
+                        written += 1;
+                    }
+                }
+            }
+        }
+        self.stats.work += (i64::from(x1 - x0) * i64::from(y1 - y0)) as u64 / 64 + 1;
+        self.stats.pixels_written += written;
+        self.stats.pieces_painted += 1;
+        out.order.push(PaintedPiece { row, split: self.state[i] & PIECE != 0, depth_tested: depth_test, pixels: covered });
+    }
+
+    /// Paints everything left, in list order, with a depth test.
+    fn fallback(&mut self, vis: &mut VisibilityBuffer, out: &mut PainterOutput) {
+        while let Some(p) = self.head() {
+            self.front.pop();
+            self.paint(p, vis, out, true);
+            self.stats.fallback_pieces += 1;
+        }
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Clips a convex polygon to the closed side of `half` (`≥ 0` when positive, `≤ 0` otherwise);
+/// new vertices lie on the line, with depth from `plane`.
+fn clip(poly: &[[f64; 3]], half: &HalfPlane, plane: &Plane, out: &mut Vec<[f64; 3]>) {
+    out.clear();
+    let n = poly.len();
+    let s = if half.positive { 1.0 } else { -1.0 };
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let da = s * half.value(a[0], a[1]);
+        let db = s * half.value(b[0], b[1]);
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0) {
+            let t = da / (da - db);
+            let u = a[0] + (b[0] - a[0]) * t;
+            let v = a[1] + (b[1] - a[1]) * t;
+            out.push([u, v, plane.at(u, v)]);
+        }
+    }
+}
+
+/// The pixels whose centres may lie in `poly` (with a small margin), within `parent`.
+fn pixel_box(poly: &[[f64; 3]], parent: [i32; 4]) -> [i32; 4] {
+    const MARGIN: f64 = 1e-6;
+    let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for p in poly {
+        u0 = u0.min(p[0]);
+        u1 = u1.max(p[0]);
+        v0 = v0.min(p[1]);
+        v1 = v1.max(p[1]);
+    }
+    if !(u0.is_finite() && u1.is_finite() && v0.is_finite() && v1.is_finite()) {
+        return parent;
+    }
+    let lo = |m: f64, p: i32| ((m - MARGIN).ceil().max(f64::from(i32::MIN / 2)) as i32).max(p);
+    let hi = |m: f64, p: i32| (((m + MARGIN).floor().min(f64::from(i32::MAX / 2)) as i32) + 1).min(p);
+    [lo(u0, parent[0]), lo(v0, parent[1]), hi(u1, parent[2]), hi(v1, parent[3])]
+}
+
+/// Whether the interiors of two snapped triangles overlap: separating-axis test on their six edge
+/// lines, exact in `i64`, touching counts as separated.
+#[must_use]
+fn triangles_overlap(a: [glam::IVec2; 3], b: [glam::IVec2; 3]) -> bool {
+    use prism_core::raster::orient2d;
+    let separates = |t: &[glam::IVec2; 3], o: &[glam::IVec2; 3]| {
+        let s = orient2d(t[0], t[1], t[2]).signum();
+        (0..3).any(|i| {
+            let (p, q) = (t[i], t[(i + 1) % 3]);
+            o.iter().all(|&w| orient2d(p, q, w) * s <= 0)
+        })
+    };
+    !(separates(&a, &b) || separates(&b, &a))
+}
+
+/// Whether two convex polygons are separated by a gap of at least 1e-7 pixels along one of their
+/// edge normals (conservative: `false` when in doubt).
+fn polygons_separated(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
+    const GAP: f64 = 1e-7;
+    let separates = |t: &[[f64; 3]], o: &[[f64; 3]]| {
+        let n = t.len();
+        let mut area = 0.0;
+        for i in 0..n {
+            let (p, q) = (t[i], t[(i + 1) % n]);
+            area += p[0] * q[1] - q[0] * p[1];
+        }
+        if area == 0.0 || !area.is_finite() {
+            return false;
+        }
+        let s = area.signum();
+        (0..n).any(|i| {
+            let (p, q) = (t[i], t[(i + 1) % n]);
+            let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
+            let len = (ex * ex + ey * ey).sqrt();
+            len > 0.0 && o.iter().all(|w| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s < -GAP * len)
+        })
+    };
+    separates(a, b) || separates(b, a)
+}

@@ -1,0 +1,228 @@
+//! Warnock (BVH and list variants) against the z-buffer: equal ids and depths at every pixel.
+
+use std::time::{Duration, Instant};
+
+use glam::{IVec2, Vec3};
+use prism_core::procedural::Mesh;
+use prism_core::raster::SUBPIXEL_ONE;
+use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer, geometry};
+use prism_hsr::agreement::{self, ContractKind};
+use prism_hsr::warnock::{self, Candidates, Decision, WarnockConfig};
+use prism_hsr::zbuffer;
+
+fn all_rows(t: &ScreenTriangles) -> Vec<u32> {
+    (0..t.len() as u32).collect()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+/// Checks both variants against the z-buffer, each other, and themselves on 1 vs 2 threads.
+/// Returns the mismatch count and the number of "single" decisions (BVH variant).
+fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> (u64, u64) {
+    let mut singles = 0;
+    let reference = zbuffer::render(tris, selection);
+    let mut mismatches = 0;
+    let mut decisions = None;
+    for candidates in [Candidates::Bvh, Candidates::List] {
+        let config = WarnockConfig { candidates, record_windows: true, task_pixels: 64, ..WarnockConfig::default() };
+        let (one, s1) = pool(1).install(|| warnock::render(tris, selection, &config));
+        let (two, s2) = pool(2).install(|| warnock::render(tris, selection, &config));
+        assert_eq!(one, two, "{name} {candidates:?}: 1 vs 2 threads differ");
+        assert_eq!(s1, s2, "{name} {candidates:?}: stats differ by thread count");
+        let seq = warnock::render(tris, selection, &WarnockConfig { parallel: false, task_pixels: 1 << 30, ..config }).0;
+        assert_eq!(one, seq, "{name} {candidates:?}: parallel vs sequential");
+        let a = agreement::compare(tris, &reference, &one);
+        agreement::check_contract(ContractKind::Exact, &a).unwrap_or_else(|e| panic!("{name} {candidates:?}: {e}"));
+        mismatches += a.mismatches();
+        // Aim: exact equality, depths included.
+        assert_eq!(one.id, reference.id, "{name} {candidates:?}: ids differ from the z-buffer");
+        assert_eq!(one.depth, reference.depth, "{name} {candidates:?}: depths differ from the z-buffer");
+        // Final windows tile the frame exactly once.
+        let mut count = vec![0u8; tris.size.pixels()];
+        for w in &s1.windows {
+            for y in w.rect.y0..w.rect.y1 {
+                for x in w.rect.x0..w.rect.x1 {
+                    count[y as usize * tris.size.width() as usize + x as usize] += 1;
+                }
+            }
+        }
+        assert!(count.iter().all(|&c| c == 1), "{name}: final windows do not tile the frame");
+        // The split between the two fill kinds depends on what the candidate source still
+        // offers a window (the BVH skips hidden nodes unseen); everything else is the same.
+        let mut rects: Vec<_> = s1.windows.iter().map(|w| (w.rect.y0, w.rect.x0, w.rect.y1, w.rect.x1)).collect();
+        rects.sort_unstable();
+        let d = (s1.background, s1.single, s1.surround_fill + s1.in_front_fill, s1.pixel, s1.subdivided, rects);
+        if let Some(prev) = decisions {
+            assert_eq!(prev, d, "{name}: BVH and list variants decide differently");
+        }
+        singles = s1.single;
+        decisions = Some(d);
+        assert!(s1.json().starts_with('{') && !s1.json().contains("NaN"));
+    }
+    (mismatches, singles)
+}
+
+#[test]
+fn built_cases_equal_the_zbuffer() {
+    let (mut total, mut singles) = (0, 0);
+    let mut frames = 0;
+    for case in agreement::cases::all(true) {
+        for camera in &case.cameras {
+            let tris = geometry::transform(&case.scene, camera);
+            let sel = all_rows(&tris);
+            let (m, s) = check(case.name, &tris, &sel);
+            total += m;
+            singles += s;
+            frames += 1;
+        }
+    }
+    println!("warnock: {frames} frames, {total} mismatching pixels against the z-buffer, {singles} single windows");
+    assert_eq!(total, 0);
+    assert!(singles > 0);
+}
+
+#[test]
+fn near_plane_case_is_clipped() {
+    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "near_clipped").unwrap();
+    let tris = geometry::transform(&case.scene, &case.cameras.last().unwrap().clone());
+    assert!(tris.len() > case.scene.triangles.len(), "the big triangle should be split by the near plane");
+    let sel = all_rows(&tris);
+    assert_eq!(check("near_clipped", &tris, &sel).0, 0);
+}
+
+#[test]
+fn odd_selection_subsets() {
+    // Every other row, to make sure rows not selected stay invisible.
+    for case in agreement::cases::all(false) {
+        let camera = &case.cameras[0];
+        let tris = geometry::transform(&case.scene, camera);
+        let sel: Vec<u32> = (0..tris.len() as u32).filter(|r| r % 2 == 1).collect();
+        assert_eq!(check(case.name, &tris, &sel).0, 0);
+    }
+}
+
+#[test]
+fn decisions_cover_every_kind_on_a_cloud() {
+    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "sphere_cloud_medium").unwrap();
+    let camera = case.cameras[0].with_size(FrameSize::new(200, 150).unwrap());
+    let tris = geometry::transform(&case.scene, &camera);
+    let sel = all_rows(&tris);
+    let config = WarnockConfig { record_windows: true, ..WarnockConfig::default() };
+    let (vis, stats) = warnock::render(&tris, &sel, &config);
+    assert_eq!(vis, zbuffer::render(&tris, &sel));
+    for d in [Decision::Background, Decision::SurroundFill, Decision::InFrontFill] {
+        assert!(stats.windows.iter().any(|w| w.decision == d), "no {d:?} window: {}", stats.json());
+    }
+    assert!(stats.hidden > 0 && stats.bvh_nodes_visited > 0);
+    let (_, list) = warnock::render(&tris, &sel, &WarnockConfig::list());
+    println!("bvh: {}\nlist: {}", stats.json(), list.json());
+}
+
+fn screen_of(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangles {
+    let mut t = ScreenTriangles { size, ..ScreenTriangles::default() };
+    for (k, (xy, z)) in tris.iter().enumerate() {
+        t.source.push(TriangleId(k as u32));
+        t.xy.push(*xy);
+        t.z.push(*z);
+        t.inv_w.push([1.0; 3]);
+        t.bary.push([Vec3::X, Vec3::Y, Vec3::Z]);
+    }
+    t
+}
+
+fn px(x: f32, y: f32) -> IVec2 {
+    IVec2::new((x * SUBPIXEL_ONE as f32) as i32, (y * SUBPIXEL_ONE as f32) as i32)
+}
+
+#[test]
+fn hundred_thousand_triangles_on_one_spot_and_zero_area_rows() {
+    let size = FrameSize::new(128, 96).unwrap();
+    let mut rng = prism_core::procedural::Rng::new(7);
+    let mut list = Vec::new();
+    for k in 0..100_000 {
+        let c = (64.0 + rng.range(-3.0, 3.0), 48.0 + rng.range(-3.0, 3.0));
+        let r = rng.range(0.5, 6.0);
+        let z = rng.range(0.1, 0.9);
+        let xy = [px(c.0 - r, c.1 - r), px(c.0 + r, c.1 - r * 0.3), px(c.0, c.1 + r)];
+        // Some exact duplicates (equal depth ties) and some zero-area rows.
+        let z3 = if k % 10 == 0 { [0.5; 3] } else { [z, z + 0.01, z - 0.01] };
+        let xy = if k % 97 == 0 { [xy[0], xy[0], xy[1]] } else { xy };
+        list.push((xy, z3));
+    }
+    let tris = screen_of(size, &list);
+    let sel = all_rows(&tris);
+    let reference = zbuffer::render(&tris, &sel);
+    for config in [WarnockConfig::default(), WarnockConfig::list()] {
+        let start = Instant::now();
+        let (vis, stats) = warnock::render(&tris, &sel, &config);
+        let took = start.elapsed();
+        println!("{:?}: {took:?} {}", config.candidates, stats.json());
+        assert_eq!(vis, reference);
+        assert!(took < Duration::from_secs(120), "took {took:?}");
+    }
+}
+
+#[test]
+fn empty_and_degenerate_inputs() {
+    let size = FrameSize::new(5, 3).unwrap();
+    let tris = screen_of(size, &[]);
+    let (vis, stats) = warnock::render(&tris, &[], &WarnockConfig::default());
+    assert_eq!(vis, VisibilityBuffer::new(size));
+    assert_eq!(stats.background, 1);
+    // Only zero-area rows and a triangle entirely off screen.
+    let tris = screen_of(
+        size,
+        &[
+            ([px(1.0, 1.0), px(2.0, 2.0), px(3.0, 3.0)], [0.5; 3]),
+            ([px(-9.0, -9.0), px(-5.0, -9.0), px(-7.0, -5.0)], [0.5; 3]),
+            ([px(-1e4, -1e4), px(1e4, -1e4), px(0.0, 1e4)], [0.99, 1.0, 1.0]),
+        ],
+    );
+    let sel = all_rows(&tris);
+    for config in [WarnockConfig::default(), WarnockConfig::list()] {
+        assert_eq!(warnock::render(&tris, &sel, &config).0, zbuffer::render(&tris, &sel));
+    }
+}
+
+#[test]
+fn depth_beyond_far_is_background_like_the_zbuffer() {
+    // Vertex depths at 1.0 exactly and a plane that rounds above 1.0 in places.
+    let size = FrameSize::new(37, 23).unwrap();
+    let tris = screen_of(
+        size,
+        &[
+            ([px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)], [1.0, 1.0, 0.9999999]),
+            ([px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)], [1.0, 1.0, 1.0]),
+            ([px(3.0, 2.0), px(30.0, 4.0), px(9.0, 20.0)], [1.0, 0.9999, 1.0]),
+        ],
+    );
+    let sel = all_rows(&tris);
+    for config in [WarnockConfig::default(), WarnockConfig::list()] {
+        assert_eq!(warnock::render(&tris, &sel, &config).0, zbuffer::render(&tris, &sel));
+    }
+}
+
+#[test]
+fn large_perspective_cloud_bvh_vs_list_timing() {
+    // Informative: a ~10k-triangle cloud at 320×240 (the release bench uses 100k at 1280×720).
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(&prism_core::procedural::sphere_cloud(60, 4.0, 0.35, 10, 10, 11), m, false);
+    let scene = b.build().unwrap();
+    let camera =
+        Camera::fit(&scene.bounds().unwrap(), Projection::perspective_default(), FrameSize::new(320, 240).unwrap());
+    let tris = geometry::transform(&scene, &camera);
+    let sel = all_rows(&tris);
+    let t = Instant::now();
+    let reference = zbuffer::render(&tris, &sel);
+    let tz = t.elapsed();
+    for config in [WarnockConfig::default(), WarnockConfig::list()] {
+        let t = Instant::now();
+        let (vis, _) = warnock::render(&tris, &sel, &config);
+        println!("{} rows: {:?} {:?} (z-buffer {tz:?})", tris.len(), config.candidates, t.elapsed());
+        assert_eq!(vis, reference);
+    }
+    let _ = Mesh::default();
+}

@@ -1,0 +1,180 @@
+//! The tiled z-buffer against the straightforward reference scan: identical depth bits, ids and
+//! counters, for any thread count, at odd frame sizes, with ties and triangles on tile borders.
+
+use glam::{IVec2, Vec3};
+use prism_core::procedural::{self, Mesh, Rng};
+use prism_core::raster::SUBPIXEL_ONE;
+use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer, geometry};
+use prism_hsr::zbuffer::{self, ZBufferConfig, ZBufferStats};
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+fn screen(mesh: &Mesh, size: FrameSize, projection: Projection) -> ScreenTriangles {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(mesh, m, false);
+    let scene = b.build().unwrap();
+    let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
+    geometry::transform(&scene, &camera)
+}
+
+fn depth_bits(v: &VisibilityBuffer) -> Vec<u32> {
+    v.depth.iter().map(|d| d.to_bits()).collect()
+}
+
+fn counters(s: &ZBufferStats) -> (usize, usize, usize) {
+    (s.triangles, s.fragments, s.writes)
+}
+
+/// Tiled (parallel on 1 and 2 threads, and sequential) against the reference: bit for bit.
+fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
+    let mut reference = VisibilityBuffer::new(tris.size);
+    let rs = zbuffer::render_reference(tris, selection, &mut reference);
+    let mut outs = Vec::new();
+    for threads in [1, 2] {
+        let mut v = VisibilityBuffer::new(FrameSize::new(3, 5).unwrap());
+        let s = pool(threads).install(|| zbuffer::render_into(tris, selection, &mut v));
+        outs.push((format!("{threads} threads"), v, s));
+    }
+    let mut v = VisibilityBuffer::new(tris.size);
+    // Reuse a dirty buffer of the right size: every pixel must be rewritten.
+    v.id.fill(7);
+    v.depth.fill(-3.0);
+    let s = zbuffer::render_with(tris, selection, &mut v, &ZBufferConfig { parallel: false });
+    outs.push(("sequential".into(), v, s));
+    for (what, v, s) in &outs {
+        assert_eq!(v.size(), reference.size(), "{name} {what}: size");
+        assert_eq!(v.id, reference.id, "{name} {what}: ids differ from the reference");
+        assert_eq!(depth_bits(v), depth_bits(&reference), "{name} {what}: depth bits differ");
+        assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
+        assert_eq!(*s, outs[0].2, "{name} {what}: stats depend on the thread count");
+    }
+    reference
+}
+
+fn all(t: &ScreenTriangles) -> Vec<u32> {
+    (0..t.len() as u32).collect()
+}
+
+#[test]
+fn procedural_scenes_at_odd_sizes() {
+    let meshes = [
+        ("sphere", procedural::uv_sphere(Vec3::ZERO, 1.0, 24, 48)),
+        ("field", procedural::wavy_field(40, 4.0, 0.3)),
+        ("cloud", procedural::sphere_cloud(30, 4.0, 0.6, 8, 16, 7)),
+    ];
+    let sizes = [(1, 1), (1, 97), (97, 1), (63, 65), (64, 64), (129, 67), (301, 211), (640, 480)];
+    for (name, mesh) in &meshes {
+        for &(w, h) in &sizes {
+            for projection in [Projection::perspective_default(), Projection::Parallel { height: 4.0, near: 0.1, far: 100.0 }] {
+                let tris = screen(mesh, FrameSize::new(w, h).unwrap(), projection);
+                let sel = all(&tris);
+                let v = check(&format!("{name} {w}x{h}"), &tris, &sel);
+                if w * h > 1000 {
+                    assert!(v.covered() > 0, "{name} {w}x{h}: nothing drawn");
+                }
+                // A sparse selection (every third row) too.
+                let sparse: Vec<u32> = sel.iter().copied().filter(|r| r % 3 == 0).collect();
+                check(&format!("{name} {w}x{h} sparse"), &tris, &sparse);
+            }
+        }
+    }
+}
+
+/// Builds screen triangles directly (pixel coordinates × 256 plus a sub-pixel offset).
+fn table(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangles {
+    let mut t = ScreenTriangles { size, ..ScreenTriangles::default() };
+    for (i, (xy, z)) in tris.iter().enumerate() {
+        t.source.push(TriangleId(i as u32));
+        t.xy.push(*xy);
+        t.z.push(*z);
+        t.inv_w.push([1.0; 3]);
+        t.bary.push([Vec3::X, Vec3::Y, Vec3::Z]);
+    }
+    t
+}
+
+fn px(x: i32, y: i32) -> IVec2 {
+    IVec2::new(x * SUBPIXEL_ONE, y * SUBPIXEL_ONE)
+}
+
+#[test]
+fn ties_lower_row_wins_for_any_order() {
+    let size = FrameSize::new(150, 90).unwrap();
+    let quad = [([px(0, 0), px(150, 0), px(0, 90)], [0.5; 3]), ([px(150, 0), px(150, 90), px(0, 90)], [0.5; 3])];
+    // The same quad four times at the same depth, then a sloped copy through it.
+    let mut list = Vec::new();
+    for _ in 0..4 {
+        list.extend_from_slice(&quad);
+    }
+    list.push(([px(0, 0), px(150, 0), px(0, 90)], [0.2, 0.8, 0.5]));
+    let t = table(size, &list);
+    let sel = all(&t);
+    let v = check("ties", &t, &sel);
+    assert!(v.id.iter().all(|&id| id == 0 || id == 1 || id == 8));
+    let rev: Vec<u32> = sel.iter().rev().copied().collect();
+    let mut r = VisibilityBuffer::new(size);
+    zbuffer::render_reference(&t, &rev, &mut r);
+    let tiled = zbuffer::render(&t, &rev);
+    assert_eq!(tiled.id, v.id, "selection order must not matter on ties");
+    assert_eq!(r.id, v.id);
+}
+
+#[test]
+fn triangles_straddling_tile_borders() {
+    let size = FrameSize::new(200, 140).unwrap();
+    let h = SUBPIXEL_ONE / 2;
+    let mut list = Vec::new();
+    // Fans around tile corners (64, 64) and (128, 64), edges exactly through pixel centres.
+    for &(cx, cy) in &[(64, 64), (128, 64), (64, 128)] {
+        let c = px(cx, cy) + IVec2::splat(h);
+        let ring = [px(cx - 9, cy - 9), px(cx + 9, cy - 9), px(cx + 9, cy + 9), px(cx - 9, cy + 9)];
+        for i in 0..4 {
+            list.push(([c, ring[(i + 1) % 4], ring[i]], [0.3, 0.4, 0.5]));
+        }
+    }
+    // Slivers along tile borders, a triangle covering many tiles, one larger than the frame.
+    list.push(([px(63, 0) + IVec2::new(h, 0), px(64, 140) + IVec2::new(h, 0), px(63, 140) + IVec2::new(h, 0)], [0.1; 3]));
+    list.push(([px(0, 64), px(200, 64) + IVec2::new(0, 1), px(0, 64) + IVec2::new(0, 3)], [0.05; 3]));
+    list.push(([px(-50, -20), px(250, 30), px(20, 170)], [0.9, 0.2, 0.6]));
+    list.push(([px(-4000, -4000), px(6000, -3000), px(100, 9000)], [0.7, 0.7, 0.71]));
+    let t = table(size, &list);
+    check("borders", &t, &all(&t));
+}
+
+#[test]
+fn random_triangles_tiny_huge_and_degenerate() {
+    let size = FrameSize::new(333, 177).unwrap();
+    let mut rng = Rng::new(42);
+    let mut list = Vec::new();
+    for i in 0..3000 {
+        let scale = match i % 4 {
+            0 => 3.0,
+            1 => 40.0,
+            2 => 400.0,
+            _ => 40000.0,
+        };
+        let c = glam::Vec2::new(rng.range(-20.0, 353.0), rng.range(-20.0, 197.0));
+        let v = [0; 3].map(|_| {
+            let p = c + glam::Vec2::new(rng.range(-scale, scale), rng.range(-scale, scale));
+            IVec2::new((p.x * 256.0) as i32, (p.y * 256.0) as i32)
+        });
+        let z = [0; 3].map(|_| rng.range(0.0, 1.0));
+        list.push((v, z));
+    }
+    // Zero-area and one-pixel cases.
+    list.push(([px(5, 5), px(10, 10), px(15, 15)], [0.0; 3]));
+    list.push(([px(7, 7), px(8, 7), px(7, 8)], [0.0; 3]));
+    let t = table(size, &list);
+    check("random", &t, &all(&t));
+}
+
+#[test]
+fn empty_selection_clears() {
+    let t = screen(&procedural::uv_sphere(Vec3::ZERO, 1.0, 8, 16), FrameSize::new(70, 70).unwrap(), Projection::perspective_default());
+    let v = check("empty", &t, &[]);
+    assert_eq!(v.covered(), 0);
+    assert!(v.depth.iter().all(|&d| d == 1.0));
+}

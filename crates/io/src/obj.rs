@@ -1,0 +1,139 @@
+//! Wavefront OBJ → [`Scene`] through `tobj` (polygons triangulated, one index per vertex).
+//!
+//! Each OBJ model (`o`/`g` group) becomes a run of triangles whose `node` is the model's index.
+//! Materials come from the `.mtl` files the OBJ names (resolved next to it): `Ka`, `Kd`, `Ks`
+//! and `Ns` map straight to the Phong table (a missing `Ka` takes `Kd`, a missing `Ks` is 0.04
+//! grey, a missing `Ns` is 32). Models without a material, or whose `.mtl` cannot be read, get the
+//! default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`. OBJ has no notion of back faces, so
+//! nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
+//! are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
+//! that use them are dropped and counted).
+
+use std::io::BufReader;
+use std::path::Path;
+
+use glam::Vec3;
+use prism_core::scene::area_weighted_normals;
+use prism_core::{MaterialId, Scene};
+
+use crate::gltf::MAX_TRIANGLES;
+use crate::{IoError, LoadStats, Loaded};
+
+const DEFAULT_GREY: Vec3 = Vec3::splat(0.8);
+
+/// Loads an OBJ file and the `.mtl` files it names.
+///
+/// # Errors
+/// [`IoError::Read`] when the file cannot be read, [`IoError::Obj`] when it cannot be parsed,
+/// [`IoError::IndexOutOfRange`] for faces naming missing vertices.
+pub fn load(path: &Path) -> Result<Loaded, IoError> {
+    let file = path.to_path_buf();
+    let bytes = std::fs::read(path).map_err(|source| IoError::Read { file: file.clone(), source })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let (models, materials) =
+        tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| tobj::load_mtl(base.join(mtl)))
+            .map_err(|e| IoError::Obj { file: file.clone(), reason: e.to_string() })?;
+    // A missing or broken .mtl is not fatal: the models fall back to the default grey.
+    let materials = materials.unwrap_or_default();
+
+    let mut scene = Scene::default();
+    let mut stats = LoadStats::default();
+    for m in &materials {
+        let kd = m.diffuse.map_or(DEFAULT_GREY, Vec3::from);
+        let ka = m.ambient.map_or(kd, Vec3::from);
+        let ks = m.specular.map_or(Vec3::splat(0.04), Vec3::from);
+        let n = m.shininess.unwrap_or(32.0);
+        let fix = |v: Vec3, d: Vec3| if v.is_finite() { v.max(Vec3::ZERO) } else { d };
+        let n = if n.is_finite() { n.clamp(1.0, 1024.0) } else { 32.0 };
+        scene.materials.push(fix(ka, kd), fix(kd, DEFAULT_GREY), fix(ks, Vec3::splat(0.04)), n, &m.name);
+    }
+    let mut default_material: Option<MaterialId> = None;
+
+    for (node, model) in models.iter().enumerate() {
+        let mesh = &model.mesh;
+        stats.nodes += 1;
+        stats.primitives += 1;
+        let nv = mesh.positions.len() / 3;
+        let mut positions: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        let mut tris: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        if let Some(&bad) = mesh.indices.iter().find(|&&i| i as usize >= nv) {
+            return Err(IoError::IndexOutOfRange {
+                file,
+                context: format!("model {node} ({:?})", model.name),
+                index: u64::from(bad),
+                count: nv as u64,
+            });
+        }
+        let bad: Vec<bool> = positions.iter().map(|p| !p.is_finite()).collect();
+        let before = tris.len();
+        tris.retain(|t| t.iter().all(|&i| !bad[i as usize]));
+        stats.non_finite_dropped += before - tris.len();
+        for (p, &b) in positions.iter_mut().zip(&bad) {
+            if b {
+                *p = Vec3::ZERO;
+            }
+        }
+        for &[a, b, c] in &tris {
+            let (pa, pb, pc) = (positions[a as usize], positions[b as usize], positions[c as usize]);
+            if !((pb - pa).cross(pc - pa).length_squared() > 0.0) {
+                stats.degenerate += 1;
+            }
+        }
+        let computed = area_weighted_normals(&positions, &tris);
+        let normals: Vec<Vec3> = if mesh.normals.len() == mesh.positions.len() {
+            mesh.normals
+                .chunks_exact(3)
+                .zip(&computed)
+                .map(|(n, &f)| {
+                    let n = Vec3::new(n[0], n[1], n[2]).normalize_or_zero();
+                    if n.is_finite() && n != Vec3::ZERO { n } else { f }
+                })
+                .collect()
+        } else {
+            computed
+        };
+        let colors: Vec<Vec3> = if mesh.vertex_color.len() == mesh.positions.len() {
+            mesh.vertex_color
+                .chunks_exact(3)
+                .map(|c| {
+                    let c = Vec3::new(c[0], c[1], c[2]);
+                    if c.is_finite() { c } else { Vec3::ONE }
+                })
+                .collect()
+        } else {
+            vec![Vec3::ONE; nv]
+        };
+        let material = match mesh.material_id.filter(|&i| i < scene.materials.len()) {
+            Some(i) => MaterialId(i as u32),
+            None => *default_material.get_or_insert_with(|| {
+                scene.materials.push(DEFAULT_GREY, DEFAULT_GREY, Vec3::splat(0.04), 32.0, "OBJ default")
+            }),
+        };
+        let base = scene.vertices.len();
+        if base + nv > MAX_TRIANGLES || scene.triangles.len() + tris.len() > MAX_TRIANGLES {
+            return Err(IoError::TooLarge { file, what: format!("more than {MAX_TRIANGLES} vertices or triangles") });
+        }
+        scene.vertices.position.extend_from_slice(&positions);
+        scene.vertices.normal.extend_from_slice(&normals);
+        scene.vertices.color.extend_from_slice(&colors);
+        let base = base as u32;
+        let t = &mut scene.triangles;
+        for [a, b, c] in tris {
+            t.vertices.push([a + base, b + base, c + base]);
+            t.material.push(material);
+            t.double_sided.push(false);
+            t.node.push(node as u32);
+        }
+    }
+    stats.triangles = scene.triangles.len();
+    stats.vertices = scene.vertices.len();
+    scene.validate().map_err(|source| IoError::InvalidScene { file, source })?;
+    Ok(Loaded { scene, stats })
+}

@@ -1,0 +1,287 @@
+//! Bad input: each case is a clear error naming the file (or a documented repair), never a panic.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{TRIANGLE, f32_bytes, gltf_with_buffer, one_triangle, u16_bytes};
+use prism_io::IoError;
+use prism_io::gltf::load_slice;
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("prism-io-bad-input");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn err(json: &str) -> IoError {
+    match load_slice(json.as_bytes(), None) {
+        Ok(l) => panic!("expected an error, loaded {:?}\n{json}", l.stats),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.starts_with("<memory>: "), "{msg}");
+            assert!(!msg.contains('\n'), "one line: {msg}");
+            e
+        }
+    }
+}
+
+#[test]
+fn missing_file_names_the_file() {
+    for name in ["nope.gltf", "nope.glb", "nope.obj"] {
+        let path = tmp(name);
+        let e = prism_io::load(&path).unwrap_err();
+        assert!(matches!(e, IoError::Read { .. }), "{e:?}");
+        assert!(e.to_string().contains(&*path.to_string_lossy()), "{e}");
+    }
+}
+
+#[test]
+fn unknown_extension() {
+    let e = prism_io::load(Path::new("model.fbx")).unwrap_err();
+    assert!(matches!(e, IoError::UnknownFormat { .. }), "{e:?}");
+    assert!(e.to_string().contains("model.fbx"));
+}
+
+#[test]
+fn not_gltf_at_all() {
+    for bytes in [&b""[..], b"hello", b"{}", b"[1,2,3]", b"\x89PNG\r\n\x1a\n", b"{\"asset\":{\"version\":\"1.0\"}}"] {
+        let e = load_slice(bytes, None).unwrap_err();
+        assert!(matches!(e, IoError::NotGltf { .. }), "{bytes:?}: {e:?}");
+    }
+    // Through a file with a .glb name: the message names it.
+    let path = tmp("text.glb");
+    std::fs::write(&path, "this is not a model").unwrap();
+    let e = prism_io::load(&path).unwrap_err();
+    assert!(matches!(e, IoError::NotGltf { .. }) && e.to_string().contains("text.glb"), "{e}");
+}
+
+#[test]
+fn truncated_glb_at_several_points() {
+    let Some(models) = common::models() else { return };
+    let glb = std::fs::read(models.join("Box/glTF-Binary/Box.glb")).unwrap();
+    for n in [4, 11, 12, 19, 20, 100, glb.len() / 2, glb.len() - 1] {
+        let path = tmp(&format!("box-{n}.glb"));
+        std::fs::write(&path, &glb[..n]).unwrap();
+        let e = prism_io::load(&path).unwrap_err();
+        assert!(matches!(e, IoError::Glb { .. }), "cut at {n}: {e:?}");
+        assert!(e.to_string().contains(&format!("box-{n}.glb")), "{e}");
+    }
+    // Cut before the magic is complete, it is no longer recognisably binary glTF.
+    assert!(matches!(load_slice(&glb[..3], None), Err(IoError::NotGltf { .. })));
+}
+
+#[test]
+fn glb_header_length_below_header_size() {
+    let mut b = b"glTF".to_vec();
+    b.extend(2u32.to_le_bytes());
+    b.extend(5u32.to_le_bytes());
+    b.extend([0u8; 16]);
+    assert!(matches!(load_slice(&b, None), Err(IoError::Glb { .. })));
+}
+
+#[test]
+fn accessor_longer_than_its_view() {
+    let json = one_triangle(&TRIANGLE, "", "").replace(r#""count":3"#, r#""count":4"#);
+    let e = err(&json);
+    assert!(matches!(e, IoError::AccessorBounds { accessor: 0, needed: 48, available: 36, .. }), "{e:?}");
+}
+
+#[test]
+fn view_longer_than_its_buffer() {
+    let json = one_triangle(&TRIANGLE, "", "").replace(r#""bufferViews":[{"buffer":0,"byteLength":36}]"#, r#""bufferViews":[{"buffer":0,"byteOffset":8,"byteLength":36}]"#);
+    let e = err(&json);
+    assert!(matches!(e, IoError::AccessorBounds { needed: 44, available: 36, .. }), "{e:?}");
+}
+
+#[test]
+fn buffer_shorter_than_declared() {
+    let json = one_triangle(&TRIANGLE, "", "").replacen(r#""byteLength":36"#, r#""byteLength":40"#, 1);
+    let e = err(&json);
+    assert!(matches!(e, IoError::Buffer { buffer: 0, .. }), "{e:?}");
+    assert!(e.to_string().contains("declares 40 bytes"), "{e}");
+}
+
+#[test]
+fn external_buffer_missing_or_unreachable() {
+    // A previous run leaves the .bin behind; start without it.
+    let _ = std::fs::remove_file(tmp("missing.bin"));
+    let json = one_triangle(&TRIANGLE, "", "");
+    let start = json.find("data:").unwrap();
+    let end = start + json[start..].find('"').unwrap();
+    let external = format!("{}{}{}", &json[..start], "missing.bin", &json[end..]);
+    // From memory there is no directory to look in.
+    let e = err(&external);
+    assert!(matches!(e, IoError::Buffer { .. }) && e.to_string().contains("no base directory"), "{e}");
+    // From a file, the missing .bin is named.
+    let path = tmp("external.gltf");
+    std::fs::write(&path, &external).unwrap();
+    let e = prism_io::load(&path).unwrap_err();
+    assert!(e.to_string().contains("missing.bin") && e.to_string().contains("external.gltf"), "{e}");
+    // Bad percent-encoding and absolute-path schemes are refused, not followed.
+    for uri in ["%FF.bin", "file:///etc/passwd", "http://example.com/a.bin"] {
+        let e = err(&format!("{}{}{}", &json[..start], uri, &json[end..]));
+        assert!(matches!(e, IoError::Buffer { .. }), "{uri}: {e:?}");
+    }
+    // With the file present next to the .gltf, it loads.
+    std::fs::write(tmp("missing.bin"), f32_bytes(&TRIANGLE)).unwrap();
+    assert_eq!(prism_io::load(&path).unwrap().stats.triangles, 1);
+}
+
+#[test]
+fn bad_base64() {
+    let json = one_triangle(&TRIANGLE, "", "").replace("base64,", "base64,*");
+    assert!(matches!(err(&json), IoError::Buffer { .. }));
+}
+
+#[test]
+fn index_out_of_range() {
+    let mut buf = f32_bytes(&TRIANGLE);
+    buf.extend(u16_bytes(&[0, 1, 5, 0]));
+    let json = gltf_with_buffer(
+        &buf,
+        r#""scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"},
+                     {"bufferView":0,"byteOffset":36,"componentType":5123,"count":3,"type":"SCALAR"}],
+        "bufferViews":[{"buffer":0,"byteLength":44}]"#,
+    );
+    let e = err(&json);
+    assert!(matches!(e, IoError::IndexOutOfRange { index: 5, count: 3, .. }), "{e:?}");
+    assert!(e.to_string().contains("mesh 0 primitive 0"), "{e}");
+}
+
+#[test]
+fn wrong_accessor_types() {
+    // POSITION as VEC2.
+    let json = one_triangle(&TRIANGLE, "", "").replace(r#""type":"VEC3""#, r#""type":"VEC2""#);
+    let e = err(&json);
+    assert!(matches!(e, IoError::AccessorType { semantic: "POSITION", .. }), "{e:?}");
+    assert!(e.to_string().contains("Vec2"), "{e}");
+    // Float indices.
+    let json = one_triangle(&TRIANGLE, "", "")
+        .replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"indices":1"#)
+        .replace(r#""type":"VEC3"}"#, r#""type":"VEC3"},{"bufferView":0,"componentType":5126,"count":3,"type":"SCALAR"}"#);
+    assert!(matches!(err(&json), IoError::AccessorType { semantic: "indices", .. }));
+    // A stride shorter than the element.
+    let json = one_triangle(&TRIANGLE, "", "").replace(r#""byteLength":36}]"#, r#""byteLength":36,"byteStride":8}]"#);
+    assert!(matches!(err(&json), IoError::AccessorType { .. }));
+}
+
+#[test]
+fn sparse_index_out_of_range() {
+    let mut buf = f32_bytes(&TRIANGLE);
+    buf.extend(u16_bytes(&[7, 0]));
+    let json = gltf_with_buffer(
+        &buf,
+        r#""scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",
+            "sparse":{"count":1,"indices":{"bufferView":1,"componentType":5123},"values":{"bufferView":0}}}],
+        "bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":4}]"#,
+    );
+    assert!(matches!(err(&json), IoError::IndexOutOfRange { index: 7, count: 3, .. }));
+}
+
+#[test]
+fn non_finite_positions_drop_their_triangles() {
+    // Two triangles over four vertices; vertex 3 is NaN, so the second triangle is dropped.
+    let mut buf = f32_bytes(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, f32::NAN, 1.0, 0.0]);
+    buf.extend(u16_bytes(&[0, 1, 2, 1, 3, 2]));
+    let json = gltf_with_buffer(
+        &buf,
+        r#""scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+        "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],
+        "accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"},
+                     {"bufferView":0,"byteOffset":48,"componentType":5123,"count":6,"type":"SCALAR"}],
+        "bufferViews":[{"buffer":0,"byteLength":60}]"#,
+    );
+    let loaded = load_slice(json.as_bytes(), None).unwrap();
+    assert_eq!(loaded.stats.non_finite_dropped, 1);
+    assert_eq!(loaded.scene.triangles.vertices, vec![[0, 1, 2]]);
+    assert_eq!(loaded.scene.vertices.position[3], glam::Vec3::ZERO);
+    loaded.scene.validate().unwrap();
+    // Infinity produced by the node transform counts the same.
+    let json = one_triangle(&TRIANGLE, r#""scale":[1e38,1e38,1e38],"translation":[3e38,0,0]"#, "");
+    let loaded = load_slice(json.as_bytes(), None).unwrap();
+    assert_eq!((loaded.stats.non_finite_dropped, loaded.scene.triangles.len()), (1, 0));
+    loaded.scene.validate().unwrap();
+}
+
+#[test]
+fn degenerate_triangles_are_kept_and_counted() {
+    let loaded = load_slice(one_triangle(&[0.0; 9], "", "").as_bytes(), None).unwrap();
+    assert_eq!((loaded.stats.degenerate, loaded.scene.triangles.len()), (1, 1));
+}
+
+#[test]
+fn scenes_without_triangles_are_empty_and_ok() {
+    for json in [
+        r#"{"asset":{"version":"2.0"}}"#.to_owned(),
+        r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{}]}"#.to_owned(),
+        one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"mode":0"#),
+        one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#),
+    ] {
+        let loaded = load_slice(json.as_bytes(), None).unwrap_or_else(|e| panic!("{e}\n{json}"));
+        assert!(loaded.scene.triangles.is_empty());
+        assert!(loaded.scene.validate().is_ok());
+        assert!(loaded.scene.bounds().is_none());
+    }
+    let points = one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"mode":0"#);
+    assert_eq!(load_slice(points.as_bytes(), None).unwrap().stats.points_skipped, 1);
+    let no_pos = one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#);
+    assert_eq!(load_slice(no_pos.as_bytes(), None).unwrap().stats.no_position_skipped, 1);
+}
+
+#[test]
+fn cyclic_node_graph_is_refused() {
+    let json = one_triangle(&TRIANGLE, r#""children":[1]"#, "")
+        .replace(r#""children":[1]}]"#, r#""children":[1]},{"children":[0]}]"#);
+    let e = load_slice(json.as_bytes(), None).unwrap_err();
+    assert!(matches!(e, IoError::Unsupported { .. } | IoError::NotGltf { .. }), "{e:?}");
+}
+
+#[test]
+fn out_of_range_position_accessor_is_refused() {
+    // gltf-json's own validation would index past the accessor list here.
+    let json = one_triangle(&TRIANGLE, "", "").replace(r#""POSITION":0"#, r#""POSITION":9"#);
+    assert!(matches!(err(&json), IoError::NotGltf { .. }));
+}
+
+#[test]
+fn camera_type_without_its_member_is_dropped() {
+    // "type" says orthographic, only a perspective member exists: gltf's accessor would unwrap.
+    let json = one_triangle(
+        &TRIANGLE,
+        r#""camera":0"#,
+        r#""cameras":[{"type":"orthographic","perspective":{"yfov":0.7,"znear":0.1}}],"#,
+    );
+    let loaded = load_slice(json.as_bytes(), None).unwrap();
+    assert!(loaded.scene.camera.is_none());
+    assert!(loaded.stats.camera_rejected);
+}
+
+#[test]
+fn obj_with_face_past_the_vertices() {
+    let path = tmp("bad.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    let r = prism_io::load(&path);
+    assert!(r.is_err(), "{r:?}");
+    assert!(r.unwrap_err().to_string().contains("bad.obj"));
+}
+
+#[test]
+fn obj_with_mtl_materials() {
+    std::fs::write(tmp("quad.mtl"), "newmtl red\nKd 0.9 0.1 0.1\nKs 0.5 0.5 0.5\nNs 64\n").unwrap();
+    let path = tmp("quad.obj");
+    std::fs::write(&path, "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n").unwrap();
+    let loaded = prism_io::load(&path).unwrap();
+    assert_eq!(loaded.scene.triangles.len(), 2, "the quad is triangulated");
+    let m = &loaded.scene.materials;
+    assert_eq!(m.name, vec!["red".to_owned()]);
+    assert_eq!(m.diffuse[0], glam::Vec3::new(0.9, 0.1, 0.1));
+    assert_eq!(m.ambient[0], m.diffuse[0], "no Ka: Ka = Kd");
+    assert_eq!(m.specular[0], glam::Vec3::splat(0.5));
+    assert_eq!(m.shininess[0], 64.0);
+    assert!(loaded.scene.vertices.normal.iter().all(|n| *n == glam::Vec3::Z));
+}

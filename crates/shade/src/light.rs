@@ -1,0 +1,193 @@
+//! Illumination models as pure functions: ambient, Lambert diffuse, Phong and Blinn-Phong
+//! specular, distance attenuation, and the sum over a scene's lights.
+//!
+//! The model, per RGB channel (all colours linear RGB):
+//!
+//! ```text
+//! I = Ka·Ia + Σ_l f_att(d_l) · S_l(P) · I_l · [ Kd·(N·L) + Ks·spec ]
+//! spec = (R·V)ⁿ            (Phong,       R = 2(N·L)N − L)
+//! spec = (N·H)ⁿ            (Blinn-Phong, H = (L + V)/|L + V|)
+//! ```
+//!
+//! `S_l` is 1 for directional and point lights and Warn's spot factor for spot lights (see
+//! [`crate::warn`]). Negative dot products clamp to zero, and a light with `N·L ≤ 0` contributes
+//! nothing at all — in particular no highlight on the unlit side.
+//!
+//! The specular law is chosen by [`Lighting`]; the sum over lights is compiled once per law
+//! (a const generic), so the choice is matched once per call and never inside the light loop.
+
+use glam::Vec3;
+use prism_core::{Attenuation, LightKind, Lights, Materials};
+
+use crate::warn;
+
+/// The specular law of the illumination model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Lighting {
+    /// Phong's `(R·V)ⁿ` with `R` the mirror direction of `L` about `N`.
+    #[default]
+    Phong,
+    /// Blinn-Phong's `(N·H)ⁿ` with `H` the half-way vector of `L` and `V`.
+    Blinn,
+}
+
+/// A surface's reflection coefficients at a point (linear RGB).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reflectance {
+    /// Ambient coefficient `Ka`.
+    pub ambient: Vec3,
+    /// Diffuse coefficient `Kd` (already multiplied by the vertex colour where there is one).
+    pub diffuse: Vec3,
+    /// Specular coefficient `Ks`.
+    pub specular: Vec3,
+    /// Phong exponent `n`.
+    pub shininess: f32,
+}
+
+impl Reflectance {
+    /// Row `m` of the material table with its diffuse colour multiplied by `vertex_color`.
+    ///
+    /// # Panics
+    /// If `m` is out of range.
+    #[must_use]
+    pub fn from_material(materials: &Materials, m: usize, vertex_color: Vec3) -> Self {
+        Reflectance {
+            ambient: materials.ambient[m],
+            diffuse: materials.diffuse[m] * vertex_color,
+            specular: materials.specular[m],
+            shininess: materials.shininess[m],
+        }
+    }
+}
+
+/// Lambert's cosine `max(N·L, 0)` for unit `n` and `l`.
+#[inline]
+#[must_use]
+pub fn diffuse(n: Vec3, l: Vec3) -> f32 {
+    n.dot(l).max(0.0)
+}
+
+/// Phong's specular term `max(R·V, 0)ⁿ`, `R = 2(N·L)N − L`; zero when `N·L ≤ 0`.
+/// All vectors unit length.
+#[inline]
+#[must_use]
+pub fn phong_specular(n: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
+    let ndotl = n.dot(l);
+    if ndotl <= 0.0 {
+        return 0.0;
+    }
+    let r = n * (2.0 * ndotl) - l;
+    r.dot(v).max(0.0).powf(shininess)
+}
+
+/// Blinn-Phong's specular term `max(N·H, 0)ⁿ`, `H = normalize(L + V)`; zero when `N·L ≤ 0`.
+/// All vectors unit length.
+#[inline]
+#[must_use]
+pub fn blinn_specular(n: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
+    if n.dot(l) <= 0.0 {
+        return 0.0;
+    }
+    let h = (l + v).normalize_or_zero();
+    n.dot(h).max(0.0).powf(shininess)
+}
+
+/// The distance fall-off factor `f_att(d)` of a positional light.
+///
+/// - [`Attenuation::None`]: 1.
+/// - [`Attenuation::InverseSquare`]: `1/d²`.
+/// - [`Attenuation::Range`]`(r)`: glTF `KHR_lights_punctual`, `clamp(1 − (d/r)⁴, 0, 1)/d²`; a range
+///   that is not positive and finite is treated as infinite (plain `1/d²`), as glTF does for an
+///   absent range.
+///
+/// `d²` is clamped below at `1e-8` so a light on the surface gives a large finite value, never
+/// infinity or NaN.
+#[inline]
+#[must_use]
+pub fn attenuation(att: Attenuation, d: f32) -> f32 {
+    let d2 = (d * d).max(1e-8);
+    match att {
+        Attenuation::None => 1.0,
+        Attenuation::InverseSquare => 1.0 / d2,
+        Attenuation::Range(r) if r > 0.0 && r.is_finite() => {
+            let q = d / r;
+            let q2 = q * q;
+            (1.0 - q2 * q2).clamp(0.0, 1.0) / d2
+        }
+        Attenuation::Range(_) => 1.0 / d2,
+    }
+}
+
+/// Light arriving at a point from one light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Incident {
+    /// Unit vector from the point towards the light (`L`).
+    pub to_light: Vec3,
+    /// Intensity arriving: colour × intensity × attenuation × spot factor (linear RGB).
+    pub intensity: Vec3,
+}
+
+/// What light `i` of `lights` delivers at world point `p`; `None` when it delivers nothing
+/// (outside a spot's cone or flaps, beyond its range, or at the light's own position).
+///
+/// # Panics
+/// If `i` is out of range.
+#[inline]
+#[must_use]
+pub fn incident(lights: &Lights, i: usize, p: Vec3) -> Option<Incident> {
+    let color = lights.color[i];
+    match lights.kind[i] {
+        LightKind::Directional => Some(Incident { to_light: -lights.direction[i], intensity: color }),
+        LightKind::Point => {
+            let (l, d) = towards(lights.position[i], p)?;
+            let f = attenuation(lights.attenuation[i], d);
+            (f > 0.0).then_some(Incident { to_light: l, intensity: color * f })
+        }
+        LightKind::Spot => {
+            let (l, d) = towards(lights.position[i], p)?;
+            let s = warn::spot_factor(lights, i, p, -l);
+            if s <= 0.0 {
+                return None;
+            }
+            let f = attenuation(lights.attenuation[i], d) * s;
+            (f > 0.0).then_some(Incident { to_light: l, intensity: color * f })
+        }
+    }
+}
+
+#[inline]
+fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
+    let v = light - p;
+    let d = v.length();
+    (d > 0.0 && d.is_finite()).then(|| (v / d, d))
+}
+
+/// The full illumination model at a point: ambient plus the sum over every light of `lights`.
+///
+/// `n` is the unit shading normal (flip it towards the viewer first for double-sided surfaces),
+/// `v` the unit direction to the viewer, `p` the world position.
+#[must_use]
+pub fn illuminate(lights: &Lights, r: &Reflectance, p: Vec3, n: Vec3, v: Vec3, lighting: Lighting) -> Vec3 {
+    match lighting {
+        Lighting::Phong => illuminate_with::<false>(lights, r, p, n, v),
+        Lighting::Blinn => illuminate_with::<true>(lights, r, p, n, v),
+    }
+}
+
+/// [`illuminate`] with the specular law fixed at compile time (`BLINN`): what the shading loops
+/// call after matching [`Lighting`] once.
+#[inline]
+pub(crate) fn illuminate_with<const BLINN: bool>(lights: &Lights, r: &Reflectance, p: Vec3, n: Vec3, v: Vec3) -> Vec3 {
+    let mut sum = r.ambient * lights.ambient;
+    for i in 0..lights.len() {
+        let Some(inc) = incident(lights, i, p) else { continue };
+        let l = inc.to_light;
+        let ndotl = n.dot(l);
+        if ndotl <= 0.0 {
+            continue;
+        }
+        let spec = if BLINN { blinn_specular(n, l, v, r.shininess) } else { phong_specular(n, l, v, r.shininess) };
+        sum += inc.intensity * (r.diffuse * ndotl + r.specular * spec);
+    }
+    sum
+}
