@@ -107,8 +107,7 @@ fn benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function(BenchmarkId::new("prism", n), |b| {
         b.iter(|| {
-            rgb::srgb8_to_unit_planes(black_box(&bytes), tmp_planes.planes_mut());
-            hsv::rgb_to_hsv_planes(tmp_planes.planes(), out_planes.planes_mut());
+            hsv::srgb8_to_hsv_planes(black_box(&bytes), out_planes.planes_mut());
         });
     });
     let mut pal_out = vec![Hsv::new(0.0f32, 0.0, 0.0); n];

@@ -11,6 +11,9 @@ use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, FrameStats, HsrAlgorithm};
 use prism::{Camera, FrameSize, Projection, Scene};
 
+mod color_cmd;
+mod halftone_cmd;
+
 #[derive(Parser)]
 #[command(
     name = "prism",
@@ -31,6 +34,17 @@ enum Command {
     Render(RenderArgs),
     /// Render with every hidden-surface algorithm and measure how far each agrees with the z-buffer.
     Compare(RenderArgs),
+    /// Halftone any PNG: clustered dots (AM), Bayer, error diffusion or blue noise; grey or CMYK.
+    Halftone(halftone_cmd::HalftoneArgs),
+    /// Convert a colour between sRGB, linear RGB, HSV, XYZ, xyY, CMY, CMYK, wavelengths and
+    /// blackbody temperatures.
+    Color(color_cmd::ColorArgs),
+    /// Draw the CIE 1931 chromaticity diagram (the horseshoe) with gamuts and a picture's colours.
+    Chromaticity(color_cmd::ChromaticityArgs),
+    /// Draw the HSV hexcone model: a hue wheel and a value section.
+    Hsv(color_cmd::HsvArgs),
+    /// Draw the subtractive CMY model beside the additive RGB one.
+    Cmy(color_cmd::CmyArgs),
 }
 
 /// Which projection the camera uses.
@@ -88,6 +102,19 @@ enum OverlayArg {
 enum ShadingArg {
     /// One colour per triangle from its face normal.
     Flat,
+    /// Intensity interpolation: the model per vertex, colours interpolated.
+    Gouraud,
+    /// Normal interpolation: the model per pixel.
+    Phong,
+}
+
+/// The specular term of the illumination model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum LightingArg {
+    /// Phong: Ks·(R·V)ⁿ.
+    Phong,
+    /// Blinn-Phong: Ks·(N·H)ⁿ.
+    Blinn,
 }
 
 #[derive(Args)]
@@ -104,8 +131,14 @@ struct RenderArgs {
     #[arg(long, value_enum, default_value_t = HsrArg::Zbuffer)]
     hsr: HsrArg,
     /// Shading algorithm.
-    #[arg(long, value_enum, default_value_t = ShadingArg::Flat)]
+    #[arg(long, value_enum, default_value_t = ShadingArg::Phong)]
     shading: ShadingArg,
+    /// Specular term of the illumination model.
+    #[arg(long, value_enum, default_value_t = LightingArg::Phong)]
+    lighting: LightingArg,
+    /// Halftoning of the final picture.
+    #[command(flatten)]
+    halftone: halftone_cmd::HalftoneOptions,
     /// Camera projection (default: the file's camera, else perspective).
     #[arg(long, value_enum)]
     projection: Option<ProjectionArg>,
@@ -185,6 +218,11 @@ fn main() -> ExitCode {
         Command::Render(args) if args.hsr == HsrArg::All => compare(args),
         Command::Render(args) => render(args),
         Command::Compare(args) => compare(args),
+        Command::Halftone(args) => halftone_cmd::halftone(args),
+        Command::Color(args) => color_cmd::color(args),
+        Command::Chromaticity(args) => color_cmd::chromaticity(args),
+        Command::Hsv(args) => color_cmd::hsv(args),
+        Command::Cmy(args) => color_cmd::cmy(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -299,6 +337,12 @@ fn frame_config(args: &RenderArgs, hsr: HsrAlgorithm) -> FrameConfig {
     config.record_overlay = args.overlay.is_some();
     config.shade.shading = match args.shading {
         ShadingArg::Flat => prism::shade::Shading::Flat,
+        ShadingArg::Gouraud => prism::shade::Shading::Gouraud,
+        ShadingArg::Phong => prism::shade::Shading::Phong,
+    };
+    config.shade.lighting = match args.lighting {
+        LightingArg::Phong => prism::shade::Lighting::Phong,
+        LightingArg::Blinn => prism::shade::Lighting::Blinn,
     };
     config
 }
@@ -367,6 +411,8 @@ fn compare(args: &RenderArgs) -> Result<()> {
 }
 
 fn render(args: &RenderArgs) -> Result<()> {
+    // Check the halftone options before the work, so a bad flag fails at once.
+    args.halftone.config()?;
     let (scene, camera, load_ms) = setup(args)?;
     let size = camera.size;
 
@@ -385,6 +431,9 @@ fn render(args: &RenderArgs) -> Result<()> {
         prism::overlay::draw(overlay, &frame.overlay, &frame.screen, &frame.vis, &mut frame.image);
     }
     let t = Instant::now();
+    if args.halftone.method.is_some() {
+        frame.image = halftone_cmd::apply(&args.halftone, &frame.image)?;
+    }
     prism::io::png::write_image(&args.output, &frame.image)?;
     let encode_ms = t.elapsed().as_secs_f64() * 1e3;
     if let Some(path) = &args.ids {

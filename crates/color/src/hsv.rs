@@ -100,6 +100,43 @@ pub fn rgb_to_hsv_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     }
 }
 
+/// Interleaved 8-bit sRGB → H, S, V planes in one pass (blocks of 64 pixels are de-interleaved
+/// on the stack, then converted by the same vectorised kernel as [`rgb_to_hsv_planes`]).
+///
+/// # Panics
+/// If `rgb8.len()` is not a multiple of 3 or a plane's length is not `rgb8.len() / 3`.
+pub fn srgb8_to_hsv_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    const BLOCK: usize = 64;
+    const K: f32 = 1.0 / 255.0;
+    assert!(
+        rgb8.len() % 3 == 0,
+        "interleaved RGB length must be a multiple of 3"
+    );
+    let n = rgb8.len() / 3;
+    let [hh, ss, vv] = dst;
+    assert!(
+        hh.len() == n && ss.len() == n && vv.len() == n,
+        "length mismatch"
+    );
+    let blocks = rgb8
+        .chunks(3 * BLOCK)
+        .zip(hh.chunks_mut(BLOCK))
+        .zip(ss.chunks_mut(BLOCK))
+        .zip(vv.chunks_mut(BLOCK));
+    for (((px, h), s), v) in blocks {
+        let mut r = [0.0f32; BLOCK];
+        let mut g = [0.0f32; BLOCK];
+        let mut b = [0.0f32; BLOCK];
+        for (i, p) in px.chunks_exact(3).enumerate() {
+            r[i] = f32::from(p[0]) * K;
+            g[i] = f32::from(p[1]) * K;
+            b[i] = f32::from(p[2]) * K;
+        }
+        let m = h.len();
+        rgb_to_hsv_planes([&r[..m], &g[..m], &b[..m]], [h, s, v]);
+    }
+}
+
 /// H, S, V planes → encoded RGB planes. Hues must already be in [0, 360) (as
 /// [`rgb_to_hsv_planes`] makes them; use [`wrap_hue`] otherwise).
 ///

@@ -356,8 +356,12 @@ fn all_srgb8_colours_round_trip_through_hsv() {
     all_colours(|src, dst| {
         let mut rgbp = rgb::RgbPlanes::new(256, 256);
         let mut hsvp = rgb::RgbPlanes::new(256, 256);
+        hsv::srgb8_to_hsv_planes(src, hsvp.planes_mut());
+        // The fused path equals the two-step one bit for bit.
+        let mut two_step = rgb::RgbPlanes::new(256, 256);
         rgb::srgb8_to_unit_planes(src, rgbp.planes_mut());
-        hsv::rgb_to_hsv_planes(rgbp.planes(), hsvp.planes_mut());
+        hsv::rgb_to_hsv_planes(rgbp.planes(), two_step.planes_mut());
+        assert!(two_step == hsvp);
         assert!(hsvp.r.iter().all(|h| (0.0..360.0).contains(h)));
         assert!(hsvp.g.iter().all(|s| (0.0..=1.0).contains(s)));
         hsv::hsv_to_rgb_planes(hsvp.planes(), rgbp.planes_mut());

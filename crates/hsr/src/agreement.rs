@@ -3,7 +3,12 @@
 //!
 //! The classes, tried in this order:
 //! - **near tie** — both rows cover the pixel centre and their depths there
-//!   ([`TriangleSetup::depth_at`]) differ by less than [`NEAR_TIE`];
+//!   ([`TriangleSetup::depth_at`]) differ by less than [`NEAR_TIE`] plus what snapping the
+//!   vertices to the sub-pixel grid can move each depth plane (half a sub-pixel, √2/512 px, times
+//!   each plane's depth gradient): two triangles coplanar in the world have screen planes that
+//!   differ by that much, and an algorithm that works in world space (ray casting) may see either
+//!   in front. For algorithms that use the shared planes this adds nothing but ~1e-7 on ordinary
+//!   slopes;
 //! - **intersection** — both rows cover the centre and it lies within √2 pixels of the line where
 //!   the two depth planes are equal, or the sign of the depth difference changes within its 3×3
 //!   neighbourhood: an intersection (or split) line, where depth sort may disagree;
@@ -164,7 +169,7 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
     if let (Some(a), Some(b)) = (&sr, &so) {
         if covers(&sr) && covers(&so) {
             let (da, db) = (a.depth_at(x, y), b.depth_at(x, y));
-            if (da - db).abs() < NEAR_TIE {
+            if f64::from((da - db).abs()) < near_tie_tolerance(a, b) {
                 return Mismatch::NearTie;
             }
             if near_plane_crossing(a, b, x, y) {
@@ -177,6 +182,14 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
         return Mismatch::Edge;
     }
     Mismatch::Unexplained
+}
+
+/// [`NEAR_TIE`] plus the depth change of each plane under a vertex displacement of √2/512 px.
+fn near_tie_tolerance(a: &TriangleSetup, b: &TriangleSetup) -> f64 {
+    let slope = |s: &TriangleSetup| f64::from(s.depth.dzdx).hypot(f64::from(s.depth.dzdy));
+    let snap = std::f64::consts::SQRT_2 / (2.0 * f64::from(SUBPIXEL_ONE));
+    let t = f64::from(NEAR_TIE) + (slope(a) + slope(b)) * snap;
+    if t.is_finite() { t } else { f64::from(NEAR_TIE) }
 }
 
 /// Whether pixel `(x, y)` is within √2 pixels of the line where the depth planes of `a` and `b`

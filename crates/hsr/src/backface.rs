@@ -53,7 +53,10 @@ pub struct BackfaceConfig {
 
 impl Default for BackfaceConfig {
     fn default() -> Self {
-        BackfaceConfig { method: BackfaceMethod::ObjectSpace, cull: true }
+        BackfaceConfig {
+            method: BackfaceMethod::ObjectSpace,
+            cull: true,
+        }
     }
 }
 
@@ -76,7 +79,11 @@ impl BackfaceStats {
     /// Share of the examined triangles that face away, in `[0, 1]` (0 when none were examined).
     #[must_use]
     pub fn back_fraction(&self) -> f64 {
-        if self.triangles == 0 { 0.0 } else { self.back as f64 / self.triangles as f64 }
+        if self.triangles == 0 {
+            0.0
+        } else {
+            self.back as f64 / self.triangles as f64
+        }
     }
 
     /// The statistics as one JSON object.
@@ -156,9 +163,17 @@ pub fn front_facing_scene(scene: &Scene, camera: &Camera) -> Vec<bool> {
 pub fn scene_stats(scene: &Scene, camera: &Camera) -> BackfaceStats {
     let mut flags = Vec::new();
     classify_scene_into(scene, camera, &mut flags);
-    let mut stats = BackfaceStats { triangles: flags.len(), ..BackfaceStats::default() };
+    let mut stats = BackfaceStats {
+        triangles: flags.len(),
+        ..BackfaceStats::default()
+    };
     for (i, &f) in flags.iter().enumerate() {
-        count(&mut stats, f & FRONT != 0, f & EDGE != 0, scene.triangles.double_sided[i]);
+        count(
+            &mut stats,
+            f & FRONT != 0,
+            f & EDGE != 0,
+            scene.triangles.double_sided[i],
+        );
     }
     stats
 }
@@ -181,7 +196,12 @@ fn count(stats: &mut BackfaceStats, front: bool, edge_on: bool, double_sided: bo
 /// Selects the rows of `tris` to keep: front faces and double-sided back faces (every row when
 /// `config.cull` is false).
 #[must_use]
-pub fn select(scene: &Scene, camera: &Camera, tris: &ScreenTriangles, config: &BackfaceConfig) -> Selection {
+pub fn select(
+    scene: &Scene,
+    camera: &Camera,
+    tris: &ScreenTriangles,
+    config: &BackfaceConfig,
+) -> Selection {
     let mut selection = Selection::default();
     select_into(scene, camera, tris, config, &mut selection);
     selection
@@ -199,7 +219,10 @@ pub fn select_into(
     out: &mut Selection,
 ) -> BackfaceStats {
     out.rows.clear();
-    let mut stats = BackfaceStats { triangles: tris.len(), ..BackfaceStats::default() };
+    let mut stats = BackfaceStats {
+        triangles: tris.len(),
+        ..BackfaceStats::default()
+    };
     let double_sided = &scene.triangles.double_sided;
     match config.method {
         BackfaceMethod::ObjectSpace => {
@@ -217,7 +240,12 @@ pub fn select_into(
         BackfaceMethod::ScreenSpace => {
             for (row, source) in tris.source.iter().enumerate() {
                 let area = tris.signed_area2(row);
-                let keep = count(&mut stats, area < 0, area == 0, double_sided[source.index()]);
+                let keep = count(
+                    &mut stats,
+                    area < 0,
+                    area == 0,
+                    double_sided[source.index()],
+                );
                 if keep || !config.cull {
                     out.rows.push(row as u32);
                 }

@@ -89,7 +89,12 @@ pub struct PainterConfig {
 
 impl Default for PainterConfig {
     fn default() -> Self {
-        PainterConfig { split_budget: None, work_budget: None, plane_epsilon: 1e-7, tile_size: 32 }
+        PainterConfig {
+            split_budget: None,
+            work_budget: None,
+            plane_epsilon: 1e-7,
+            tile_size: 32,
+        }
     }
 }
 
@@ -156,7 +161,9 @@ impl PainterStats {
     /// The statistics as one JSON object.
     #[must_use]
     pub fn json(&self) -> String {
-        let t = |name: &str, c: &TestCount| format!("\"{name}_run\":{},\"{name}_passed\":{}", c.run, c.passed);
+        let t = |name: &str, c: &TestCount| {
+            format!("\"{name}_run\":{},\"{name}_passed\":{}", c.run, c.passed)
+        };
         format!(
             "{{\"triangles\":{},{},{},{},{},{},{},{},\"swaps\":{},\"splits\":{},\"plane_splits\":{},\"bisections\":{},\"cycles\":{},\"pieces_painted\":{},\"pixels_written\":{},\"work\":{},\"budget_exhausted\":{},\"fallback_pieces\":{}}}",
             self.triangles,
@@ -203,7 +210,11 @@ pub struct PainterOutput {
 
 /// Renders the rows in `selection` of `tris` by depth sort into a new buffer.
 #[must_use]
-pub fn render(tris: &ScreenTriangles, selection: &[u32], config: &PainterConfig) -> (VisibilityBuffer, PainterStats) {
+pub fn render(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    config: &PainterConfig,
+) -> (VisibilityBuffer, PainterStats) {
     let mut vis = VisibilityBuffer::new(tris.size);
     let stats = render_into(tris, selection, &mut vis, config);
     (vis, stats)
@@ -311,14 +322,23 @@ impl PartialOrd for Key {
 }
 impl Ord for Key {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.zmax.total_cmp(&other.zmax).then(self.row.cmp(&other.row)).then(other.id.cmp(&self.id))
+        self.zmax
+            .total_cmp(&other.zmax)
+            .then(self.row.cmp(&other.row))
+            .then(other.id.cmp(&self.id))
     }
 }
 
 enum Action {
     Paint,
     Move(u32),
-    Split { p: u32, q: u32, cycle: bool, side_p: Side, side_q: Side },
+    Split {
+        p: u32,
+        q: u32,
+        cycle: bool,
+        side_p: Side,
+        side_q: Side,
+    },
 }
 
 /// The polygon table (structure of arrays) and the list.
@@ -355,6 +375,7 @@ struct Sorter<'a> {
     cands: Vec<u32>,
     scratch: Vec<[f64; 3]>,
     visit: u32,
+    painted: Vec<u32>,
     stats: PainterStats,
 }
 
@@ -373,7 +394,11 @@ impl<'a> Sorter<'a> {
         let ntiles = (tiles_x * tiles_y) as usize;
         let mut s = Sorter {
             tris,
-            eps: if config.plane_epsilon.is_finite() { config.plane_epsilon.abs() } else { 0.0 },
+            eps: if config.plane_epsilon.is_finite() {
+                config.plane_epsilon.abs()
+            } else {
+                0.0
+            },
             split_budget: config.split_budget.unwrap_or(4 * n + 1024),
             work_budget: config.work_budget.unwrap_or(256 * n + (1 << 22)),
             setups: Vec::with_capacity(selection.len()),
@@ -400,10 +425,13 @@ impl<'a> Sorter<'a> {
             cands: Vec::new(),
             scratch: Vec::new(),
             visit: 0,
+            painted: Vec::new(),
             stats: PainterStats::default(),
         };
         for &row in selection {
-            let Some(setup) = TriangleSetup::new(tris, row as usize) else { continue };
+            let Some(setup) = TriangleSetup::new(tris, row as usize) else {
+                continue;
+            };
             if setup.bbox.is_empty() {
                 continue;
             }
@@ -420,7 +448,11 @@ impl<'a> Sorter<'a> {
             let ny = e1[2] * e2[0] - e1[0] * e2[2];
             let a = -nx / nz;
             let b = -ny / nz;
-            let plane = Plane { a, b, c: p[0][2] - a * p[0][0] - b * p[0][1] };
+            let plane = Plane {
+                a,
+                b,
+                c: p[0][2] - a * p[0][0] - b * p[0][1],
+            };
             let local = s.setups.len() as u32;
             s.setups.push(setup);
             s.planes.push(plane);
@@ -441,7 +473,11 @@ impl<'a> Sorter<'a> {
     }
 
     fn key(&self, id: u32) -> Key {
-        Key { zmax: self.zmax[id as usize], row: self.rows[self.local[id as usize] as usize], id }
+        Key {
+            zmax: self.zmax[id as usize],
+            row: self.rows[self.local[id as usize] as usize],
+            id,
+        }
     }
 
     fn row_of(&self, id: u32) -> u32 {
@@ -449,7 +485,14 @@ impl<'a> Sorter<'a> {
     }
 
     /// Appends a polygon; its z range comes from its vertices, its pixel box is given.
-    fn push_polygon(&mut self, local: u32, poly: &[[f64; 3]], hrange: (u32, u32), bbox: [i32; 4], flags: u8) -> u32 {
+    fn push_polygon(
+        &mut self,
+        local: u32,
+        poly: &[[f64; 3]],
+        hrange: (u32, u32),
+        bbox: [i32; 4],
+        flags: u8,
+    ) -> u32 {
         let id = self.local.len() as u32;
         let vstart = self.verts.len() as u32;
         self.verts.extend_from_slice(poly);
@@ -480,11 +523,19 @@ impl<'a> Sorter<'a> {
         ]
     }
 
-    fn for_tiles(&mut self, id: u32, mut f: impl FnMut(usize, &mut Vec<Vec<u32>>, &mut Vec<Vec<u32>>)) {
+    fn for_tiles(
+        &mut self,
+        id: u32,
+        mut f: impl FnMut(usize, &mut Vec<Vec<u32>>, &mut Vec<Vec<u32>>),
+    ) {
         let [tx0, ty0, tx1, ty1] = self.tile_range(id);
         for ty in ty0..=ty1 {
             for tx in tx0..=tx1 {
-                f((ty * self.tiles_x + tx) as usize, &mut self.tile_main, &mut self.tile_extra);
+                f(
+                    (ty * self.tiles_x + tx) as usize,
+                    &mut self.tile_main,
+                    &mut self.tile_extra,
+                );
             }
         }
     }
@@ -523,7 +574,13 @@ impl<'a> Sorter<'a> {
                     self.state[q as usize] |= IN_FRONT;
                     self.front.push(q);
                 }
-                Action::Split { p, q, cycle, side_p, side_q } => {
+                Action::Split {
+                    p,
+                    q,
+                    cycle,
+                    side_p,
+                    side_q,
+                } => {
                     if cycle {
                         self.stats.cycles += 1;
                     }
@@ -671,12 +728,20 @@ impl<'a> Sorter<'a> {
             let qrow = self.row_of(q);
             let side_p = self.side(p, q);
             let coplanar_p = side_p == Side::Coplanar;
-            if self.stats.behind_plane.record(side_p == Side::Behind || (coplanar_p && prow > qrow)) {
+            if self
+                .stats
+                .behind_plane
+                .record(side_p == Side::Behind || (coplanar_p && prow > qrow))
+            {
                 continue;
             }
             let side_q = self.side(q, p);
             let coplanar_q = side_q == Side::Coplanar;
-            if self.stats.front_plane.record(side_q == Side::Front || (coplanar_q && prow > qrow)) {
+            if self
+                .stats
+                .front_plane
+                .record(side_q == Side::Front || (coplanar_q && prow > qrow))
+            {
                 continue;
             }
             if self.stats.projection.record(!self.overlap(p, q)) {
@@ -689,12 +754,24 @@ impl<'a> Sorter<'a> {
             self.stats.swapped.record(swapped);
             action = if swapped {
                 if self.state[q as usize] & MOVED != 0 {
-                    Action::Split { p, q, cycle: true, side_p, side_q }
+                    Action::Split {
+                        p,
+                        q,
+                        cycle: true,
+                        side_p,
+                        side_q,
+                    }
                 } else {
                     Action::Move(q)
                 }
             } else {
-                Action::Split { p, q, cycle: false, side_p, side_q }
+                Action::Split {
+                    p,
+                    q,
+                    cycle: false,
+                    side_p,
+                    side_q,
+                }
             };
             break;
         }
@@ -704,7 +781,10 @@ impl<'a> Sorter<'a> {
 
     /// Test 6 negated: may the projections of `p` and `q` share a pixel centre?
     fn overlap(&self, p: u32, q: u32) -> bool {
-        let (lp, lq) = (self.local[p as usize] as usize, self.local[q as usize] as usize);
+        let (lp, lq) = (
+            self.local[p as usize] as usize,
+            self.local[q as usize] as usize,
+        );
         let a = self.tris.xy[self.rows[lp] as usize];
         let b = self.tris.xy[self.rows[lq] as usize];
         if !triangles_overlap(a, b) {
@@ -718,7 +798,12 @@ impl<'a> Sorter<'a> {
     fn split_by_plane(&mut self, victim: u32, by: u32) {
         let pv = self.planes[self.local[victim as usize] as usize];
         let pb = self.planes[self.local[by as usize] as usize];
-        let line = HalfPlane { a: pv.a - pb.a, b: pv.b - pb.b, c: pv.c - pb.c, positive: true };
+        let line = HalfPlane {
+            a: pv.a - pb.a,
+            b: pv.b - pb.b,
+            c: pv.c - pb.c,
+            positive: true,
+        };
         self.stats.plane_splits += 1;
         self.split(victim, line);
     }
@@ -728,7 +813,12 @@ impl<'a> Sorter<'a> {
         let vs = self.verts_of(victim);
         let n = vs.len() as f64;
         let (mut cu, mut cv) = (0.0, 0.0);
-        let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut u0, mut u1, mut v0, mut v1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for v in vs {
             cu += v[0] / n;
             cv += v[1] / n;
@@ -738,9 +828,19 @@ impl<'a> Sorter<'a> {
             v1 = v1.max(v[1]);
         }
         let line = if u1 - u0 >= v1 - v0 {
-            HalfPlane { a: 1.0, b: 0.0, c: -cu, positive: true }
+            HalfPlane {
+                a: 1.0,
+                b: 0.0,
+                c: -cu,
+                positive: true,
+            }
         } else {
-            HalfPlane { a: 0.0, b: 1.0, c: -cv, positive: true }
+            HalfPlane {
+                a: 0.0,
+                b: 1.0,
+                c: -cv,
+                positive: true,
+            }
         };
         self.stats.bisections += 1;
         self.split(victim, line);
@@ -772,7 +872,8 @@ impl<'a> Sorter<'a> {
             let bbox = pixel_box(&piece, obox);
             if bbox[2] > bbox[0] && bbox[3] > bbox[1] {
                 let hstart = self.halves.len() as u32;
-                self.halves.extend_from_within(hs as usize..(hs + hn) as usize);
+                self.halves
+                    .extend_from_within(hs as usize..(hs + hn) as usize);
                 self.halves.push(half);
                 let id = self.push_polygon(local, &piece, (hstart, hn + 1), bbox, PIECE);
                 self.for_tiles(id, |t, _, extra| extra[t].push(id));
@@ -782,9 +883,16 @@ impl<'a> Sorter<'a> {
         }
     }
 
-    fn paint(&mut self, id: u32, vis: &mut VisibilityBuffer, out: &mut PainterOutput, depth_test: bool) {
+    fn paint(
+        &mut self,
+        id: u32,
+        vis: &mut VisibilityBuffer,
+        out: &mut PainterOutput,
+        depth_test: bool,
+    ) {
         let i = id as usize;
         self.state[i] |= DONE;
+        self.painted.push(id);
         let local = self.local[i] as usize;
         let setup = &self.setups[local];
         let row = self.rows[local];
@@ -814,7 +922,12 @@ impl<'a> Sorter<'a> {
         self.stats.work += (i64::from(x1 - x0) * i64::from(y1 - y0)) as u64 / 64 + 1;
         self.stats.pixels_written += written;
         self.stats.pieces_painted += 1;
-        out.order.push(PaintedPiece { row, split: self.state[i] & PIECE != 0, depth_tested: depth_test, pixels: covered });
+        out.order.push(PaintedPiece {
+            row,
+            split: self.state[i] & PIECE != 0,
+            depth_tested: depth_test,
+            pixels: covered,
+        });
     }
 
     /// Paints everything left, in list order, with a depth test.
@@ -857,7 +970,12 @@ fn clip(poly: &[[f64; 3]], half: &HalfPlane, plane: &Plane, out: &mut Vec<[f64; 
 /// The pixels whose centres may lie in `poly` (with a small margin), within `parent`.
 fn pixel_box(poly: &[[f64; 3]], parent: [i32; 4]) -> [i32; 4] {
     const MARGIN: f64 = 1e-6;
-    let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut u0, mut u1, mut v0, mut v1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in poly {
         u0 = u0.min(p[0]);
         u1 = u1.max(p[0]);
@@ -868,8 +986,14 @@ fn pixel_box(poly: &[[f64; 3]], parent: [i32; 4]) -> [i32; 4] {
         return parent;
     }
     let lo = |m: f64, p: i32| ((m - MARGIN).ceil().max(f64::from(i32::MIN / 2)) as i32).max(p);
-    let hi = |m: f64, p: i32| (((m + MARGIN).floor().min(f64::from(i32::MAX / 2)) as i32) + 1).min(p);
-    [lo(u0, parent[0]), lo(v0, parent[1]), hi(u1, parent[2]), hi(v1, parent[3])]
+    let hi =
+        |m: f64, p: i32| (((m + MARGIN).floor().min(f64::from(i32::MAX / 2)) as i32) + 1).min(p);
+    [
+        lo(u0, parent[0]),
+        lo(v0, parent[1]),
+        hi(u1, parent[2]),
+        hi(v1, parent[3]),
+    ]
 }
 
 /// Whether the interiors of two snapped triangles overlap: separating-axis test on their six edge
@@ -906,8 +1030,87 @@ fn polygons_separated(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
             let (p, q) = (t[i], t[(i + 1) % n]);
             let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
             let len = (ex * ex + ey * ey).sqrt();
-            len > 0.0 && o.iter().all(|w| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s < -GAP * len)
+            len > 0.0
+                && o.iter()
+                    .all(|w| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s < -GAP * len)
         })
     };
     separates(a, b) || separates(b, a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{IVec2, Vec3};
+    use prism_core::{FrameSize, TriangleId};
+
+    /// Every covered pixel centre of every row is claimed by exactly one painted piece of that row
+    /// (checked pixel by pixel, not by counts).
+    #[test]
+    fn pieces_partition_each_triangle_exactly() {
+        let mut rng = prism_core::procedural::Rng::new(5);
+        let mut t = ScreenTriangles {
+            size: FrameSize::new(48, 48).unwrap(),
+            ..ScreenTriangles::default()
+        };
+        for i in 0..300 {
+            let xy = [0; 3].map(|_| {
+                IVec2::new(
+                    (rng.range(-8.0, 56.0) * 256.0) as i32,
+                    (rng.range(-8.0, 56.0) * 256.0) as i32,
+                )
+            });
+            if prism_core::raster::orient2d(xy[0], xy[1], xy[2]) == 0 {
+                continue;
+            }
+            t.source.push(TriangleId(i));
+            t.xy.push(xy);
+            t.z.push([0; 3].map(|_| rng.range(0.05, 0.95)));
+            t.inv_w.push([1.0; 3]);
+            t.bary.push([Vec3::X, Vec3::Y, Vec3::Z]);
+        }
+        let selection: Vec<u32> = (0..t.len() as u32).collect();
+        let mut s = Sorter::new(
+            &t,
+            &selection,
+            &PainterConfig {
+                split_budget: Some(5000),
+                work_budget: Some(u64::MAX),
+                ..PainterConfig::default()
+            },
+        );
+        let mut vis = VisibilityBuffer::new(t.size);
+        let mut out = PainterOutput::default();
+        s.run(&mut vis, &mut out);
+        assert!(s.stats.splits > 50, "{}", s.stats.json());
+        let mut claims = vec![0u32; t.len() * t.size.pixels()];
+        for &id in &s.painted {
+            let local = s.local[id as usize] as usize;
+            let row = s.rows[local] as usize;
+            let (hs, hn) = s.hrange[id as usize];
+            let halves = &s.halves[hs as usize..(hs + hn) as usize];
+            for y in 0..48 {
+                for x in 0..48 {
+                    if s.setups[local].covers(x, y) && halves.iter().all(|h| h.inside(x, y)) {
+                        claims[row * t.size.pixels() + (y * 48 + x) as usize] += 1;
+                    }
+                }
+            }
+        }
+        for row in 0..t.len() {
+            let Some(setup) = TriangleSetup::new(&t, row) else {
+                continue;
+            };
+            for y in 0..48 {
+                for x in 0..48 {
+                    let c = claims[row * t.size.pixels() + (y * 48 + x) as usize];
+                    assert_eq!(
+                        c,
+                        u32::from(setup.covers(x, y)),
+                        "row {row} pixel ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
 }

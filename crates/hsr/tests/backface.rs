@@ -9,7 +9,11 @@ use prism_hsr::backface::{self, BackfaceConfig, BackfaceMethod, EDGE_ON};
 fn sphere_scene(stacks: u32, slices: u32, double_sided: bool) -> Scene {
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
-    b.add_mesh(&procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, slices), m, double_sided);
+    b.add_mesh(
+        &procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, slices),
+        m,
+        double_sided,
+    );
     b.build().unwrap()
 }
 
@@ -20,17 +24,28 @@ fn size() -> FrameSize {
 fn perspective_at(distance: f32) -> Camera {
     // An oblique direction so no ring of the UV sphere is exactly edge-on.
     let dir = Vec3::new(0.31, 0.42, 0.85).normalize();
-    let projection = Projection::Perspective { fov_y: 100f32.to_radians(), near: 0.01, far: 100.0 };
+    let projection = Projection::Perspective {
+        fov_y: 100f32.to_radians(),
+        near: 0.01,
+        far: 100.0,
+    };
     Camera::look_at(dir * distance, Vec3::ZERO, Vec3::Y, projection, size())
 }
 
 #[test]
 fn sphere_parallel_removes_half() {
     let scene = sphere_scene(96, 192, false);
-    let camera = Camera::fit(&scene.bounds().unwrap(), Projection::parallel_default(), size());
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::parallel_default(),
+        size(),
+    );
     let stats = backface::scene_stats(&scene, &camera);
     let f = stats.back_fraction();
-    println!("parallel: {} of {} back ({:.4}), edge-on {}", stats.back, stats.triangles, f, stats.edge_on);
+    println!(
+        "parallel: {} of {} back ({:.4}), edge-on {}",
+        stats.back, stats.triangles, f, stats.edge_on
+    );
     assert!((f - 0.5).abs() <= 0.02, "back fraction {f}");
     assert_eq!(stats.front + stats.back, stats.triangles);
 }
@@ -43,7 +58,10 @@ fn sphere_perspective_removes_more_than_half_rising_as_eye_approaches() {
         let stats = backface::scene_stats(&scene, &perspective_at(d));
         let f = stats.back_fraction();
         // Analytically the visible cap is (1 − 1/d) / 2 of the sphere's area.
-        println!("eye at {d} radii: back fraction {f:.4} (cap theory {:.4})", 1.0 - (1.0 - 1.0 / d) / 2.0);
+        println!(
+            "eye at {d} radii: back fraction {f:.4} (cap theory {:.4})",
+            1.0 - (1.0 - 1.0 / d) / 2.0
+        );
         assert!(f > last, "at {d} radii {f} ≤ {last}");
         last = f;
     }
@@ -62,15 +80,36 @@ fn random_closed_scene(seed: u64) -> Scene {
     let m = b.material_diffuse(Vec3::ONE);
     for k in 0..6 {
         let mesh = match k % 3 {
-            0 => procedural::uv_sphere(Vec3::ZERO, rng.range(0.3, 1.0), 12 + (rng.next_u64() % 20) as u32, 16 + (rng.next_u64() % 30) as u32),
+            0 => procedural::uv_sphere(
+                Vec3::ZERO,
+                rng.range(0.3, 1.0),
+                12 + (rng.next_u64() % 20) as u32,
+                16 + (rng.next_u64() % 30) as u32,
+            ),
             1 => procedural::torus(Vec3::ZERO, rng.range(0.5, 1.0), rng.range(0.1, 0.4), 24, 12),
-            _ => procedural::cuboid(Vec3::splat(-rng.range(0.2, 0.8)), Vec3::splat(rng.range(0.2, 0.8))),
+            _ => procedural::cuboid(
+                Vec3::splat(-rng.range(0.2, 0.8)),
+                Vec3::splat(rng.range(0.2, 0.8)),
+            ),
         };
-        let axis = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)).normalize_or(Vec3::Y);
+        let axis = Vec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        )
+        .normalize_or(Vec3::Y);
         let t = Mat4::from_scale_rotation_translation(
-            Vec3::new(rng.range(0.5, 1.5), rng.range(0.5, 1.5), rng.range(0.5, 1.5)),
+            Vec3::new(
+                rng.range(0.5, 1.5),
+                rng.range(0.5, 1.5),
+                rng.range(0.5, 1.5),
+            ),
             Quat::from_axis_angle(axis, rng.range(0.0, 6.28)),
-            Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)),
+            Vec3::new(
+                rng.range(-3.0, 3.0),
+                rng.range(-3.0, 3.0),
+                rng.range(-3.0, 3.0),
+            ),
         );
         b.add_mesh_transformed(&mesh, t, m, false);
     }
@@ -95,14 +134,34 @@ fn object_space_equals_screen_space_where_not_edge_on() {
     for seed in 0..8u64 {
         let scene = random_closed_scene(seed);
         let bounds = scene.bounds().unwrap();
-        for projection in [Projection::perspective_default(), Projection::parallel_default()] {
+        for projection in [
+            Projection::perspective_default(),
+            Projection::parallel_default(),
+        ] {
             let dir = Vec3::new(0.3 + seed as f32 * 0.1, 0.5, 1.0);
-            let camera = Camera::fit_from(&bounds, dir, projection, FrameSize::new(800, 600).unwrap());
+            let camera =
+                Camera::fit_from(&bounds, dir, projection, FrameSize::new(800, 600).unwrap());
             let tris = geometry::transform(&scene, &camera);
             let scene_front = backface::front_facing_scene(&scene, &camera);
-            let all = BackfaceConfig { method: BackfaceMethod::ObjectSpace, cull: false };
-            let obj = backface::select(&scene, &camera, &tris, &BackfaceConfig { cull: true, ..all });
-            let scr = backface::select(&scene, &camera, &tris, &BackfaceConfig { method: BackfaceMethod::ScreenSpace, cull: true });
+            let all = BackfaceConfig {
+                method: BackfaceMethod::ObjectSpace,
+                cull: false,
+            };
+            let obj = backface::select(
+                &scene,
+                &camera,
+                &tris,
+                &BackfaceConfig { cull: true, ..all },
+            );
+            let scr = backface::select(
+                &scene,
+                &camera,
+                &tris,
+                &BackfaceConfig {
+                    method: BackfaceMethod::ScreenSpace,
+                    cull: true,
+                },
+            );
             let everything = backface::select(&scene, &camera, &tris, &all);
             assert_eq!(everything.rows.len(), tris.len());
             assert_eq!(everything.stats, obj.stats, "cull=false still counts");
@@ -133,15 +192,24 @@ fn object_space_equals_screen_space_where_not_edge_on() {
             assert!(obj.rows.windows(2).all(|w| w[0] < w[1]));
         }
     }
-    println!("compared {compared} rows, skipped {skipped} edge-on and {snap_skipped} thinner than the snapping error");
-    assert!(snap_skipped * 100 < compared, "more than 1 % of rows snap-limited");
+    println!(
+        "compared {compared} rows, skipped {skipped} edge-on and {snap_skipped} thinner than the snapping error"
+    );
+    assert!(
+        snap_skipped * 100 < compared,
+        "more than 1 % of rows snap-limited"
+    );
     assert!(compared > 10_000);
 }
 
 #[test]
 fn double_sided_back_faces_are_kept() {
     let scene = sphere_scene(16, 32, true);
-    let camera = Camera::fit(&scene.bounds().unwrap(), Projection::parallel_default(), size());
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::parallel_default(),
+        size(),
+    );
     let tris = geometry::transform(&scene, &camera);
     let sel = backface::select(&scene, &camera, &tris, &BackfaceConfig::default());
     assert_eq!(sel.rows.len(), tris.len());
@@ -162,5 +230,10 @@ fn object_space_throughput_for_information() {
         backface::classify_scene_into(&scene, &camera, &mut flags);
     }
     let s = start.elapsed().as_secs_f64() / runs as f64;
-    println!("object-space test: {} triangles in {:.2} ms = {:.0} M triangles/s (this build profile)", flags.len(), s * 1e3, flags.len() as f64 / s / 1e6);
+    println!(
+        "object-space test: {} triangles in {:.2} ms = {:.0} M triangles/s (this build profile)",
+        flags.len(),
+        s * 1e3,
+        flags.len() as f64 / s / 1e6
+    );
 }

@@ -7,16 +7,23 @@ use std::time::Instant;
 use glam::{IVec2, Vec3};
 use prism_core::procedural::{self, Rng};
 use prism_core::raster::TriangleSetup;
-use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer, geometry};
+use prism_core::{
+    Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer,
+    geometry,
+};
 use prism_hsr::backface::{self, BackfaceConfig};
 use prism_hsr::painter::{self, PainterConfig, PainterOutput, PainterStats};
 use prism_hsr::zbuffer;
 
 /// A screen table from triangles given in pixel coordinates and depth.
 fn table(w: u32, h: u32, tris: &[[[f32; 3]; 3]]) -> ScreenTriangles {
-    let mut t = ScreenTriangles { size: FrameSize::new(w, h).unwrap(), ..ScreenTriangles::default() };
+    let mut t = ScreenTriangles {
+        size: FrameSize::new(w, h).unwrap(),
+        ..ScreenTriangles::default()
+    };
     for (i, tri) in tris.iter().enumerate() {
-        let xy = tri.map(|p| IVec2::new((p[0] * 256.0).round() as i32, (p[1] * 256.0).round() as i32));
+        let xy =
+            tri.map(|p| IVec2::new((p[0] * 256.0).round() as i32, (p[1] * 256.0).round() as i32));
         if prism_core::raster::orient2d(xy[0], xy[1], xy[2]) == 0 {
             continue;
         }
@@ -33,7 +40,11 @@ fn table(w: u32, h: u32, tris: &[[[f32; 3]; 3]]) -> ScreenTriangles {
 fn plane(tris: &ScreenTriangles, row: usize) -> [f64; 3] {
     let p = [0, 1, 2].map(|k| {
         let v = tris.xy[row][k];
-        [f64::from(v.x) / 256.0 - 0.5, f64::from(v.y) / 256.0 - 0.5, f64::from(tris.z[row][k])]
+        [
+            f64::from(v.x) / 256.0 - 0.5,
+            f64::from(v.y) / 256.0 - 0.5,
+            f64::from(tris.z[row][k]),
+        ]
     });
     let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
     let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
@@ -45,7 +56,6 @@ fn plane(tris: &ScreenTriangles, row: usize) -> [f64; 3] {
 
 #[derive(Debug, Default)]
 struct Report {
-    pixels: usize,
     covered: usize,
     mismatches: usize,
     ties: usize,
@@ -60,9 +70,16 @@ impl Report {
 }
 
 /// Compares the painter's buffer with the z-buffer's and classifies every differing pixel.
-fn classify(tris: &ScreenTriangles, reference: &VisibilityBuffer, vis: &VisibilityBuffer) -> Report {
+fn classify(
+    tris: &ScreenTriangles,
+    reference: &VisibilityBuffer,
+    vis: &VisibilityBuffer,
+) -> Report {
     let w = tris.size.width() as usize;
-    let mut r = Report { pixels: vis.id.len(), covered: reference.covered(), ..Report::default() };
+    let mut r = Report {
+        covered: reference.covered(),
+        ..Report::default()
+    };
     for i in 0..vis.id.len() {
         let (a, b) = (vis.id[i], reference.id[i]);
         if a == b {
@@ -101,7 +118,12 @@ fn classify(tris: &ScreenTriangles, reference: &VisibilityBuffer, vis: &Visibili
 }
 
 /// Runs both, asserts the contract, returns the painter's stats, order and report.
-fn check(name: &str, tris: &ScreenTriangles, selection: &[u32], config: &PainterConfig) -> (PainterStats, PainterOutput, Report) {
+fn check(
+    name: &str,
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    config: &PainterConfig,
+) -> (PainterStats, PainterOutput, Report) {
     let reference = zbuffer::render(tris, selection);
     let mut vis = VisibilityBuffer::new(tris.size);
     let mut out = PainterOutput::default();
@@ -140,7 +162,11 @@ fn assert_pieces_partition(tris: &ScreenTriangles, out: &PainterOutput) {
         *sums.entry(p.row).or_default() += p.pixels;
     }
     for p in out.order.iter().filter(|p| !p.split) {
-        assert!(!sums.contains_key(&p.row), "row {} painted whole and split", p.row);
+        assert!(
+            !sums.contains_key(&p.row),
+            "row {} painted whole and split",
+            p.row
+        );
     }
     for (&row, &sum) in &sums {
         let s = TriangleSetup::new(tris, row as usize).unwrap();
@@ -150,17 +176,29 @@ fn assert_pieces_partition(tris: &ScreenTriangles, out: &PainterOutput) {
                 n += u64::from(s.covers(x, y));
             }
         }
-        assert_eq!(sum, n, "row {row}: pieces cover {sum} pixels, the triangle {n}");
+        assert_eq!(
+            sum, n,
+            "row {row}: pieces cover {sum} pixels, the triangle {n}"
+        );
     }
 }
 
 #[test]
 fn two_interpenetrating_triangles_are_split() {
-    let tris = table(64, 64, &[
-        [[4.0, 6.0, 0.2], [60.0, 12.0, 0.8], [28.0, 60.0, 0.5]],
-        [[6.0, 50.0, 0.8], [58.0, 44.0, 0.2], [12.0, 3.0, 0.5]],
-    ]);
-    let (stats, out, _) = check("interpenetrating", &tris, &all(&tris), &PainterConfig::default());
+    let tris = table(
+        64,
+        64,
+        &[
+            [[4.0, 6.0, 0.2], [60.0, 12.0, 0.8], [28.0, 60.0, 0.5]],
+            [[6.0, 50.0, 0.8], [58.0, 44.0, 0.2], [12.0, 3.0, 0.5]],
+        ],
+    );
+    let (stats, out, _) = check(
+        "interpenetrating",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
     assert!(stats.splits >= 1);
     assert!(out.order.iter().any(|p| p.split));
     assert_pieces_partition(&tris, &out);
@@ -185,19 +223,78 @@ fn stick(s: [f32; 2], e: [f32; 2], hw: f32, ext: f32, zs: f32, ze: f32) -> [[[f3
 }
 
 #[test]
-fn three_sticks_in_a_cycle_are_split() {
+fn three_sticks_tilted_along_their_length() {
     let k = [[16.0, 22.0], [82.0, 20.0], [48.0, 82.0]];
     let mut v = Vec::new();
     for i in 0..3 {
-        // Far at the start, near at the end: each stick lies on the next one where they cross.
+        // Far at the start, near at the end: each stick lies on the next one where they cross
+        // (and each straddles the others' planes, so plane splits resolve it).
         v.extend(stick(k[i], k[(i + 1) % 3], 5.0, 9.0, 0.7, 0.3));
     }
     let tris = table(100, 100, &v);
-    let (stats, out, report) = check("three sticks", &tris, &all(&tris), &PainterConfig::default());
-    assert!(stats.cycles >= 1, "no cycle found");
+    let (stats, out, report) = check(
+        "three tilted sticks",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
     assert!(stats.splits >= 1);
     assert_eq!(report.mismatches, report.ties, "only depth ties may differ");
     assert_pieces_partition(&tris, &out);
+}
+
+/// The classic cycle in which no stick straddles another's plane: sticks along the sides of an
+/// equilateral triangle around `c`, stick `i` on the plane `z = 0.5 + g_i·(p − c)` with
+/// `g_A = 0`, `g_B = s·n_B`, `g_C = s·(n_B + n_C) = −s·n_A` (`n` the sides' outward normals): each
+/// stick lies wholly behind the previous one's plane, and A is over B, B over C, C over A.
+#[test]
+fn three_sticks_in_a_cycle_are_split() {
+    let c = [50.0f32, 50.0];
+    let r = 35.0f32;
+    let corner = |deg: f32| {
+        let a = deg.to_radians();
+        [c[0] + r * a.cos(), c[1] + r * a.sin()]
+    };
+    let k = [corner(-90.0), corner(30.0), corner(150.0)];
+    let normal = |i: usize| {
+        let (a, b) = (k[i], k[(i + 1) % 3]);
+        let m = [(a[0] + b[0]) * 0.5 - c[0], (a[1] + b[1]) * 0.5 - c[1]];
+        let l = (m[0] * m[0] + m[1] * m[1]).sqrt();
+        [m[0] / l, m[1] / l]
+    };
+    let s = 0.005f32;
+    let (nb, nc) = (normal(1), normal(2));
+    let g = [
+        [0.0, 0.0],
+        [s * nb[0], s * nb[1]],
+        [s * (nb[0] + nc[0]), s * (nb[1] + nc[1])],
+    ];
+    let mut v = Vec::new();
+    for i in 0..3 {
+        for mut tri in stick(k[i], k[(i + 1) % 3], 4.0, 8.0, 0.0, 0.0) {
+            for p in &mut tri {
+                p[2] = 0.5 + g[i][0] * (p[0] - c[0]) + g[i][1] * (p[1] - c[1]);
+            }
+            v.push(tri);
+        }
+    }
+    let tris = table(100, 100, &v);
+    let (stats, out, report) = check(
+        "three sticks cycle",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
+    assert!(stats.cycles >= 1, "no cycle found");
+    assert!(stats.splits >= 1);
+    assert!(!stats.budget_exhausted);
+    assert_eq!(report.mismatches, report.ties, "only depth ties may differ");
+    assert_pieces_partition(&tris, &out);
+    // The z-buffer sees the cycle: each stick is on top somewhere.
+    let reference = zbuffer::render(&tris, &all(&tris));
+    for stick_rows in [[0u32, 1], [2, 3], [4, 5]] {
+        assert!(reference.id.iter().any(|id| stick_rows.contains(id)));
+    }
 }
 
 #[test]
@@ -212,18 +309,32 @@ fn coplanar_overlap_goes_to_the_lower_row() {
             v.reverse();
         }
         let tris = table(64, 64, &v);
-        let (_, _, report) = check("coplanar flat", &tris, &all(&tris), &PainterConfig::default());
+        let (_, _, report) = check(
+            "coplanar flat",
+            &tris,
+            &all(&tris),
+            &PainterConfig::default(),
+        );
         assert_eq!(report.mismatches, 0);
     }
     // A slanted common plane z = 0.3 + 0.004·x + 0.002·y.
     let z = |x: f32, y: f32| 0.3 + 0.004 * x + 0.002 * y;
     let pt = |x: f32, y: f32| [x, y, z(x, y)];
-    let tris = table(64, 64, &[
-        [pt(4.0, 4.0), pt(50.0, 8.0), pt(10.0, 50.0)],
-        [pt(60.0, 60.0), pt(14.0, 56.0), pt(54.0, 10.0)],
-        [pt(2.0, 30.0), pt(62.0, 34.0), pt(30.0, 2.0)],
-    ]);
-    let (_, _, report) = check("coplanar slanted", &tris, &all(&tris), &PainterConfig::default());
+    let tris = table(
+        64,
+        64,
+        &[
+            [pt(4.0, 4.0), pt(50.0, 8.0), pt(10.0, 50.0)],
+            [pt(60.0, 60.0), pt(14.0, 56.0), pt(54.0, 10.0)],
+            [pt(2.0, 30.0), pt(62.0, 34.0), pt(30.0, 2.0)],
+        ],
+    );
+    let (_, _, report) = check(
+        "coplanar slanted",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
     assert_eq!(report.mismatches, report.ties);
     let reference = zbuffer::render(&tris, &all(&tris));
     let (vis, _) = painter::render(&tris, &all(&tris), &PainterConfig::default());
@@ -232,7 +343,12 @@ fn coplanar_overlap_goes_to_the_lower_row() {
     assert_eq!(reference.id[25 * 64 + 25], 0);
 }
 
-fn scene_table(meshes: &[procedural::Mesh], projection: Projection, size: FrameSize, cull: bool) -> (ScreenTriangles, Vec<u32>) {
+fn scene_table(
+    meshes: &[procedural::Mesh],
+    projection: Projection,
+    size: FrameSize,
+    cull: bool,
+) -> (ScreenTriangles, Vec<u32>) {
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
     for mesh in meshes {
@@ -241,16 +357,30 @@ fn scene_table(meshes: &[procedural::Mesh], projection: Projection, size: FrameS
     let scene = b.build().unwrap();
     let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
     let tris = geometry::transform(&scene, &camera);
-    let sel = backface::select(&scene, &camera, &tris, &BackfaceConfig { cull, ..BackfaceConfig::default() });
+    let sel = backface::select(
+        &scene,
+        &camera,
+        &tris,
+        &BackfaceConfig {
+            cull,
+            ..BackfaceConfig::default()
+        },
+    );
     (tris, sel.rows)
 }
 
 #[test]
 fn nested_boxes() {
-    let boxes: Vec<_> = (1..=4).map(|i| procedural::cuboid(Vec3::splat(-(i as f32)), Vec3::splat(i as f32))).collect();
-    for projection in [Projection::perspective_default(), Projection::parallel_default()] {
+    let boxes: Vec<_> = (1..=4)
+        .map(|i| procedural::cuboid(Vec3::splat(-(i as f32)), Vec3::splat(i as f32)))
+        .collect();
+    for projection in [
+        Projection::perspective_default(),
+        Projection::parallel_default(),
+    ] {
         for cull in [true, false] {
-            let (tris, sel) = scene_table(&boxes, projection, FrameSize::new(160, 120).unwrap(), cull);
+            let (tris, sel) =
+                scene_table(&boxes, projection, FrameSize::new(160, 120).unwrap(), cull);
             let (_, _, report) = check("nested boxes", &tris, &sel, &PainterConfig::default());
             assert_eq!(report.mismatches, report.ties);
         }
@@ -259,19 +389,36 @@ fn nested_boxes() {
 
 #[test]
 fn sliver_and_full_screen_triangles() {
-    let tris = table(80, 60, &[
-        // Covers the whole screen, slanted, far.
-        [[-100.0, -100.0, 0.9], [300.0, -90.0, 0.8], [-90.0, 300.0, 0.95]],
-        // A sliver across it, in front.
-        [[1.0, 1.0, 0.1], [79.0, 58.0, 0.2], [79.3, 58.1, 0.2]],
-        // A sliver that pierces the full-screen triangle.
-        [[0.5, 55.0, 0.5], [79.5, 3.0, 0.99], [79.5, 3.4, 0.99]],
-        // A triangle behind everything.
-        [[10.0, 10.0, 0.97], [70.0, 12.0, 0.97], [40.0, 50.0, 0.97]],
-        // A near full-screen triangle in front of most.
-        [[-200.0, 50.0, 0.05], [300.0, 45.0, 0.05], [40.0, 70.0, 0.05]],
-    ]);
-    let (_, out, _) = check("sliver / full screen", &tris, &all(&tris), &PainterConfig::default());
+    let tris = table(
+        80,
+        60,
+        &[
+            // Covers the whole screen, slanted, far.
+            [
+                [-100.0, -100.0, 0.9],
+                [300.0, -90.0, 0.8],
+                [-90.0, 300.0, 0.95],
+            ],
+            // A sliver across it, in front.
+            [[1.0, 1.0, 0.1], [79.0, 58.0, 0.2], [79.3, 58.1, 0.2]],
+            // A sliver that pierces the full-screen triangle.
+            [[0.5, 55.0, 0.5], [79.5, 3.0, 0.99], [79.5, 3.4, 0.99]],
+            // A triangle behind everything.
+            [[10.0, 10.0, 0.97], [70.0, 12.0, 0.97], [40.0, 50.0, 0.97]],
+            // A near full-screen triangle in front of most.
+            [
+                [-200.0, 50.0, 0.05],
+                [300.0, 45.0, 0.05],
+                [40.0, 70.0, 0.05],
+            ],
+        ],
+    );
+    let (_, out, _) = check(
+        "sliver / full screen",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
     assert_pieces_partition(&tris, &out);
 }
 
@@ -281,11 +428,22 @@ fn many_triangles_on_one_pixel() {
     let mut v = Vec::new();
     for _ in 0..2000 {
         let c = [16.0 + rng.range(-0.4, 0.4), 16.0 + rng.range(-0.4, 0.4)];
-        let tri = [0, 1, 2].map(|_| [c[0] + rng.range(-2.0, 2.0), c[1] + rng.range(-2.0, 2.0), rng.range(0.05, 0.95)]);
+        let tri = [0, 1, 2].map(|_| {
+            [
+                c[0] + rng.range(-2.0, 2.0),
+                c[1] + rng.range(-2.0, 2.0),
+                rng.range(0.05, 0.95),
+            ]
+        });
         v.push(tri);
     }
     let tris = table(32, 32, &v);
-    let (stats, out, _) = check("2000 on one pixel", &tris, &all(&tris), &PainterConfig::default());
+    let (stats, out, _) = check(
+        "2000 on one pixel",
+        &tris,
+        &all(&tris),
+        &PainterConfig::default(),
+    );
     assert!(stats.pieces_painted > 0);
     if !stats.budget_exhausted {
         assert_pieces_partition(&tris, &out);
@@ -323,8 +481,16 @@ fn hundred_thousand_triangles_on_one_spot_finish_bounded() {
 #[test]
 fn sphere_cloud_agrees_with_the_z_buffer() {
     let mesh = procedural::sphere_cloud(60, 4.0, 0.5, 8, 16, 3);
-    for (projection, cull) in [(Projection::perspective_default(), true), (Projection::parallel_default(), false)] {
-        let (tris, sel) = scene_table(std::slice::from_ref(&mesh), projection, FrameSize::new(200, 150).unwrap(), cull);
+    for (projection, cull) in [
+        (Projection::perspective_default(), true),
+        (Projection::parallel_default(), false),
+    ] {
+        let (tris, sel) = scene_table(
+            std::slice::from_ref(&mesh),
+            projection,
+            FrameSize::new(200, 150).unwrap(),
+            cull,
+        );
         let (stats, out, _) = check("sphere cloud", &tris, &sel, &PainterConfig::default());
         if !stats.budget_exhausted {
             assert_pieces_partition(&tris, &out);
@@ -332,7 +498,12 @@ fn sphere_cloud_agrees_with_the_z_buffer() {
     }
     // Far apart spheres do not intersect: exact agreement up to depth ties.
     let mesh = procedural::sphere_cloud(20, 40.0, 0.5, 8, 16, 5);
-    let (tris, sel) = scene_table(std::slice::from_ref(&mesh), Projection::perspective_default(), FrameSize::new(200, 150).unwrap(), true);
+    let (tris, sel) = scene_table(
+        std::slice::from_ref(&mesh),
+        Projection::perspective_default(),
+        FrameSize::new(200, 150).unwrap(),
+        true,
+    );
     let (_, _, report) = check("disjoint spheres", &tris, &sel, &PainterConfig::default());
     assert_eq!(report.mismatches, report.ties);
 }
@@ -340,24 +511,49 @@ fn sphere_cloud_agrees_with_the_z_buffer() {
 #[test]
 fn tiny_budget_falls_back_to_depth_test() {
     let mesh = procedural::sphere_cloud(40, 3.0, 0.6, 8, 16, 9);
-    let (tris, sel) = scene_table(std::slice::from_ref(&mesh), Projection::perspective_default(), FrameSize::new(120, 90).unwrap(), false);
-    let config = PainterConfig { split_budget: Some(3), work_budget: Some(2000), ..PainterConfig::default() };
+    let (tris, sel) = scene_table(
+        std::slice::from_ref(&mesh),
+        Projection::perspective_default(),
+        FrameSize::new(120, 90).unwrap(),
+        false,
+    );
+    let config = PainterConfig {
+        split_budget: Some(3),
+        work_budget: Some(2000),
+        ..PainterConfig::default()
+    };
     let (stats, out, _) = check("tiny budget", &tris, &sel, &config);
     assert!(stats.budget_exhausted);
     assert!(stats.fallback_pieces > 0);
-    assert_eq!(out.order.iter().filter(|p| p.depth_tested).count() as u64, stats.fallback_pieces);
+    assert_eq!(
+        out.order.iter().filter(|p| p.depth_tested).count() as u64,
+        stats.fallback_pieces
+    );
 }
 
 #[test]
 #[ignore = "timing for information: cargo test --release -p prism-hsr --test painter -- --ignored --nocapture"]
 fn timing_sphere_cloud_100k() {
     let mesh = procedural::sphere_cloud(400, 10.0, 0.6, 16, 16, 1);
-    let (tris, sel) = scene_table(std::slice::from_ref(&mesh), Projection::perspective_default(), FrameSize::new(1024, 768).unwrap(), true);
+    let (tris, sel) = scene_table(
+        std::slice::from_ref(&mesh),
+        Projection::perspective_default(),
+        FrameSize::new(1024, 768).unwrap(),
+        true,
+    );
     let mut vis = VisibilityBuffer::new(tris.size);
     let start = Instant::now();
     let z = zbuffer::render_into(&tris, &sel, &mut vis);
     let zt = start.elapsed();
     let start = Instant::now();
     let stats = painter::render_into(&tris, &sel, &mut vis, &PainterConfig::default());
-    println!("{} triangles ({} rows selected): z-buffer {:?}, painter {:?}; {:?} {}", mesh.triangle_count(), sel.len(), zt, start.elapsed(), z, stats.json());
+    println!(
+        "{} triangles ({} rows selected): z-buffer {:?}, painter {:?}; {:?} {}",
+        mesh.triangle_count(),
+        sel.len(),
+        zt,
+        start.elapsed(),
+        z,
+        stats.json()
+    );
 }

@@ -90,11 +90,16 @@ pub struct LoadStats {
 /// # Errors
 /// [`IoError::UnknownFormat`] for other extensions; otherwise the format loader's errors.
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match ext.as_deref() {
         Some("gltf" | "glb") => gltf::load(path),
         Some("obj") => obj::load(path),
-        _ => Err(IoError::UnknownFormat { file: path.to_path_buf() }),
+        _ => Err(IoError::UnknownFormat {
+            file: path.to_path_buf(),
+        }),
     }
 }
 
@@ -104,7 +109,11 @@ pub fn base64_encode(bytes: &[u8]) -> String {
     const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
-        let b = [chunk[0], chunk.get(1).copied().unwrap_or(0), chunk.get(2).copied().unwrap_or(0)];
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
         let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
         for k in 0..4 {
             if k <= chunk.len() {

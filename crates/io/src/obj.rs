@@ -28,7 +28,10 @@ const DEFAULT_GREY: Vec3 = Vec3::splat(0.8);
 /// [`IoError::IndexOutOfRange`] for faces naming missing vertices.
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
     let file = path.to_path_buf();
-    let bytes = std::fs::read(path).map_err(|source| IoError::Read { file: file.clone(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+        file: file.clone(),
+        source,
+    })?;
     let base = path.parent().unwrap_or(Path::new("."));
     let options = tobj::LoadOptions {
         single_index: true,
@@ -38,8 +41,13 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         ..Default::default()
     };
     let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| tobj::load_mtl(base.join(mtl)))
-            .map_err(|e| IoError::Obj { file: file.clone(), reason: e.to_string() })?;
+        tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| {
+            tobj::load_mtl(base.join(mtl))
+        })
+        .map_err(|e| IoError::Obj {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
     // A missing or broken .mtl is not fatal: the models fall back to the default grey.
     let materials = materials.unwrap_or_default();
 
@@ -51,8 +59,18 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         let ks = m.specular.map_or(Vec3::splat(0.04), Vec3::from);
         let n = m.shininess.unwrap_or(32.0);
         let fix = |v: Vec3, d: Vec3| if v.is_finite() { v.max(Vec3::ZERO) } else { d };
-        let n = if n.is_finite() { n.clamp(1.0, 1024.0) } else { 32.0 };
-        scene.materials.push(fix(ka, kd), fix(kd, DEFAULT_GREY), fix(ks, Vec3::splat(0.04)), n, &m.name);
+        let n = if n.is_finite() {
+            n.clamp(1.0, 1024.0)
+        } else {
+            32.0
+        };
+        scene.materials.push(
+            fix(ka, kd),
+            fix(kd, DEFAULT_GREY),
+            fix(ks, Vec3::splat(0.04)),
+            n,
+            &m.name,
+        );
     }
     let mut default_material: Option<MaterialId> = None;
 
@@ -61,8 +79,16 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         stats.nodes += 1;
         stats.primitives += 1;
         let nv = mesh.positions.len() / 3;
-        let mut positions: Vec<Vec3> = mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
-        let mut tris: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let mut positions: Vec<Vec3> = mesh
+            .positions
+            .chunks_exact(3)
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
+        let mut tris: Vec<[u32; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
         if let Some(&bad) = mesh.indices.iter().find(|&&i| i as usize >= nv) {
             return Err(IoError::IndexOutOfRange {
                 file,
@@ -81,7 +107,11 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
             }
         }
         for &[a, b, c] in &tris {
-            let (pa, pb, pc) = (positions[a as usize], positions[b as usize], positions[c as usize]);
+            let (pa, pb, pc) = (
+                positions[a as usize],
+                positions[b as usize],
+                positions[c as usize],
+            );
             if !((pb - pa).cross(pc - pa).length_squared() > 0.0) {
                 stats.degenerate += 1;
             }
@@ -93,7 +123,11 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
                 .zip(&computed)
                 .map(|(n, &f)| {
                     let n = Vec3::new(n[0], n[1], n[2]).normalize_or_zero();
-                    if n.is_finite() && n != Vec3::ZERO { n } else { f }
+                    if n.is_finite() && n != Vec3::ZERO {
+                        n
+                    } else {
+                        f
+                    }
                 })
                 .collect()
         } else {
@@ -113,12 +147,21 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         let material = match mesh.material_id.filter(|&i| i < scene.materials.len()) {
             Some(i) => MaterialId(i as u32),
             None => *default_material.get_or_insert_with(|| {
-                scene.materials.push(DEFAULT_GREY, DEFAULT_GREY, Vec3::splat(0.04), 32.0, "OBJ default")
+                scene.materials.push(
+                    DEFAULT_GREY,
+                    DEFAULT_GREY,
+                    Vec3::splat(0.04),
+                    32.0,
+                    "OBJ default",
+                )
             }),
         };
         let base = scene.vertices.len();
         if base + nv > MAX_TRIANGLES || scene.triangles.len() + tris.len() > MAX_TRIANGLES {
-            return Err(IoError::TooLarge { file, what: format!("more than {MAX_TRIANGLES} vertices or triangles") });
+            return Err(IoError::TooLarge {
+                file,
+                what: format!("more than {MAX_TRIANGLES} vertices or triangles"),
+            });
         }
         scene.vertices.position.extend_from_slice(&positions);
         scene.vertices.normal.extend_from_slice(&normals);
@@ -134,6 +177,8 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
     }
     stats.triangles = scene.triangles.len();
     stats.vertices = scene.vertices.len();
-    scene.validate().map_err(|source| IoError::InvalidScene { file, source })?;
+    scene
+        .validate()
+        .map_err(|source| IoError::InvalidScene { file, source })?;
     Ok(Loaded { scene, stats })
 }

@@ -16,12 +16,18 @@ use crate::IoError;
 pub const DEPTH_FAR_GREY: u8 = 48;
 
 fn data_err(path: &Path, reason: String) -> IoError {
-    IoError::ImageData { file: path.to_path_buf(), reason }
+    IoError::ImageData {
+        file: path.to_path_buf(),
+        reason,
+    }
 }
 
 fn pixels(path: &Path, width: u32, height: u32) -> Result<usize, IoError> {
     if width == 0 || height == 0 {
-        return Err(data_err(path, format!("image size {width}x{height} is empty")));
+        return Err(data_err(
+            path,
+            format!("image size {width}x{height} is empty"),
+        ));
     }
     (width as usize)
         .checked_mul(height as usize)
@@ -39,11 +45,25 @@ pub fn write_rgb8(path: &Path, width: u32, height: u32, data: &[u8]) -> Result<(
     if data.len() != n * 3 {
         return Err(data_err(
             path,
-            format!("{width}x{height} RGB needs {} bytes, got {}", n * 3, data.len()),
+            format!(
+                "{width}x{height} RGB needs {} bytes, got {}",
+                n * 3,
+                data.len()
+            ),
         ));
     }
-    image::save_buffer_with_format(path, data, width, height, ExtendedColorType::Rgb8, ImageFormat::Png)
-        .map_err(|source| IoError::PngWrite { file: path.to_path_buf(), source })
+    image::save_buffer_with_format(
+        path,
+        data,
+        width,
+        height,
+        ExtendedColorType::Rgb8,
+        ImageFormat::Png,
+    )
+    .map_err(|source| IoError::PngWrite {
+        file: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Reads any PNG (grey, grey+alpha, RGB, RGBA; 8 or 16 bits) as interleaved 8-bit RGB:
@@ -53,9 +73,20 @@ pub fn write_rgb8(path: &Path, width: u32, height: u32, data: &[u8]) -> Result<(
 /// [`IoError::Read`] when the file cannot be opened, [`IoError::PngRead`] when it cannot be
 /// decoded.
 pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), IoError> {
-    let reader = image::ImageReader::open(path).map_err(|source| IoError::Read { file: path.to_path_buf(), source })?;
-    let reader = reader.with_guessed_format().map_err(|source| IoError::Read { file: path.to_path_buf(), source })?;
-    let img = reader.decode().map_err(|source| IoError::PngRead { file: path.to_path_buf(), source })?;
+    let reader = image::ImageReader::open(path).map_err(|source| IoError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let reader = reader
+        .with_guessed_format()
+        .map_err(|source| IoError::Read {
+            file: path.to_path_buf(),
+            source,
+        })?;
+    let img = reader.decode().map_err(|source| IoError::PngRead {
+        file: path.to_path_buf(),
+        source,
+    })?;
     let rgb = img.into_rgb8();
     let (w, h) = rgb.dimensions();
     Ok((w, h, rgb.into_raw()))
@@ -124,7 +155,11 @@ pub fn write_depth(path: &Path, vis: &VisibilityBuffer) -> Result<(), IoError> {
     let mut out = vec![0u8; n * 3];
     for (i, px) in out.chunks_exact_mut(3).enumerate() {
         if covered(i) {
-            let t = if span > 0.0 && span.is_finite() { (vis.depth[i] - lo) / span } else { 0.0 };
+            let t = if span > 0.0 && span.is_finite() {
+                (vis.depth[i] - lo) / span
+            } else {
+                0.0
+            };
             let g = (255.0 + (far - 255.0) * t).round().clamp(0.0, 255.0) as u8;
             px.fill(g);
         }
@@ -133,7 +168,11 @@ pub fn write_depth(path: &Path, vis: &VisibilityBuffer) -> Result<(), IoError> {
 }
 
 /// The scene triangle id behind each pixel (`source[row]`), or `u32::MAX` for background.
-fn scene_ids(path: &Path, vis: &VisibilityBuffer, source: &[TriangleId]) -> Result<Vec<u32>, IoError> {
+fn scene_ids(
+    path: &Path,
+    vis: &VisibilityBuffer,
+    source: &[TriangleId],
+) -> Result<Vec<u32>, IoError> {
     check_vis(path, vis)?;
     vis.id
         .iter()
@@ -142,7 +181,13 @@ fn scene_ids(path: &Path, vis: &VisibilityBuffer, source: &[TriangleId]) -> Resu
                 Ok(u32::MAX)
             } else {
                 source.get(row as usize).map(|t| t.get()).ok_or_else(|| {
-                    data_err(path, format!("pixel names screen row {row}, but source has {} rows", source.len()))
+                    data_err(
+                        path,
+                        format!(
+                            "pixel names screen row {row}, but source has {} rows",
+                            source.len()
+                        ),
+                    )
                 })
             }
         })
@@ -168,7 +213,11 @@ pub fn id_color(id: u32) -> [u8; 3] {
 /// # Errors
 /// [`IoError::ImageData`] when a pixel names a row outside `source` or the buffer's columns do
 /// not match its size; otherwise as [`write_rgb8`].
-pub fn write_ids(path: &Path, vis: &VisibilityBuffer, source: &[TriangleId]) -> Result<(), IoError> {
+pub fn write_ids(
+    path: &Path,
+    vis: &VisibilityBuffer,
+    source: &[TriangleId],
+) -> Result<(), IoError> {
     let ids = scene_ids(path, vis, source)?;
     let mut out = vec![0u8; ids.len() * 3];
     for (px, &id) in out.chunks_exact_mut(3).zip(&ids) {
@@ -185,8 +234,15 @@ pub fn write_ids(path: &Path, vis: &VisibilityBuffer, source: &[TriangleId]) -> 
 ///
 /// # Errors
 /// [`IoError::ImageData`] as [`write_ids`]; [`IoError::Write`] when the file cannot be written.
-pub fn write_ids_raw(path: &Path, vis: &VisibilityBuffer, source: &[TriangleId]) -> Result<(), IoError> {
+pub fn write_ids_raw(
+    path: &Path,
+    vis: &VisibilityBuffer,
+    source: &[TriangleId],
+) -> Result<(), IoError> {
     let ids = scene_ids(path, vis, source)?;
     let bytes: Vec<u8> = ids.iter().flat_map(|id| id.to_le_bytes()).collect();
-    std::fs::write(path, bytes).map_err(|source| IoError::Write { file: path.to_path_buf(), source })
+    std::fs::write(path, bytes).map_err(|source| IoError::Write {
+        file: path.to_path_buf(),
+        source,
+    })
 }

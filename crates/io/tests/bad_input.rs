@@ -45,7 +45,14 @@ fn unknown_extension() {
 
 #[test]
 fn not_gltf_at_all() {
-    for bytes in [&b""[..], b"hello", b"{}", b"[1,2,3]", b"\x89PNG\r\n\x1a\n", b"{\"asset\":{\"version\":\"1.0\"}}"] {
+    for bytes in [
+        &b""[..],
+        b"hello",
+        b"{}",
+        b"[1,2,3]",
+        b"\x89PNG\r\n\x1a\n",
+        b"{\"asset\":{\"version\":\"1.0\"}}",
+    ] {
         let e = load_slice(bytes, None).unwrap_err();
         assert!(matches!(e, IoError::NotGltf { .. }), "{bytes:?}: {e:?}");
     }
@@ -53,12 +60,17 @@ fn not_gltf_at_all() {
     let path = tmp("text.glb");
     std::fs::write(&path, "this is not a model").unwrap();
     let e = prism_io::load(&path).unwrap_err();
-    assert!(matches!(e, IoError::NotGltf { .. }) && e.to_string().contains("text.glb"), "{e}");
+    assert!(
+        matches!(e, IoError::NotGltf { .. }) && e.to_string().contains("text.glb"),
+        "{e}"
+    );
 }
 
 #[test]
 fn truncated_glb_at_several_points() {
-    let Some(models) = common::models() else { return };
+    let Some(models) = common::models() else {
+        return;
+    };
     let glb = std::fs::read(models.join("Box/glTF-Binary/Box.glb")).unwrap();
     for n in [4, 11, 12, 19, 20, 100, glb.len() / 2, glb.len() - 1] {
         let path = tmp(&format!("box-{n}.glb"));
@@ -68,7 +80,10 @@ fn truncated_glb_at_several_points() {
         assert!(e.to_string().contains(&format!("box-{n}.glb")), "{e}");
     }
     // Cut before the magic is complete, it is no longer recognisably binary glTF.
-    assert!(matches!(load_slice(&glb[..3], None), Err(IoError::NotGltf { .. })));
+    assert!(matches!(
+        load_slice(&glb[..3], None),
+        Err(IoError::NotGltf { .. })
+    ));
 }
 
 #[test]
@@ -84,19 +99,44 @@ fn glb_header_length_below_header_size() {
 fn accessor_longer_than_its_view() {
     let json = one_triangle(&TRIANGLE, "", "").replace(r#""count":3"#, r#""count":4"#);
     let e = err(&json);
-    assert!(matches!(e, IoError::AccessorBounds { accessor: 0, needed: 48, available: 36, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            IoError::AccessorBounds {
+                accessor: 0,
+                needed: 48,
+                available: 36,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn view_longer_than_its_buffer() {
-    let json = one_triangle(&TRIANGLE, "", "").replace(r#""bufferViews":[{"buffer":0,"byteLength":36}]"#, r#""bufferViews":[{"buffer":0,"byteOffset":8,"byteLength":36}]"#);
+    let json = one_triangle(&TRIANGLE, "", "").replace(
+        r#""bufferViews":[{"buffer":0,"byteLength":36}]"#,
+        r#""bufferViews":[{"buffer":0,"byteOffset":8,"byteLength":36}]"#,
+    );
     let e = err(&json);
-    assert!(matches!(e, IoError::AccessorBounds { needed: 44, available: 36, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            IoError::AccessorBounds {
+                needed: 44,
+                available: 36,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn buffer_shorter_than_declared() {
-    let json = one_triangle(&TRIANGLE, "", "").replacen(r#""byteLength":36"#, r#""byteLength":40"#, 1);
+    let json =
+        one_triangle(&TRIANGLE, "", "").replacen(r#""byteLength":36"#, r#""byteLength":40"#, 1);
     let e = err(&json);
     assert!(matches!(e, IoError::Buffer { buffer: 0, .. }), "{e:?}");
     assert!(e.to_string().contains("declares 40 bytes"), "{e}");
@@ -112,12 +152,18 @@ fn external_buffer_missing_or_unreachable() {
     let external = format!("{}{}{}", &json[..start], "missing.bin", &json[end..]);
     // From memory there is no directory to look in.
     let e = err(&external);
-    assert!(matches!(e, IoError::Buffer { .. }) && e.to_string().contains("no base directory"), "{e}");
+    assert!(
+        matches!(e, IoError::Buffer { .. }) && e.to_string().contains("no base directory"),
+        "{e}"
+    );
     // From a file, the missing .bin is named.
     let path = tmp("external.gltf");
     std::fs::write(&path, &external).unwrap();
     let e = prism_io::load(&path).unwrap_err();
-    assert!(e.to_string().contains("missing.bin") && e.to_string().contains("external.gltf"), "{e}");
+    assert!(
+        e.to_string().contains("missing.bin") && e.to_string().contains("external.gltf"),
+        "{e}"
+    );
     // Bad percent-encoding and absolute-path schemes are refused, not followed.
     for uri in ["%FF.bin", "file:///etc/passwd", "http://example.com/a.bin"] {
         let e = err(&format!("{}{}{}", &json[..start], uri, &json[end..]));
@@ -147,7 +193,17 @@ fn index_out_of_range() {
         "bufferViews":[{"buffer":0,"byteLength":44}]"#,
     );
     let e = err(&json);
-    assert!(matches!(e, IoError::IndexOutOfRange { index: 5, count: 3, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            IoError::IndexOutOfRange {
+                index: 5,
+                count: 3,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     assert!(e.to_string().contains("mesh 0 primitive 0"), "{e}");
 }
 
@@ -156,15 +212,39 @@ fn wrong_accessor_types() {
     // POSITION as VEC2.
     let json = one_triangle(&TRIANGLE, "", "").replace(r#""type":"VEC3""#, r#""type":"VEC2""#);
     let e = err(&json);
-    assert!(matches!(e, IoError::AccessorType { semantic: "POSITION", .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            IoError::AccessorType {
+                semantic: "POSITION",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     assert!(e.to_string().contains("Vec2"), "{e}");
     // Float indices.
     let json = one_triangle(&TRIANGLE, "", "")
-        .replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"indices":1"#)
-        .replace(r#""type":"VEC3"}"#, r#""type":"VEC3"},{"bufferView":0,"componentType":5126,"count":3,"type":"SCALAR"}"#);
-    assert!(matches!(err(&json), IoError::AccessorType { semantic: "indices", .. }));
+        .replace(
+            r#""attributes":{"POSITION":0}"#,
+            r#""attributes":{"POSITION":0},"indices":1"#,
+        )
+        .replace(
+            r#""type":"VEC3"}"#,
+            r#""type":"VEC3"},{"bufferView":0,"componentType":5126,"count":3,"type":"SCALAR"}"#,
+        );
+    assert!(matches!(
+        err(&json),
+        IoError::AccessorType {
+            semantic: "indices",
+            ..
+        }
+    ));
     // A stride shorter than the element.
-    let json = one_triangle(&TRIANGLE, "", "").replace(r#""byteLength":36}]"#, r#""byteLength":36,"byteStride":8}]"#);
+    let json = one_triangle(&TRIANGLE, "", "").replace(
+        r#""byteLength":36}]"#,
+        r#""byteLength":36,"byteStride":8}]"#,
+    );
     assert!(matches!(err(&json), IoError::AccessorType { .. }));
 }
 
@@ -180,13 +260,33 @@ fn sparse_index_out_of_range() {
             "sparse":{"count":1,"indices":{"bufferView":1,"componentType":5123},"values":{"bufferView":0}}}],
         "bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":4}]"#,
     );
-    assert!(matches!(err(&json), IoError::IndexOutOfRange { index: 7, count: 3, .. }));
+    assert!(matches!(
+        err(&json),
+        IoError::IndexOutOfRange {
+            index: 7,
+            count: 3,
+            ..
+        }
+    ));
 }
 
 #[test]
 fn non_finite_positions_drop_their_triangles() {
     // Two triangles over four vertices; vertex 3 is NaN, so the second triangle is dropped.
-    let mut buf = f32_bytes(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, f32::NAN, 1.0, 0.0]);
+    let mut buf = f32_bytes(&[
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        f32::NAN,
+        1.0,
+        0.0,
+    ]);
     buf.extend(u16_bytes(&[0, 1, 2, 1, 3, 2]));
     let json = gltf_with_buffer(
         &buf,
@@ -202,16 +302,29 @@ fn non_finite_positions_drop_their_triangles() {
     assert_eq!(loaded.scene.vertices.position[3], glam::Vec3::ZERO);
     loaded.scene.validate().unwrap();
     // Infinity produced by the node transform counts the same.
-    let json = one_triangle(&TRIANGLE, r#""scale":[1e38,1e38,1e38],"translation":[3e38,0,0]"#, "");
+    let json = one_triangle(
+        &TRIANGLE,
+        r#""scale":[1e38,1e38,1e38],"translation":[3e38,0,0]"#,
+        "",
+    );
     let loaded = load_slice(json.as_bytes(), None).unwrap();
-    assert_eq!((loaded.stats.non_finite_dropped, loaded.scene.triangles.len()), (1, 0));
+    assert_eq!(
+        (
+            loaded.stats.non_finite_dropped,
+            loaded.scene.triangles.len()
+        ),
+        (1, 0)
+    );
     loaded.scene.validate().unwrap();
 }
 
 #[test]
 fn degenerate_triangles_are_kept_and_counted() {
     let loaded = load_slice(one_triangle(&[0.0; 9], "", "").as_bytes(), None).unwrap();
-    assert_eq!((loaded.stats.degenerate, loaded.scene.triangles.len()), (1, 1));
+    assert_eq!(
+        (loaded.stats.degenerate, loaded.scene.triangles.len()),
+        (1, 1)
+    );
 }
 
 #[test]
@@ -219,26 +332,51 @@ fn scenes_without_triangles_are_empty_and_ok() {
     for json in [
         r#"{"asset":{"version":"2.0"}}"#.to_owned(),
         r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{}]}"#.to_owned(),
-        one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"mode":0"#),
-        one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#),
+        one_triangle(&TRIANGLE, "", "").replace(
+            r#""attributes":{"POSITION":0}"#,
+            r#""attributes":{"POSITION":0},"mode":0"#,
+        ),
+        one_triangle(&TRIANGLE, "", "")
+            .replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#),
     ] {
         let loaded = load_slice(json.as_bytes(), None).unwrap_or_else(|e| panic!("{e}\n{json}"));
         assert!(loaded.scene.triangles.is_empty());
         assert!(loaded.scene.validate().is_ok());
         assert!(loaded.scene.bounds().is_none());
     }
-    let points = one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0},"mode":0"#);
-    assert_eq!(load_slice(points.as_bytes(), None).unwrap().stats.points_skipped, 1);
-    let no_pos = one_triangle(&TRIANGLE, "", "").replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#);
-    assert_eq!(load_slice(no_pos.as_bytes(), None).unwrap().stats.no_position_skipped, 1);
+    let points = one_triangle(&TRIANGLE, "", "").replace(
+        r#""attributes":{"POSITION":0}"#,
+        r#""attributes":{"POSITION":0},"mode":0"#,
+    );
+    assert_eq!(
+        load_slice(points.as_bytes(), None)
+            .unwrap()
+            .stats
+            .points_skipped,
+        1
+    );
+    let no_pos = one_triangle(&TRIANGLE, "", "")
+        .replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{}"#);
+    assert_eq!(
+        load_slice(no_pos.as_bytes(), None)
+            .unwrap()
+            .stats
+            .no_position_skipped,
+        1
+    );
 }
 
 #[test]
 fn cyclic_node_graph_is_refused() {
-    let json = one_triangle(&TRIANGLE, r#""children":[1]"#, "")
-        .replace(r#""children":[1]}]"#, r#""children":[1]},{"children":[0]}]"#);
+    let json = one_triangle(&TRIANGLE, r#""children":[1]"#, "").replace(
+        r#""children":[1]}]"#,
+        r#""children":[1]},{"children":[0]}]"#,
+    );
     let e = load_slice(json.as_bytes(), None).unwrap_err();
-    assert!(matches!(e, IoError::Unsupported { .. } | IoError::NotGltf { .. }), "{e:?}");
+    assert!(
+        matches!(e, IoError::Unsupported { .. } | IoError::NotGltf { .. }),
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -272,9 +410,17 @@ fn obj_with_face_past_the_vertices() {
 
 #[test]
 fn obj_with_mtl_materials() {
-    std::fs::write(tmp("quad.mtl"), "newmtl red\nKd 0.9 0.1 0.1\nKs 0.5 0.5 0.5\nNs 64\n").unwrap();
+    std::fs::write(
+        tmp("quad.mtl"),
+        "newmtl red\nKd 0.9 0.1 0.1\nKs 0.5 0.5 0.5\nNs 64\n",
+    )
+    .unwrap();
     let path = tmp("quad.obj");
-    std::fs::write(&path, "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n").unwrap();
+    std::fs::write(
+        &path,
+        "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n",
+    )
+    .unwrap();
     let loaded = prism_io::load(&path).unwrap();
     assert_eq!(loaded.scene.triangles.len(), 2, "the quad is triangulated");
     let m = &loaded.scene.materials;
@@ -283,5 +429,12 @@ fn obj_with_mtl_materials() {
     assert_eq!(m.ambient[0], m.diffuse[0], "no Ka: Ka = Kd");
     assert_eq!(m.specular[0], glam::Vec3::splat(0.5));
     assert_eq!(m.shininess[0], 64.0);
-    assert!(loaded.scene.vertices.normal.iter().all(|n| *n == glam::Vec3::Z));
+    assert!(
+        loaded
+            .scene
+            .vertices
+            .normal
+            .iter()
+            .all(|n| *n == glam::Vec3::Z)
+    );
 }

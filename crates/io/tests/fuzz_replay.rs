@@ -40,9 +40,42 @@ impl Rng {
     }
 }
 
-const NUMBERS: &[&str] =
-    &["0", "-1", "1", "2", "3", "4", "7", "255", "65535", "4294967295", "18446744073709551615", "1e39", "-1e39", "0.5", "5125", "5123", "5121", "5126", "5120", "5122", "34962", "999999999"];
-const TOKENS: &[&str] = &["null", "true", "[]", "{}", "\"\"", "\"VEC2\"", "\"SCALAR\"", "\"MAT4\"", "[0]", "[0,0]"];
+const NUMBERS: &[&str] = &[
+    "0",
+    "-1",
+    "1",
+    "2",
+    "3",
+    "4",
+    "7",
+    "255",
+    "65535",
+    "4294967295",
+    "18446744073709551615",
+    "1e39",
+    "-1e39",
+    "0.5",
+    "5125",
+    "5123",
+    "5121",
+    "5126",
+    "5120",
+    "5122",
+    "34962",
+    "999999999",
+];
+const TOKENS: &[&str] = &[
+    "null",
+    "true",
+    "[]",
+    "{}",
+    "\"\"",
+    "\"VEC2\"",
+    "\"SCALAR\"",
+    "\"MAT4\"",
+    "[0]",
+    "[0,0]",
+];
 
 fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
     let mut b = seed.to_vec();
@@ -77,7 +110,10 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
             4 | 5 => {
                 // Replace a JSON number with an interesting one.
                 let starts: Vec<usize> = (0..b.len())
-                    .filter(|&i| b[i].is_ascii_digit() && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'.')))
+                    .filter(|&i| {
+                        b[i].is_ascii_digit()
+                            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'.'))
+                    })
                     .collect();
                 if starts.is_empty() {
                     continue;
@@ -138,7 +174,10 @@ fn built_seeds() -> Vec<Vec<u8>> {
                      {"componentType":5126,"count":3,"type":"VEC3","sparse":{"count":2,"indices":{"bufferView":0,"byteOffset":36,"componentType":5123},"values":{"bufferView":0}}}],
         "bufferViews":[{"buffer":0,"byteLength":56}]"#,
     );
-    vec![rich.into_bytes(), one_triangle(&TRIANGLE, r#""scale":[1,2,3]"#, "").into_bytes()]
+    vec![
+        rich.into_bytes(),
+        one_triangle(&TRIANGLE, r#""scale":[1,2,3]"#, "").into_bytes(),
+    ]
 }
 
 #[test]
@@ -159,22 +198,35 @@ fn seeded_mutations_never_panic() {
     }
     // Each seed loads as is.
     for (i, s) in seeds.iter().enumerate() {
-        assert!(prism_io::gltf::load_slice(s, None).is_ok(), "seed {i} must load unmutated");
+        assert!(
+            prism_io::gltf::load_slice(s, None).is_ok(),
+            "seed {i} must load unmutated"
+        );
     }
-    let cases: usize = std::env::var("PRISM_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(20_000);
+    let cases: usize = std::env::var("PRISM_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000);
     let mut rng = Rng(0x5EED_1234_ABCD_0001);
     let mut ok = 0;
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
     for case in 0..cases {
         let seed = &seeds[case % seeds.len()];
         let bytes = mutate(seed, &mut rng);
-        check(&bytes, &format!("case {case} (seed {})", case % seeds.len()));
+        check(
+            &bytes,
+            &format!("case {case} (seed {})", case % seeds.len()),
+        );
         let kind = match prism_io::gltf::load_slice(&bytes, None) {
             Ok(_) => {
                 ok += 1;
                 "Ok".to_owned()
             }
-            Err(e) => format!("{e:?}").split([' ', '{', '(']).next().unwrap_or("").to_owned(),
+            Err(e) => format!("{e:?}")
+                .split([' ', '{', '('])
+                .next()
+                .unwrap_or("")
+                .to_owned(),
         };
         *kinds.entry(kind).or_default() += 1;
     }
@@ -185,7 +237,9 @@ fn seeded_mutations_never_panic() {
 
 #[test]
 fn every_truncation_of_box_glb_is_an_error() {
-    let Some(models) = common::models() else { return };
+    let Some(models) = common::models() else {
+        return;
+    };
     let glb = std::fs::read(models.join("Box/glTF-Binary/Box.glb")).unwrap();
     for n in 0..glb.len() {
         let start = Instant::now();
@@ -195,7 +249,14 @@ fn every_truncation_of_box_glb_is_an_error() {
     }
 }
 
-fn accessor_json(count: u32, offset: u32, stride: Option<u32>, ctype: u32, ty: &str, norm: bool) -> String {
+fn accessor_json(
+    count: u32,
+    offset: u32,
+    stride: Option<u32>,
+    ctype: u32,
+    ty: &str,
+    norm: bool,
+) -> String {
     let stride = stride.map_or(String::new(), |s| format!(r#","byteStride":{s}"#));
     format!(
         r#"{{"bufferView":VIEW{stride},"byteOffset":{offset},"componentType":{ctype},"count":{count},"type":"{ty}","normalized":{norm}}}"#

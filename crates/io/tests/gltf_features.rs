@@ -37,7 +37,10 @@ fn negative_determinant_node_flips_winding() {
     assert_eq!(s.vertices.position[1], Vec3::new(-1.0, 0.0, 0.0));
     assert_eq!(s.triangles.vertices, vec![[0, 2, 1]]);
     assert_eq!(face_normal(s, 0), Vec3::Z);
-    assert!(s.vertices.normal.iter().all(|&n| n == Vec3::Z), "computed normals follow the flipped face");
+    assert!(
+        s.vertices.normal.iter().all(|&n| n == Vec3::Z),
+        "computed normals follow the flipped face"
+    );
 }
 
 #[test]
@@ -46,14 +49,25 @@ fn nested_nodes_compose_parent_then_child() {
     let json = one_triangle(&TRIANGLE, r#""scale":[2,2,2]"#, "")
         .replace(r#""scenes":[{"nodes":[0]}]"#, r#""scenes":[{"nodes":[1]}]"#)
         .replace(r#""nodes":[{"mesh":0,"#, r#""nodes":[{"mesh":0,"#)
-        .replace(r#""scale":[2,2,2]}]"#, r#""scale":[2,2,2]},{"translation":[10,0,0],"children":[0]}]"#);
+        .replace(
+            r#""scale":[2,2,2]}]"#,
+            r#""scale":[2,2,2]},{"translation":[10,0,0],"children":[0]}]"#,
+        );
     let loaded = load(&json);
     assert_eq!(
         loaded.scene.vertices.position,
-        vec![Vec3::new(10.0, 0.0, 0.0), Vec3::new(12.0, 0.0, 0.0), Vec3::new(10.0, 2.0, 0.0)]
+        vec![
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(12.0, 0.0, 0.0),
+            Vec3::new(10.0, 2.0, 0.0)
+        ]
     );
     assert_eq!(loaded.stats.nodes, 2);
-    assert_eq!(loaded.scene.triangles.node, vec![0], "the triangle names the node that holds the mesh");
+    assert_eq!(
+        loaded.scene.triangles.node,
+        vec![0],
+        "the triangle names the node that holds the mesh"
+    );
 }
 
 #[test]
@@ -100,7 +114,9 @@ fn u8_indices_and_normalized_u8_vec4_colors() {
 #[test]
 fn indexed_strip_alternates_winding() {
     // A strip over a 2×3 grid in the XY plane: four triangles, all facing +Z.
-    let grid = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, 0.0];
+    let grid = [
+        0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 2.0, 0.0, 0.0, 2.0, 1.0, 0.0,
+    ];
     let mut buf = f32_bytes(&grid);
     buf.extend(u16_bytes(&[1, 0, 3, 2, 5, 4]));
     let json = gltf_with_buffer(
@@ -163,19 +179,36 @@ fn point_spot_and_directional_lights() {
     );
     let loaded = load(&json);
     let l = &loaded.scene.lights;
-    assert_eq!(l.kind, vec![LightKind::Point, LightKind::Spot, LightKind::Directional]);
+    assert_eq!(
+        l.kind,
+        vec![LightKind::Point, LightKind::Spot, LightKind::Directional]
+    );
     assert_eq!(l.position[0], Vec3::new(1.0, 2.0, 3.0));
     assert_eq!(l.color[0], Vec3::new(8.0, 4.0, 2.0));
     assert_eq!(l.attenuation[0], Attenuation::Range(20.0));
     // Rotating −Z by −90° about X aims the spot straight down.
-    assert!((l.direction[1] - Vec3::NEG_Y).length() < 1e-6, "{}", l.direction[1]);
+    assert!(
+        (l.direction[1] - Vec3::NEG_Y).length() < 1e-6,
+        "{}",
+        l.direction[1]
+    );
     assert_eq!(l.position[1], Vec3::new(0.0, 5.0, 0.0));
     assert_eq!(l.color[1], Vec3::splat(100.0));
     assert_eq!(l.attenuation[1], Attenuation::InverseSquare);
-    assert_eq!(l.cone[1], Some(Cone { inner: 0.2, outer: 0.5 }));
+    assert_eq!(
+        l.cone[1],
+        Some(Cone {
+            inner: 0.2,
+            outer: 0.5
+        })
+    );
     assert_eq!(l.warn_exponent[1], 0.0);
     // Rotating −Z by 90° about Y points it along −X.
-    assert!((l.direction[2] - Vec3::NEG_X).length() < 1e-6, "{}", l.direction[2]);
+    assert!(
+        (l.direction[2] - Vec3::NEG_X).length() < 1e-6,
+        "{}",
+        l.direction[2]
+    );
     assert_eq!(l.color[2], Vec3::new(0.0, 0.0, 3.0));
     assert_eq!(loaded.stats.lights, 3);
 }
@@ -196,11 +229,16 @@ fn perspective_camera_without_zfar() {
     // The view is the inverse of the node's transform without its scale.
     assert!((cam.view.transform_point3(Vec3::ZERO) - Vec3::new(0.0, 0.0, -5.0)).length() < 1e-6);
     assert!((cam.eye() - Vec3::new(0.0, 0.0, 5.0)).length() < 1e-5);
-    let Projection::Perspective { fov_y, near, far } = cam.projection else { panic!("perspective") };
+    let Projection::Perspective { fov_y, near, far } = cam.projection else {
+        panic!("perspective")
+    };
     assert_eq!((fov_y, near), (0.8, 0.1));
     // The far plane reaches past the whole scene.
     let b = loaded.scene.bounds().unwrap();
-    assert!(far > (b.center() - cam.eye()).length() + b.radius(), "far {far}");
+    assert!(
+        far > (b.center() - cam.eye()).length() + b.radius(),
+        "far {far}"
+    );
 }
 
 #[test]
@@ -211,18 +249,31 @@ fn orthographic_camera_becomes_parallel() {
         r#""cameras":[{"type":"orthographic","orthographic":{"xmag":2,"ymag":1,"znear":0.01,"zfar":50}}],"#,
     );
     let cam = load(&json).scene.camera.expect("camera");
-    assert_eq!(cam.projection, Projection::Parallel { height: 2.0, near: 0.01, far: 50.0 });
+    assert_eq!(
+        cam.projection,
+        Projection::Parallel {
+            height: 2.0,
+            near: 0.01,
+            far: 50.0
+        }
+    );
     assert_eq!((cam.size.width(), cam.size.height()), (960, 480));
 }
 
 #[test]
 fn no_camera_means_none() {
-    assert!(load(&one_triangle(&TRIANGLE, "", "")).scene.camera.is_none());
+    assert!(
+        load(&one_triangle(&TRIANGLE, "", ""))
+            .scene
+            .camera
+            .is_none()
+    );
 }
 
 #[test]
 fn document_without_scenes_uses_root_nodes() {
-    let json = one_triangle(&TRIANGLE, "", "").replace(r#""scene":0,"scenes":[{"nodes":[0]}],"#, "");
+    let json =
+        one_triangle(&TRIANGLE, "", "").replace(r#""scene":0,"scenes":[{"nodes":[0]}],"#, "");
     assert_eq!(load(&json).scene.triangles.len(), 1);
 }
 
@@ -240,5 +291,8 @@ fn sparse_accessor_without_buffer_view_starts_from_zeros() {
         "bufferViews":[{"buffer":0,"byteLength":4},{"buffer":0,"byteOffset":4,"byteLength":24}]"#,
     );
     let loaded = load(&json);
-    assert_eq!(loaded.scene.vertices.position, vec![Vec3::ZERO, Vec3::X, Vec3::Y]);
+    assert_eq!(
+        loaded.scene.vertices.position,
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y]
+    );
 }

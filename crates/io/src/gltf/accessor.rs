@@ -10,8 +10,8 @@
 use std::borrow::Cow;
 use std::path::Path;
 
-use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::Accessor;
+use ::gltf::accessor::{DataType, Dimensions};
 
 use crate::IoError;
 
@@ -34,16 +34,24 @@ fn component_size(dt: DataType) -> usize {
 }
 
 fn describe(a: &Accessor) -> String {
-    format!("{:?} of {:?}{}", a.dimensions(), a.data_type(), if a.normalized() { " (normalized)" } else { "" })
+    format!(
+        "{:?} of {:?}{}",
+        a.dimensions(),
+        a.data_type(),
+        if a.normalized() { " (normalized)" } else { "" }
+    )
 }
 
 impl Ctx<'_> {
     fn view_bytes(&self, accessor: usize, view: &::gltf::buffer::View) -> Result<&[u8], IoError> {
-        let buffer = self.buffers.get(view.buffer().index()).ok_or_else(|| IoError::Buffer {
-            file: self.file.to_path_buf(),
-            buffer: view.buffer().index(),
-            reason: "was not loaded".into(),
-        })?;
+        let buffer = self
+            .buffers
+            .get(view.buffer().index())
+            .ok_or_else(|| IoError::Buffer {
+                file: self.file.to_path_buf(),
+                buffer: view.buffer().index(),
+                reason: "was not loaded".into(),
+            })?;
         let start = view.offset() as u64;
         let end = start.saturating_add(view.length() as u64);
         if end > buffer.len() as u64 {
@@ -58,7 +66,13 @@ impl Ctx<'_> {
         Ok(&buffer[start as usize..end as usize])
     }
 
-    fn bounds(&self, accessor: usize, what: &'static str, needed: u64, available: usize) -> Result<(), IoError> {
+    fn bounds(
+        &self,
+        accessor: usize,
+        what: &'static str,
+        needed: u64,
+        available: usize,
+    ) -> Result<(), IoError> {
         if needed > available as u64 {
             Err(IoError::AccessorBounds {
                 file: self.file.to_path_buf(),
@@ -101,7 +115,10 @@ impl Ctx<'_> {
                 });
             }
             let offset = a.offset() as u64;
-            let needed = (stride as u64).saturating_mul(count as u64 - 1).saturating_add(offset).saturating_add(elem as u64);
+            let needed = (stride as u64)
+                .saturating_mul(count as u64 - 1)
+                .saturating_add(offset)
+                .saturating_add(elem as u64);
             self.bounds(idx, "buffer view", needed, bytes.len())?;
             for (i, dst) in out.chunks_exact_mut(elem).enumerate() {
                 let at = offset as usize + i * stride;
@@ -122,11 +139,21 @@ impl Ctx<'_> {
             let ibytes = self.view_bytes(idx, &indices.view())?;
             let isize = indices.index_type().size();
             let ioff = indices.offset() as u64;
-            self.bounds(idx, "sparse indices", ioff.saturating_add((n * isize) as u64), ibytes.len())?;
+            self.bounds(
+                idx,
+                "sparse indices",
+                ioff.saturating_add((n * isize) as u64),
+                ibytes.len(),
+            )?;
             let values = sparse.values();
             let vbytes = self.view_bytes(idx, &values.view())?;
             let voff = values.offset() as u64;
-            self.bounds(idx, "sparse values", voff.saturating_add((n * elem) as u64), vbytes.len())?;
+            self.bounds(
+                idx,
+                "sparse values",
+                voff.saturating_add((n * elem) as u64),
+                vbytes.len(),
+            )?;
             let ibytes = &ibytes[ioff as usize..ioff as usize + n * isize];
             let vbytes = &vbytes[voff as usize..voff as usize + n * elem];
             for (raw, value) in ibytes.chunks_exact(isize).zip(vbytes.chunks_exact(elem)) {
@@ -174,14 +201,19 @@ impl Ctx<'_> {
         let dt = a.data_type();
         let norm = a.normalized();
         let packed = self.gather(a)?;
-        let values = packed.chunks_exact(component_size(dt)).map(|c| decode_float(dt, norm, c)).collect();
+        let values = packed
+            .chunks_exact(component_size(dt))
+            .map(|c| decode_float(dt, norm, c))
+            .collect();
         Ok((values, n))
     }
 
     /// Reads an index accessor (SCALAR of unsigned byte, short or int).
     pub(crate) fn read_indices(&self, a: &Accessor) -> Result<Vec<u32>, IoError> {
         let dt = a.data_type();
-        if a.dimensions() != Dimensions::Scalar || !matches!(dt, DataType::U8 | DataType::U16 | DataType::U32) {
+        if a.dimensions() != Dimensions::Scalar
+            || !matches!(dt, DataType::U8 | DataType::U16 | DataType::U32)
+        {
             return Err(IoError::AccessorType {
                 file: self.file.to_path_buf(),
                 accessor: a.index(),
@@ -211,9 +243,13 @@ fn decode_float(dt: DataType, normalized: bool, c: &[u8]) -> f32 {
         (DataType::U8, &[b]) => f32::from(b),
         (DataType::I8, &[b]) if normalized => (f32::from(b as i8) / 127.0).max(-1.0),
         (DataType::I8, &[b]) => f32::from(b as i8),
-        (DataType::U16, &[b0, b1]) if normalized => f32::from(u16::from_le_bytes([b0, b1])) / 65535.0,
+        (DataType::U16, &[b0, b1]) if normalized => {
+            f32::from(u16::from_le_bytes([b0, b1])) / 65535.0
+        }
         (DataType::U16, &[b0, b1]) => f32::from(u16::from_le_bytes([b0, b1])),
-        (DataType::I16, &[b0, b1]) if normalized => (f32::from(i16::from_le_bytes([b0, b1])) / 32767.0).max(-1.0),
+        (DataType::I16, &[b0, b1]) if normalized => {
+            (f32::from(i16::from_le_bytes([b0, b1])) / 32767.0).max(-1.0)
+        }
         (DataType::I16, &[b0, b1]) => f32::from(i16::from_le_bytes([b0, b1])),
         // Unreachable: chunks always have the component's size.
         _ => 0.0,

@@ -11,13 +11,22 @@ use std::path::{Path, PathBuf};
 use crate::IoError;
 
 /// Splits a file into its JSON text and, for `.glb`, the optional binary chunk.
-pub(crate) fn split<'a>(bytes: &'a [u8], file: &Path) -> Result<(&'a [u8], Option<&'a [u8]>), IoError> {
+pub(crate) fn split<'a>(
+    bytes: &'a [u8],
+    file: &Path,
+) -> Result<(&'a [u8], Option<&'a [u8]>), IoError> {
     if !bytes.starts_with(b"glTF") {
         return Ok((bytes, None));
     }
-    let glb = |reason: String| IoError::Glb { file: file.to_path_buf(), reason };
+    let glb = |reason: String| IoError::Glb {
+        file: file.to_path_buf(),
+        reason,
+    };
     let header = read_u32s::<3>(bytes, 0).ok_or_else(|| {
-        glb(format!("the 12-byte header is cut short: the file has {} bytes", bytes.len()))
+        glb(format!(
+            "the 12-byte header is cut short: the file has {} bytes",
+            bytes.len()
+        ))
     })?;
     let [_, version, length] = header;
     if version != 2 {
@@ -28,19 +37,31 @@ pub(crate) fn split<'a>(bytes: &'a [u8], file: &Path) -> Result<(&'a [u8], Optio
     }
     let length = length as usize;
     if length > bytes.len() {
-        return Err(glb(format!("the header declares {length} bytes, the file has {}", bytes.len())));
+        return Err(glb(format!(
+            "the header declares {length} bytes, the file has {}",
+            bytes.len()
+        )));
     }
     if length < 20 {
-        return Err(glb(format!("the header declares {length} bytes, too short for a JSON chunk")));
+        return Err(glb(format!(
+            "the header declares {length} bytes, too short for a JSON chunk"
+        )));
     }
     let data = &bytes[..length];
 
-    let [json_len, json_type] = read_u32s::<2>(data, 12).ok_or_else(|| glb("no JSON chunk header".into()))?;
+    let [json_len, json_type] =
+        read_u32s::<2>(data, 12).ok_or_else(|| glb("no JSON chunk header".into()))?;
     if json_type != u32::from_le_bytes(*b"JSON") {
-        return Err(glb(format!("the first chunk has type {json_type:#010x}, expected JSON")));
+        return Err(glb(format!(
+            "the first chunk has type {json_type:#010x}, expected JSON"
+        )));
     }
-    let json = chunk(data, 20, json_len)
-        .ok_or_else(|| glb(format!("the JSON chunk declares {json_len} bytes, only {} remain", length - 20)))?;
+    let json = chunk(data, 20, json_len).ok_or_else(|| {
+        glb(format!(
+            "the JSON chunk declares {json_len} bytes, only {} remain",
+            length - 20
+        ))
+    })?;
 
     // The binary chunk, if any, follows the (4-byte aligned) JSON chunk. Unknown chunk types are
     // skipped, as the specification asks.
@@ -50,7 +71,10 @@ pub(crate) fn split<'a>(bytes: &'a [u8], file: &Path) -> Result<(&'a [u8], Optio
         let [len, ty] = read_u32s::<2>(data, at)
             .ok_or_else(|| glb(format!("a chunk header at byte {at} is cut short")))?;
         let body = chunk(data, at + 8, len).ok_or_else(|| {
-            glb(format!("the chunk at byte {at} declares {len} bytes, only {} remain", length - at - 8))
+            glb(format!(
+                "the chunk at byte {at} declares {len} bytes, only {} remain",
+                length - at - 8
+            ))
         })?;
         if ty == u32::from_le_bytes(*b"BIN\0") && bin.is_none() {
             bin = Some(body);
@@ -86,10 +110,16 @@ pub(crate) fn load_buffers<'a>(
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let index = buffer.index();
-        let err = |reason: String| IoError::Buffer { file: file.to_path_buf(), buffer: index, reason };
+        let err = |reason: String| IoError::Buffer {
+            file: file.to_path_buf(),
+            buffer: index,
+            reason,
+        };
         let data: Cow<'a, [u8]> = match buffer.source() {
             ::gltf::buffer::Source::Bin => {
-                Cow::Borrowed(bin.ok_or_else(|| err("refers to the .glb binary chunk, which is missing".into()))?)
+                Cow::Borrowed(bin.ok_or_else(|| {
+                    err("refers to the .glb binary chunk, which is missing".into())
+                })?)
             }
             ::gltf::buffer::Source::Uri(uri) => {
                 if let Some(rest) = uri.strip_prefix("data:") {
@@ -103,18 +133,28 @@ pub(crate) fn load_buffers<'a>(
                         truncate(uri)
                     )));
                 } else {
-                    let rel = percent_decode(uri).ok_or_else(|| err(format!("bad percent-encoding in {:?}", truncate(uri))))?;
+                    let rel = percent_decode(uri).ok_or_else(|| {
+                        err(format!("bad percent-encoding in {:?}", truncate(uri)))
+                    })?;
                     let base = base_dir.ok_or_else(|| {
-                        err(format!("refers to external file {rel:?}, but no base directory was given"))
+                        err(format!(
+                            "refers to external file {rel:?}, but no base directory was given"
+                        ))
                     })?;
                     let path: PathBuf = base.join(&rel);
-                    Cow::Owned(std::fs::read(&path).map_err(|e| err(format!("cannot read {}: {e}", path.display())))?)
+                    Cow::Owned(
+                        std::fs::read(&path)
+                            .map_err(|e| err(format!("cannot read {}: {e}", path.display())))?,
+                    )
                 }
             }
         };
         let declared = buffer.length();
         if data.len() < declared {
-            return Err(err(format!("declares {declared} bytes, but its data has only {}", data.len())));
+            return Err(err(format!(
+                "declares {declared} bytes, but its data has only {}",
+                data.len()
+            )));
         }
         out.push(match data {
             Cow::Borrowed(b) => Cow::Borrowed(&b[..declared]),
@@ -164,7 +204,12 @@ fn decode_base64(s: &str) -> Result<Vec<u8>, String> {
             b'0'..=b'9' => c - b'0' + 52,
             b'+' => 62,
             b'/' => 63,
-            _ => return Err(format!("invalid base64 character {:?} at offset {i}", c as char)),
+            _ => {
+                return Err(format!(
+                    "invalid base64 character {:?} at offset {i}",
+                    c as char
+                ));
+            }
         };
         acc = (acc << 6) | u32::from(v);
         bits += 6;
@@ -206,6 +251,9 @@ mod tests {
         let mut b = b"glTF".to_vec();
         b.extend_from_slice(&2u32.to_le_bytes());
         b.extend_from_slice(&4u32.to_le_bytes());
-        assert!(matches!(split(&b, Path::new("x.glb")), Err(IoError::Glb { .. })));
+        assert!(matches!(
+            split(&b, Path::new("x.glb")),
+            Err(IoError::Glb { .. })
+        ));
     }
 }

@@ -78,8 +78,17 @@ pub const MAX_TRIANGLES: usize = 1 << 27;
 /// See [`IoError`]: unreadable file, not glTF, truncated `.glb`, missing or short buffers,
 /// accessors out of bounds or of the wrong type, indices out of range, graphs too deep.
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Read { file: path.to_path_buf(), source })?;
-    let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
+    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let base = path.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
     load_impl(&bytes, base, path)
 }
 
@@ -102,12 +111,18 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Loaded, IoErr
 
 fn load_impl(bytes: &[u8], base_dir: Option<&Path>, file: &Path) -> Result<Loaded, IoError> {
     let (json, bin) = container::split(bytes, file)?;
-    let not_gltf = |reason: String| IoError::NotGltf { file: file.to_path_buf(), reason };
+    let not_gltf = |reason: String| IoError::NotGltf {
+        file: file.to_path_buf(),
+        reason,
+    };
     let root = ::gltf::json::Root::from_slice(json).map_err(|e| not_gltf(e.to_string()))?;
     validate(&root).map_err(not_gltf)?;
     let doc = Document::from_json_without_validation(root);
     let buffers = container::load_buffers(&doc, base_dir, bin, file)?;
-    let ctx = Ctx { file, buffers: &buffers };
+    let ctx = Ctx {
+        file,
+        buffers: &buffers,
+    };
     let mut b = Builder::new(&ctx, &doc);
     b.walk(&doc)?;
     b.finish()
@@ -154,7 +169,15 @@ fn validate(root: &::gltf::json::Root) -> Result<(), String> {
     } else {
         let n = errors.len();
         errors.truncate(5);
-        Err(format!("{}{}", errors.join("; "), if n > 5 { format!(" (and {} more)", n - 5) } else { String::new() }))
+        Err(format!(
+            "{}{}",
+            errors.join("; "),
+            if n > 5 {
+                format!(" (and {} more)", n - 5)
+            } else {
+                String::new()
+            }
+        ))
     }
 }
 
@@ -166,14 +189,34 @@ fn validate(root: &::gltf::json::Root) -> Result<(), String> {
 /// roughness `α = roughness²` through the Blinn-Phong equivalence `n = 2/α² − 2`, clamped to
 /// `[1, 1024]`. Inputs are clamped to [0, 1]; non-finite inputs take the glTF defaults.
 #[must_use]
-pub fn phong_from_metallic_roughness(base: Vec3, metallic: f32, roughness: f32) -> (Vec3, Vec3, Vec3, f32) {
-    let base = if base.is_finite() { base.clamp(Vec3::ZERO, Vec3::ONE) } else { Vec3::ONE };
-    let m = if metallic.is_finite() { metallic.clamp(0.0, 1.0) } else { 1.0 };
-    let r = if roughness.is_finite() { roughness.clamp(0.0, 1.0) } else { 1.0 };
+pub fn phong_from_metallic_roughness(
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+) -> (Vec3, Vec3, Vec3, f32) {
+    let base = if base.is_finite() {
+        base.clamp(Vec3::ZERO, Vec3::ONE)
+    } else {
+        Vec3::ONE
+    };
+    let m = if metallic.is_finite() {
+        metallic.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let r = if roughness.is_finite() {
+        roughness.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
     let kd = base * (1.0 - m);
     let ks = Vec3::splat(0.04).lerp(base, m);
     let alpha = r * r;
-    let n = if alpha > 0.0 { 2.0 / (alpha * alpha) - 2.0 } else { 1024.0 };
+    let n = if alpha > 0.0 {
+        2.0 / (alpha * alpha) - 2.0
+    } else {
+        1024.0
+    };
     (kd, kd, ks, n.clamp(1.0, 1024.0))
 }
 
@@ -196,16 +239,31 @@ impl<'c> Builder<'c> {
             // Textures are not decoded. A metallic-roughness texture carries the real metalness
             // (the factor only scales it, and is 1 by default), so with a texture the surface is
             // taken as a dielectric rather than turned black.
-            let metallic = if pbr.metallic_roughness_texture().is_some() { 0.0 } else { pbr.metallic_factor() };
-            let (ka, kd, ks, n) = phong_from_metallic_roughness(Vec3::new(r, g, b), metallic, pbr.roughness_factor());
+            let metallic = if pbr.metallic_roughness_texture().is_some() {
+                0.0
+            } else {
+                pbr.metallic_factor()
+            };
+            let (ka, kd, ks, n) =
+                phong_from_metallic_roughness(Vec3::new(r, g, b), metallic, pbr.roughness_factor());
             scene.materials.push(ka, kd, ks, n, m.name().unwrap_or(""));
             double_sided.push(m.double_sided());
         }
-        Builder { ctx, scene, stats: LoadStats::default(), double_sided, default_material: None, camera: None }
+        Builder {
+            ctx,
+            scene,
+            stats: LoadStats::default(),
+            double_sided,
+            default_material: None,
+            camera: None,
+        }
     }
 
     fn err_unsupported(&self, what: String) -> IoError {
-        IoError::Unsupported { file: self.ctx.file.to_path_buf(), what }
+        IoError::Unsupported {
+            file: self.ctx.file.to_path_buf(),
+            what,
+        }
     }
 
     fn walk(&mut self, doc: &Document) -> Result<(), IoError> {
@@ -224,7 +282,11 @@ impl<'c> Builder<'c> {
             }
         };
         let nodes: Vec<::gltf::Node> = doc.nodes().collect();
-        let mut stack: Vec<(usize, Mat4, usize)> = roots.iter().rev().map(|&i| (i, Mat4::IDENTITY, 0)).collect();
+        let mut stack: Vec<(usize, Mat4, usize)> = roots
+            .iter()
+            .rev()
+            .map(|&i| (i, Mat4::IDENTITY, 0))
+            .collect();
         while let Some((index, parent, depth)) = stack.pop() {
             if depth >= MAX_DEPTH {
                 return Err(self.err_unsupported(format!(
@@ -256,8 +318,11 @@ impl<'c> Builder<'c> {
                 .and_then(|e| e.khr_lights_punctual.as_ref())
                 .map(|l| l.light.value());
             if let Some(i) = light_index {
-                let light =
-                    json.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).and_then(|k| k.lights.get(i));
+                let light = json
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.khr_lights_punctual.as_ref())
+                    .and_then(|k| k.lights.get(i));
                 match light {
                     Some(light) => self.light(light, world),
                     None => self.stats.lights_skipped += 1,
@@ -282,7 +347,10 @@ impl<'c> Builder<'c> {
     fn material_for(&mut self, prim: &::gltf::Primitive) -> (MaterialId, bool) {
         if let Some(i) = prim.material().index() {
             if i < self.scene.materials.len() {
-                return (MaterialId(i as u32), self.double_sided.get(i).copied().unwrap_or(false));
+                return (
+                    MaterialId(i as u32),
+                    self.double_sided.get(i).copied().unwrap_or(false),
+                );
             }
         }
         // The glTF default material is white, metallic 1, roughness 1. Taken literally it would
@@ -295,7 +363,13 @@ impl<'c> Builder<'c> {
         (id, false)
     }
 
-    fn primitive(&mut self, prim: &::gltf::Primitive, mesh: usize, node: u32, world: Mat4) -> Result<(), IoError> {
+    fn primitive(
+        &mut self,
+        prim: &::gltf::Primitive,
+        mesh: usize,
+        node: u32,
+        world: Mat4,
+    ) -> Result<(), IoError> {
         let ctx = self.ctx;
         let context = || format!("mesh {mesh} primitive {}", prim.index());
         match prim.mode() {
@@ -336,8 +410,10 @@ impl<'c> Builder<'c> {
             }
         }
 
-        let mut positions: Vec<Vec3> =
-            pos.chunks_exact(3).map(|p| world.transform_point3(Vec3::new(p[0], p[1], p[2]))).collect();
+        let mut positions: Vec<Vec3> = pos
+            .chunks_exact(3)
+            .map(|p| world.transform_point3(Vec3::new(p[0], p[1], p[2])))
+            .collect();
         let bad: Vec<bool> = positions.iter().map(|p| !p.is_finite()).collect();
         if bad.iter().any(|&b| b) {
             let before = tris.len();
@@ -350,7 +426,11 @@ impl<'c> Builder<'c> {
             }
         }
         for &[a, b, c] in &tris {
-            let (pa, pb, pc) = (positions[a as usize], positions[b as usize], positions[c as usize]);
+            let (pa, pb, pc) = (
+                positions[a as usize],
+                positions[b as usize],
+                positions[c as usize],
+            );
             let n = (pb - pa).cross(pc - pa);
             if !(n.length_squared() > 0.0) {
                 self.stats.degenerate += 1;
@@ -375,7 +455,11 @@ impl<'c> Builder<'c> {
                     .zip(&computed)
                     .map(|(n, &fallback)| {
                         let t = (m * Vec3::new(n[0], n[1], n[2])).normalize_or_zero();
-                        if t.is_finite() && t != Vec3::ZERO { t } else { fallback }
+                        if t.is_finite() && t != Vec3::ZERO {
+                            t
+                        } else {
+                            fallback
+                        }
                     })
                     .collect()
             }
@@ -383,7 +467,12 @@ impl<'c> Builder<'c> {
         };
         let colors: Vec<Vec3> = match prim.get(&Semantic::Colors(0)) {
             Some(acc) => {
-                let (col, k) = ctx.read_floats(&acc, "COLOR_0", &[Dimensions::Vec3, Dimensions::Vec4], "VEC3 or VEC4")?;
+                let (col, k) = ctx.read_floats(
+                    &acc,
+                    "COLOR_0",
+                    &[Dimensions::Vec3, Dimensions::Vec4],
+                    "VEC3 or VEC4",
+                )?;
                 if col.len() / k != nv {
                     return Err(IoError::AccessorType {
                         file: ctx.file.to_path_buf(),
@@ -427,7 +516,11 @@ impl<'c> Builder<'c> {
         Ok(())
     }
 
-    fn light(&mut self, light: &::gltf::json::extensions::scene::khr_lights_punctual::Light, world: Mat4) {
+    fn light(
+        &mut self,
+        light: &::gltf::json::extensions::scene::khr_lights_punctual::Light,
+        world: Mat4,
+    ) {
         use ::gltf::json::extensions::scene::khr_lights_punctual::Type;
         use ::gltf::json::validation::Checked;
         let position = world.transform_point3(Vec3::ZERO);
@@ -440,14 +533,31 @@ impl<'c> Builder<'c> {
         let ok = position.is_finite() && color.is_finite();
         let aimed = direction.is_finite() && direction != Vec3::ZERO;
         let lights = &mut self.scene.lights;
-        let spot = light.spot.as_ref().map(|s| (s.inner_cone_angle, s.outer_cone_angle));
+        let spot = light
+            .spot
+            .as_ref()
+            .map(|s| (s.inner_cone_angle, s.outer_cone_angle));
         match (&light.type_, spot) {
-            (Checked::Valid(Type::Directional), _) if ok && aimed => lights.push_directional(direction, color),
-            (Checked::Valid(Type::Point), _) if ok => lights.push_point(position, color, attenuation),
-            (Checked::Valid(Type::Spot), Some((inner, outer))) if ok && aimed && inner.is_finite() && outer.is_finite() => {
+            (Checked::Valid(Type::Directional), _) if ok && aimed => {
+                lights.push_directional(direction, color)
+            }
+            (Checked::Valid(Type::Point), _) if ok => {
+                lights.push_point(position, color, attenuation)
+            }
+            (Checked::Valid(Type::Spot), Some((inner, outer)))
+                if ok && aimed && inner.is_finite() && outer.is_finite() =>
+            {
                 let outer = outer.clamp(0.0, std::f32::consts::FRAC_PI_2);
                 let inner = inner.clamp(0.0, outer);
-                lights.push_spot(position, direction, color, attenuation, 0.0, Some(Cone { inner, outer }), None);
+                lights.push_spot(
+                    position,
+                    direction,
+                    color,
+                    attenuation,
+                    0.0,
+                    Some(Cone { inner, outer }),
+                    None,
+                );
             }
             _ => {
                 self.stats.lights_skipped += 1;
@@ -478,18 +588,39 @@ impl<'c> Builder<'c> {
                 let near = p.znear;
                 let far = p.zfar.unwrap_or_else(|| {
                     let eye = translation;
-                    let reach = self.scene.bounds().map_or(0.0, |b| (b.center() - eye).length() + b.radius());
+                    let reach = self
+                        .scene
+                        .bounds()
+                        .map_or(0.0, |b| (b.center() - eye).length() + b.radius());
                     (reach * 1.5).max(near * 100.0)
                 });
-                (Projection::Perspective { fov_y: p.yfov, near, far }, size_for(p.aspect_ratio))
+                (
+                    Projection::Perspective {
+                        fov_y: p.yfov,
+                        near,
+                        far,
+                    },
+                    size_for(p.aspect_ratio),
+                )
             }
             (Checked::Valid(Type::Orthographic), _, Some(o)) => {
                 let (xmag, ymag) = (o.xmag.abs(), o.ymag.abs());
-                (Projection::Parallel { height: 2.0 * ymag, near: o.znear, far: o.zfar }, size_for(Some(xmag / ymag)))
+                (
+                    Projection::Parallel {
+                        height: 2.0 * ymag,
+                        near: o.znear,
+                        far: o.zfar,
+                    },
+                    size_for(Some(xmag / ymag)),
+                )
             }
             _ => return None,
         };
-        let camera = Camera { view, projection, size };
+        let camera = Camera {
+            view,
+            projection,
+            size,
+        };
         camera.is_valid().then_some(camera)
     }
 
@@ -497,8 +628,16 @@ impl<'c> Builder<'c> {
         let mut stats = self.stats;
         stats.triangles = self.scene.triangles.len();
         stats.vertices = self.scene.vertices.len();
-        self.scene.validate().map_err(|source| IoError::InvalidScene { file: self.ctx.file.to_path_buf(), source })?;
-        Ok(Loaded { scene: self.scene, stats })
+        self.scene
+            .validate()
+            .map_err(|source| IoError::InvalidScene {
+                file: self.ctx.file.to_path_buf(),
+                source,
+            })?;
+        Ok(Loaded {
+            scene: self.scene,
+            stats,
+        })
     }
 }
 
@@ -507,10 +646,16 @@ fn expand(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
     match mode {
         Mode::TriangleStrip => (0..idx.len().saturating_sub(2))
             .map(|i| {
-                if i % 2 == 0 { [idx[i], idx[i + 1], idx[i + 2]] } else { [idx[i], idx[i + 2], idx[i + 1]] }
+                if i % 2 == 0 {
+                    [idx[i], idx[i + 1], idx[i + 2]]
+                } else {
+                    [idx[i], idx[i + 2], idx[i + 1]]
+                }
             })
             .collect(),
-        Mode::TriangleFan => (1..idx.len().saturating_sub(1)).map(|i| [idx[i], idx[i + 1], idx[0]]).collect(),
+        Mode::TriangleFan => (1..idx.len().saturating_sub(1))
+            .map(|i| [idx[i], idx[i + 1], idx[0]])
+            .collect(),
         _ => idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
     }
 }
@@ -521,12 +666,18 @@ mod tests {
 
     #[test]
     fn strip_winding_alternates() {
-        assert_eq!(expand(Mode::TriangleStrip, &[0, 1, 2, 3, 4]), vec![[0, 1, 2], [1, 3, 2], [2, 3, 4]]);
+        assert_eq!(
+            expand(Mode::TriangleStrip, &[0, 1, 2, 3, 4]),
+            vec![[0, 1, 2], [1, 3, 2], [2, 3, 4]]
+        );
     }
 
     #[test]
     fn fan_pivots_on_first() {
-        assert_eq!(expand(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[1, 2, 0], [2, 3, 0]]);
+        assert_eq!(
+            expand(Mode::TriangleFan, &[0, 1, 2, 3]),
+            vec![[1, 2, 0], [2, 3, 0]]
+        );
         assert!(expand(Mode::TriangleFan, &[0, 1]).is_empty());
     }
 
@@ -545,7 +696,10 @@ mod tests {
         let (_, kd, ks, n) = phong_from_metallic_roughness(Vec3::new(1.0, 0.5, 0.0), 1.0, 0.5);
         assert_eq!(kd, Vec3::ZERO);
         assert_eq!(ks, Vec3::new(1.0, 0.5, 0.0));
-        assert!((n - 30.0).abs() < 1e-4, "α = 0.25 gives n = 2/0.0625 − 2 = 30, got {n}");
+        assert!(
+            (n - 30.0).abs() < 1e-4,
+            "α = 0.25 gives n = 2/0.0625 − 2 = 30, got {n}"
+        );
         let (_, _, _, n) = phong_from_metallic_roughness(Vec3::ONE, 0.0, 0.0);
         assert_eq!(n, 1024.0);
     }

@@ -1,0 +1,134 @@
+//! Seeded scene builders and camera set-ups shared by the benches.
+//!
+//! Every scene is built from `prism_core::procedural` with fixed seeds, so a bench measures the
+//! same triangles on every run. `PRISM_BENCH_FULL=1` adds the huge cases (1M triangles, 4K).
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+use prism::{Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, ScreenTriangles, geometry, procedural};
+
+/// True when the huge cases are asked for (`PRISM_BENCH_FULL=1`).
+pub fn full() -> bool {
+    std::env::var("PRISM_BENCH_FULL").is_ok_and(|v| v == "1")
+}
+
+/// Frame sizes: 640×480 and 1920×1080, plus 3840×2160 in the full matrix.
+pub fn resolutions() -> Vec<(u32, u32)> {
+    let mut r = vec![(640, 480), (1920, 1080)];
+    if full() {
+        r.push((3840, 2160));
+    }
+    r
+}
+
+/// A named scene.
+pub struct Case {
+    /// Shown in the bench id.
+    pub name: String,
+    /// The scene.
+    pub scene: Scene,
+}
+
+fn build(mesh: &procedural::Mesh) -> Scene {
+    let mut b = SceneBuilder::new();
+    let m = b.material(Vec3::new(0.1, 0.1, 0.12), Vec3::new(0.7, 0.5, 0.3), Vec3::splat(0.5), 32.0);
+    b.add_mesh(mesh, m, false);
+    let lights = b.lights();
+    lights.ambient = Vec3::splat(0.1);
+    lights.push_point(Vec3::new(-4.0, 6.0, 8.0), Vec3::splat(1.0), Attenuation::None);
+    b.build().expect("procedural scenes are valid")
+}
+
+/// A UV sphere of about `triangles` triangles (one layer of depth).
+pub fn sphere(triangles: usize) -> Case {
+    let stacks = ((triangles as f64 / 4.0).sqrt() as u32).max(2) + 1;
+    let mesh = procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, 2 * (stacks - 1));
+    Case { name: format!("sphere-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+}
+
+/// A wavy terrain of about `triangles` triangles (seen from above at an angle).
+pub fn field(triangles: usize) -> Case {
+    let n = ((triangles as f64 / 2.0).sqrt() as u32).max(1);
+    let mesh = procedural::wavy_field(n, 4.0, 0.25);
+    Case { name: format!("field-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+}
+
+/// `count` overlapping spheres of 512 triangles each in a cube (depth complexity grows with it).
+pub fn cloud(count: u32) -> Case {
+    let mesh = procedural::sphere_cloud(count, 4.0, 0.7, 9, 32, 0x5eed);
+    Case { name: format!("cloud{count}-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+}
+
+/// The procedural matrix: 1k to 100k (1M in the full matrix) plus depth-complex clouds.
+pub fn procedural_cases() -> Vec<Case> {
+    let mut v = vec![sphere(1_000), sphere(10_000), field(100_000), cloud(64)];
+    if full() {
+        v.push(sphere(100_000));
+        v.push(field(1_000_000));
+        v.push(cloud(512));
+    }
+    v
+}
+
+/// "1k", "98k", "1.0M".
+pub fn short(n: usize) -> String {
+    if n >= 1_000_000 {
+        format!("{:.1}M", n as f64 / 1e6)
+    } else if n >= 1000 {
+        format!("{}k", n / 1000)
+    } else {
+        n.to_string()
+    }
+}
+
+/// The shared glTF models folder, if present.
+pub fn shared_models() -> Option<PathBuf> {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared").join("models"))
+        .find(|m| m.is_dir())
+}
+
+/// FlightHelmet, or `None` (with a message) when ../shared is absent or it does not load.
+pub fn flight_helmet() -> Option<Case> {
+    let Some(models) = shared_models() else {
+        eprintln!("skipping FlightHelmet: ../shared not found");
+        return None;
+    };
+    let path = models.join("FlightHelmet/glTF/FlightHelmet.gltf");
+    match prism::io::load(&path) {
+        Ok(loaded) => Some(Case { name: "FlightHelmet".into(), scene: loaded.scene }),
+        Err(e) => {
+            eprintln!("skipping FlightHelmet: {e}");
+            None
+        }
+    }
+}
+
+/// The camera every bench uses: the scene fitted in a perspective view.
+pub fn camera(scene: &Scene, (w, h): (u32, u32)) -> Camera {
+    let size = FrameSize::new(w, h).expect("bench sizes are valid");
+    let bounds = scene.bounds().expect("bench scenes are not empty");
+    Camera::fit(&bounds, Projection::perspective_default(), size)
+}
+
+/// The screen table and the front-facing selection (counter-clockwise on screen), as the
+/// pipeline would hand them to hidden-surface removal.
+pub fn screen(scene: &Scene, camera: &Camera) -> (ScreenTriangles, Vec<u32>) {
+    let tris = geometry::transform(scene, camera);
+    let selection = (0..tris.len() as u32)
+        .filter(|&r| {
+            let src = tris.source[r as usize].index();
+            scene.triangles.double_sided[src] || tris.signed_area2(r as usize) < 0
+        })
+        .collect();
+    (tris, selection)
+}
+
+/// A rayon pool of `threads` threads.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool")
+}
