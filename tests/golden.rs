@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use prism::pipeline::{self, Frame, FrameConfig};
 use prism::FrameSize;
+use prism::shade::{Lighting, Shading};
 
 /// Largest allowed difference of one 8-bit channel, and the share of pixels allowed to differ at all.
 const MAX_DELTA: u8 = 2;
@@ -67,7 +68,29 @@ fn check(name: &str, config: &FrameConfig) {
     }
 }
 
+fn shaded(shading: Shading, lighting: Lighting) -> FrameConfig {
+    let mut c = FrameConfig::new();
+    c.shade.shading = shading;
+    c.shade.lighting = lighting;
+    c
+}
+
 #[test]
-fn builtin_zbuffer_flat() {
-    check("builtin-zbuffer-flat", &FrameConfig::new());
+fn builtin_flat() {
+    check("builtin-flat", &shaded(Shading::Flat, Lighting::Phong));
+}
+
+#[test]
+fn builtin_gouraud() {
+    check("builtin-gouraud", &shaded(Shading::Gouraud, Lighting::Phong));
+}
+
+#[test]
+fn builtin_phong() {
+    check("builtin-phong", &shaded(Shading::Phong, Lighting::Phong));
+}
+
+#[test]
+fn builtin_phong_blinn() {
+    check("builtin-phong-blinn", &shaded(Shading::Phong, Lighting::Blinn));
 }

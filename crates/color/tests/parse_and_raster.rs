@@ -256,30 +256,3 @@ fn model_pictures_have_the_right_colours() {
     assert_eq!(cmy.pixel(5, 5), [255, 255, 255]);
     assert_eq!(cmy.pixel(395, 5), [0, 0, 0]);
 }
-
-/// Writes the pictures as PNGs for a person to look at: `cargo test -p prism-color -- --ignored`.
-#[test]
-#[ignore = "writes PNGs under target/ for visual inspection"]
-fn write_figures_for_inspection() {
-    let dir =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/color-figures");
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = DiagramConfig {
-        gamuts: vec![SRGB, DISPLAY_P3, REC2020],
-        ..DiagramConfig::default()
-    };
-    for (name, img) in [
-        ("cie.png", raster::chromaticity_diagram(&cfg)),
-        ("hsv.png", raster::hsv_model_image(400)),
-        ("cmy.png", raster::cmy_model_image(400)),
-    ] {
-        image::save_buffer(
-            dir.join(name),
-            &img.data,
-            img.width,
-            img.height,
-            image::ColorType::Rgb8,
-        )
-        .unwrap();
-    }
-}

@@ -33,6 +33,9 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         source,
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
+    // The update stays: tobj's `merging`/`reordering` features (which another crate may enable)
+    // add fields.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -112,7 +115,7 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
                 positions[b as usize],
                 positions[c as usize],
             );
-            if !((pb - pa).cross(pc - pa).length_squared() > 0.0) {
+            if (pb - pa).cross(pc - pa).length_squared() == 0.0 {
                 stats.degenerate += 1;
             }
         }

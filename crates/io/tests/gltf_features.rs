@@ -48,7 +48,6 @@ fn nested_nodes_compose_parent_then_child() {
     // Parent translates by (10, 0, 0), child scales by 2: p_world = T · S · p.
     let json = one_triangle(&TRIANGLE, r#""scale":[2,2,2]"#, "")
         .replace(r#""scenes":[{"nodes":[0]}]"#, r#""scenes":[{"nodes":[1]}]"#)
-        .replace(r#""nodes":[{"mesh":0,"#, r#""nodes":[{"mesh":0,"#)
         .replace(
             r#""scale":[2,2,2]}]"#,
             r#""scale":[2,2,2]},{"translation":[10,0,0],"children":[0]}]"#,

@@ -432,7 +432,7 @@ impl<'c> Builder<'c> {
                 positions[c as usize],
             );
             let n = (pb - pa).cross(pc - pa);
-            if !(n.length_squared() > 0.0) {
+            if n.length_squared() == 0.0 {
                 self.stats.degenerate += 1;
             }
         }

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Runs the prism-io fuzz target for a bounded time (default 60 s) when cargo-fuzz is installed;
+# otherwise says so and exits 0, so CI can call it unconditionally.
+# Usage: .ci/fuzz.sh [seconds]
+set -euo pipefail
+
+seconds="${1:-60}"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+
+if ! cargo fuzz --version >/dev/null 2>&1; then
+    echo "fuzz.sh: cargo-fuzz is not installed (cargo install cargo-fuzz); skipping"
+    exit 0
+fi
+
+toolchain=()
+if rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+    toolchain=(+nightly)
+fi
+
+corpus="fuzz/corpus/gltf_load"
+mkdir -p "$corpus"
+# Seed with the shared models when this checkout has them (small files only).
+for shared in "$root/shared/models" "$root/../shared/models"; do
+    if [ -d "$shared" ]; then
+        find "$shared" \( -name '*.gltf' -o -name '*.glb' \) -size -512k -exec cp -n {} "$corpus/" \;
+        break
+    fi
+done
+
+cargo "${toolchain[@]}" fuzz run --fuzz-dir fuzz gltf_load "$corpus" -- \
+    -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10
