@@ -60,7 +60,7 @@
 //! Every move marks a polygon and a marked polygon is never moved again, only split; splits are
 //! bounded by [`PainterConfig::split_budget`] (default `4·n + 1024`) and all work (candidate scans,
 //! pair tests and painted pixel boxes) by [`PainterConfig::work_budget`] (default
-//! `256·n + 2²²`). When a budget runs out, `budget_exhausted` is set and the remaining polygons are
+//! `128·n + 2²²`). When a budget runs out, `budget_exhausted` is set and the remaining polygons are
 //! painted in list order *with* a per-pixel depth test ([`VisibilityBuffer::test_and_set`]) against
 //! what is already in the buffer: the z-buffer's answer for the rest.
 //!
@@ -79,7 +79,7 @@ pub struct PainterConfig {
     /// Most splits before the fallback; `None`: `4·n + 1024` for `n` selected rows.
     pub split_budget: Option<u64>,
     /// Most work units (candidate scans, pair tests, painted pixel-box pixels / 64) before the
-    /// fallback; `None`: `256·n + 2²²`.
+    /// fallback; `None`: `128·n + 2²²`.
     pub work_budget: Option<u64>,
     /// Depth distance within which a vertex counts as on a plane.
     pub plane_epsilon: f64,
@@ -400,7 +400,7 @@ impl<'a> Sorter<'a> {
                 0.0
             },
             split_budget: config.split_budget.unwrap_or(4 * n + 1024),
-            work_budget: config.work_budget.unwrap_or(256 * n + (1 << 22)),
+            work_budget: config.work_budget.unwrap_or(128 * n + (1 << 22)),
             setups: Vec::with_capacity(selection.len()),
             planes: Vec::with_capacity(selection.len()),
             rows: Vec::with_capacity(selection.len()),

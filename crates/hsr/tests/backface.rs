@@ -104,7 +104,7 @@ fn random_closed_scene(seed: u64) -> Scene {
                 rng.range(0.5, 1.5),
                 rng.range(0.5, 1.5),
             ),
-            Quat::from_axis_angle(axis, rng.range(0.0, 6.28)),
+            Quat::from_axis_angle(axis, rng.range(0.0, std::f32::consts::TAU)),
             Vec3::new(
                 rng.range(-3.0, 3.0),
                 rng.range(-3.0, 3.0),

@@ -530,30 +530,3 @@ fn tiny_budget_falls_back_to_depth_test() {
         stats.fallback_pieces
     );
 }
-
-#[test]
-#[ignore = "timing for information: cargo test --release -p prism-hsr --test painter -- --ignored --nocapture"]
-fn timing_sphere_cloud_100k() {
-    let mesh = procedural::sphere_cloud(400, 10.0, 0.6, 16, 16, 1);
-    let (tris, sel) = scene_table(
-        std::slice::from_ref(&mesh),
-        Projection::perspective_default(),
-        FrameSize::new(1024, 768).unwrap(),
-        true,
-    );
-    let mut vis = VisibilityBuffer::new(tris.size);
-    let start = Instant::now();
-    let z = zbuffer::render_into(&tris, &sel, &mut vis);
-    let zt = start.elapsed();
-    let start = Instant::now();
-    let stats = painter::render_into(&tris, &sel, &mut vis, &PainterConfig::default());
-    println!(
-        "{} triangles ({} rows selected): z-buffer {:?}, painter {:?}; {:?} {}",
-        mesh.triangle_count(),
-        sel.len(),
-        zt,
-        start.elapsed(),
-        z,
-        stats.json()
-    );
-}
