@@ -62,7 +62,9 @@ impl HalftoneOptions {
     /// # Errors
     /// A non-finite or non-positive cell, lpi or dpi, or a Bayer side that is not a power of two.
     pub fn config(&self) -> anyhow::Result<Option<HalftoneConfig>> {
-        let Some(method) = self.method else { return Ok(None) };
+        let Some(method) = self.method else {
+            return Ok(None);
+        };
         if !self.angle.is_finite() {
             return Err(anyhow!("--angle must be a finite number of degrees"));
         }
@@ -74,18 +76,33 @@ impl HalftoneOptions {
             cell = halftone::cell_from_lpi(lpi, self.dpi);
         }
         if !(cell.is_finite() && (1.0..=4096.0).contains(&cell)) {
-            return Err(anyhow!("--cell must be between 1 and 4096 pixels, got {cell}"));
+            return Err(anyhow!(
+                "--cell must be between 1 and 4096 pixels, got {cell}"
+            ));
         }
-        let ed = |kernel| Method::ErrorDiffusion { kernel, serpentine: true };
+        let ed = |kernel| Method::ErrorDiffusion {
+            kernel,
+            serpentine: true,
+        };
         let method = match method {
-            MethodArg::Am => Method::Am { cell, spot: Spot::Euclidean },
-            MethodArg::AmRound => Method::Am { cell, spot: Spot::Round },
+            MethodArg::Am => Method::Am {
+                cell,
+                spot: Spot::Euclidean,
+            },
+            MethodArg::AmRound => Method::Am {
+                cell,
+                spot: Spot::Round,
+            },
             MethodArg::Bayer => {
                 let side = cell as u32;
                 if cell.fract() != 0.0 || !side.is_power_of_two() || side > 4096 {
-                    return Err(anyhow!("--cell for bayer must be a power of two up to 4096, got {cell}"));
+                    return Err(anyhow!(
+                        "--cell for bayer must be a power of two up to 4096, got {cell}"
+                    ));
                 }
-                Method::Bayer { order: side.trailing_zeros() }
+                Method::Bayer {
+                    order: side.trailing_zeros(),
+                }
             }
             MethodArg::Floyd => ed(Kernel::FloydSteinberg),
             MethodArg::Jjn => ed(Kernel::JarvisJudiceNinke),
@@ -93,7 +110,12 @@ impl HalftoneOptions {
             MethodArg::BlueNoise => Method::BlueNoise,
         };
         let inks = if self.cmyk { Inks::Cmyk } else { Inks::Grey };
-        Ok(Some(HalftoneConfig { method, inks, angle: self.angle, ..HalftoneConfig::default() }))
+        Ok(Some(HalftoneConfig {
+            method,
+            inks,
+            angle: self.angle,
+            ..HalftoneConfig::default()
+        }))
     }
 }
 
@@ -171,8 +193,8 @@ fn write_png(path: &Path, image: &Image) -> anyhow::Result<()> {
 /// Unreadable input, invalid options, unwritable output.
 pub fn halftone(args: &HalftoneArgs) -> anyhow::Result<()> {
     let config = args.options().config()?.context("no halftone method")?;
-    let (w, h, rgb8) =
-        prism_io::png::read_rgb8(&args.input).map_err(|e| anyhow!("reading {}: {e}", args.input.display()))?;
+    let (w, h, rgb8) = prism_io::png::read_rgb8(&args.input)
+        .map_err(|e| anyhow!("reading {}: {e}", args.input.display()))?;
     let size = FrameSize::new(w, h).map_err(|e| anyhow!("{}: {e}", args.input.display()))?;
     let mut image = Image::new(size, glam::Vec3::ZERO);
     prism_color::rgb::srgb8_to_linear_planes(&rgb8, [&mut image.r, &mut image.g, &mut image.b]);
@@ -181,7 +203,10 @@ pub fn halftone(args: &HalftoneArgs) -> anyhow::Result<()> {
     if let Some(dir) = &args.separations {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for s in &out.separations {
-            write_png(&dir.join(format!("{}.png", s.ink.name())), &s.to_image(size))?;
+            write_png(
+                &dir.join(format!("{}.png", s.ink.name())),
+                &s.to_image(size),
+            )?;
         }
     }
     if let Some(sigma) = args.psnr_sigma {

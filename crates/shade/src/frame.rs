@@ -24,13 +24,21 @@ pub(crate) struct Viewer {
 
 impl Viewer {
     pub(crate) fn new(camera: &Camera) -> Self {
-        Viewer { parallel: camera.projection.is_parallel(), eye: camera.eye(), back: -camera.forward() }
+        Viewer {
+            parallel: camera.projection.is_parallel(),
+            eye: camera.eye(),
+            back: -camera.forward(),
+        }
     }
 
     /// Same as [`Camera::to_viewer`].
     #[inline]
-    pub(crate) fn to_viewer(&self, p: Vec3) -> Vec3 {
-        if self.parallel { self.back } else { (self.eye - p).normalize_or(self.back) }
+    pub(crate) fn to_viewer(self, p: Vec3) -> Vec3 {
+        if self.parallel {
+            self.back
+        } else {
+            (self.eye - p).normalize_or(self.back)
+        }
     }
 }
 
@@ -46,21 +54,35 @@ pub(crate) struct Rows {
 ///
 /// # Panics
 /// If a visibility id (other than NONE) is not a row of `screen`.
-pub(crate) fn visible_rows(screen: &ScreenTriangles, vis: &VisibilityBuffer, parallel: bool) -> Rows {
+pub(crate) fn visible_rows(
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    parallel: bool,
+) -> Rows {
     let mut visible = vec![false; screen.len()];
     for &id in &vis.id {
         if id != VisibilityBuffer::NONE {
             visible[id as usize] = true;
         }
     }
-    let set = |(row, &v): (usize, &bool)| if v { TriangleSetup::new(screen, row) } else { None };
+    let set = |(row, &v): (usize, &bool)| {
+        if v {
+            TriangleSetup::new(screen, row)
+        } else {
+            None
+        }
+    };
     let setup: Vec<Option<TriangleSetup>> = if parallel {
         visible.par_iter().enumerate().map(set).collect()
     } else {
         visible.iter().enumerate().map(set).collect()
     };
-    let mut triangles: Vec<u32> =
-        visible.iter().enumerate().filter(|(_, v)| **v).map(|(row, _)| screen.source[row].get()).collect();
+    let mut triangles: Vec<u32> = visible
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v)
+        .map(|(row, _)| screen.source[row].get())
+        .collect();
     triangles.sort_unstable();
     triangles.dedup();
     Rows { setup, triangles }
@@ -81,9 +103,18 @@ pub(crate) fn face(scene: &Scene, viewer: &Viewer, t: usize) -> (Vec3, Vec3, boo
 
 /// The weights of the source triangle's vertices at pixel (x, y) of screen row `row`.
 #[inline]
-pub(crate) fn weights(screen: &ScreenTriangles, row: usize, setup: &TriangleSetup, x: i32, y: i32) -> Vec3 {
+pub(crate) fn weights(
+    screen: &ScreenTriangles,
+    row: usize,
+    setup: &TriangleSetup,
+    x: i32,
+    y: i32,
+) -> Vec3 {
     source_barycentrics(screen, row, setup, x, y)
 }
+
+/// One band of the three planes, numbered.
+type Band<'a> = (usize, ((&'a mut [f32], &'a mut [f32]), &'a mut [f32]));
 
 /// Runs `pixel(x, y, row)` for every covered pixel and writes its colour; uncovered pixels keep
 /// the background `image` was cleared to. `image` must have `vis`'s size.
@@ -93,7 +124,7 @@ where
 {
     let width = vis.width() as usize;
     let chunk = width * BAND_ROWS;
-    let band = |(b, ((r, g), bl)): (usize, ((&mut [f32], &mut [f32]), &mut [f32]))| {
+    let band = |(b, ((r, g), bl)): Band<'_>| {
         let start = b * chunk;
         for (k, &id) in vis.id[start..start + r.len()].iter().enumerate() {
             if id == VisibilityBuffer::NONE {
@@ -114,6 +145,10 @@ where
             .enumerate()
             .for_each(band);
     } else {
-        r.chunks_mut(chunk).zip(g.chunks_mut(chunk)).zip(b.chunks_mut(chunk)).enumerate().for_each(band);
+        r.chunks_mut(chunk)
+            .zip(g.chunks_mut(chunk))
+            .zip(b.chunks_mut(chunk))
+            .enumerate()
+            .for_each(band);
     }
 }

@@ -19,9 +19,18 @@ use crate::frame::{Rows, Viewer, face};
 use crate::light::{Reflectance, illuminate_with};
 
 /// Corner colours per scene triangle (zero for triangles that are not visible).
-pub(crate) fn corner_colors<const BLINN: bool>(scene: &Scene, rows: &Rows, viewer: &Viewer, parallel: bool) -> Vec<[Vec3; 3]> {
+pub(crate) fn corner_colors<const BLINN: bool>(
+    scene: &Scene,
+    rows: &Rows,
+    viewer: &Viewer,
+    parallel: bool,
+) -> Vec<[Vec3; 3]> {
     let tris = &scene.triangles;
-    let flips: Vec<bool> = rows.triangles.iter().map(|&t| face(scene, viewer, t as usize).2).collect();
+    let flips: Vec<bool> = rows
+        .triangles
+        .iter()
+        .map(|&t| face(scene, viewer, t as usize).2)
+        .collect();
     let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(rows.triangles.len() * 3);
     for (&t, &flip) in rows.triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
@@ -39,17 +48,28 @@ pub(crate) fn corner_colors<const BLINN: bool>(scene: &Scene, rows: &Rows, viewe
     let eval = |&(v, m, flip): &(u32, u32, bool)| {
         let vx = &scene.vertices;
         let p = vx.position[v as usize];
-        let n = if flip { -vx.normal[v as usize] } else { vx.normal[v as usize] };
+        let n = if flip {
+            -vx.normal[v as usize]
+        } else {
+            vx.normal[v as usize]
+        };
         let r = Reflectance::from_material(&scene.materials, m as usize, vx.color[v as usize]);
         illuminate_with::<BLINN>(&scene.lights, &r, p, n, viewer.to_viewer(p))
     };
-    let values: Vec<Vec3> = if parallel { keys.par_iter().map(eval).collect() } else { keys.iter().map(eval).collect() };
+    let values: Vec<Vec3> = if parallel {
+        keys.par_iter().map(eval).collect()
+    } else {
+        keys.iter().map(eval).collect()
+    };
 
     let mut corners = vec![[Vec3::ZERO; 3]; tris.len()];
     for (&t, &flip) in rows.triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
         let vs = tris.vertices[t as usize];
-        corners[t as usize] = vs.map(|v| keys.binary_search(&(v, m, flip)).map_or(Vec3::ZERO, |k| values[k]));
+        corners[t as usize] = vs.map(|v| {
+            keys.binary_search(&(v, m, flip))
+                .map_or(Vec3::ZERO, |k| values[k])
+        });
     }
     corners
 }

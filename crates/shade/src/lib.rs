@@ -12,6 +12,23 @@
 //! - [`halftone`]: clustered-dot AM screens, Bayer ordered dither, error diffusion, blue noise;
 //!   one ink or CMY/CMYK separations; a filtered-PSNR quality measure.
 //!
+//! # Shading algorithms
+//! - **Flat**: the face normal (from the triangle's positions, not the vertex normals) and the
+//!   model evaluated once at the centroid, with the vertex colours averaged; cached per visible
+//!   screen row before the pixel pass.
+//! - **Gouraud**: the model is evaluated per *(vertex, material, side)* key — a vertex shared by
+//!   triangles of different materials gets one evaluation per material, and a vertex of a
+//!   double-sided triangle seen from its back one with the flipped normal. The keys of the
+//!   visible triangles' corners are collected, sorted and deduplicated (for a one-material mesh:
+//!   one evaluation per visible vertex; hidden vertices cost nothing), evaluated in parallel, and
+//!   the colours interpolated per pixel with the source triangle's perspective-correct weights.
+//! - **Phong**: positions, vertex normals and vertex colours interpolated perspective-correctly,
+//!   the normal renormalised, the model evaluated per pixel.
+//!
+//! Double-sided triangles seen from the back have their normals flipped towards the viewer
+//! before lighting (decided by the face normal against the view direction, which is exact for a
+//! plane); single-sided ones are lit as they are (so a visible back face gets only ambient light).
+//!
 //! Shading is parallel over bands of rows with rayon and bit-identical for any thread count:
 //! every pixel depends only on its own visibility entry and on per-row tables computed first.
 //!
@@ -128,7 +145,13 @@ pub fn shade_into(
 
 /// [`shade_into`] into a new image.
 #[must_use]
-pub fn shade(scene: &Scene, screen: &ScreenTriangles, vis: &VisibilityBuffer, camera: &Camera, config: &ShadeConfig) -> Image {
+pub fn shade(
+    scene: &Scene,
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    camera: &Camera,
+    config: &ShadeConfig,
+) -> Image {
     let mut image = Image::new(vis.size(), config.background);
     shade_into(scene, screen, vis, camera, config, &mut image);
     image
@@ -153,7 +176,9 @@ fn shade_with<const BLINN: bool>(
         Shading::Gouraud => {
             let corners = gouraud::corner_colors::<BLINN>(scene, &rows, &viewer, parallel);
             frame::for_each_pixel(vis, image, parallel, |x, y, row| {
-                let Some(setup) = &rows.setup[row] else { return config.background };
+                let Some(setup) = &rows.setup[row] else {
+                    return config.background;
+                };
                 let w = frame::weights(screen, row, setup, x, y);
                 let [a, b, c] = corners[screen.source[row].index()];
                 a * w.x + b * w.y + c * w.z
@@ -164,10 +189,14 @@ fn shade_with<const BLINN: bool>(
                 .setup
                 .iter()
                 .enumerate()
-                .map(|(row, s)| s.is_some() && frame::face(scene, &viewer, screen.source[row].index()).2)
+                .map(|(row, s)| {
+                    s.is_some() && frame::face(scene, &viewer, screen.source[row].index()).2
+                })
                 .collect();
             frame::for_each_pixel(vis, image, parallel, |x, y, row| {
-                let Some(setup) = &rows.setup[row] else { return config.background };
+                let Some(setup) = &rows.setup[row] else {
+                    return config.background;
+                };
                 let w = frame::weights(screen, row, setup, x, y);
                 phong::pixel::<BLINN>(scene, &viewer, screen.source[row].index(), flips[row], w)
             });

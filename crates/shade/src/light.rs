@@ -94,9 +94,9 @@ pub fn blinn_specular(n: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
 
 /// The distance fall-off factor `f_att(d)` of a positional light.
 ///
-/// - [`Attenuation::None`]: 1.
-/// - [`Attenuation::InverseSquare`]: `1/d²`.
-/// - [`Attenuation::Range`]`(r)`: glTF `KHR_lights_punctual`, `clamp(1 − (d/r)⁴, 0, 1)/d²`; a range
+/// - `Attenuation::None`: 1.
+/// - `Attenuation::InverseSquare`: `1/d²`.
+/// - `Attenuation::Range(r)`: glTF `KHR_lights_punctual`, `clamp(1 − (d/r)⁴, 0, 1)/d²`; a range
 ///   that is not positive and finite is treated as infinite (plain `1/d²`), as glTF does for an
 ///   absent range.
 ///
@@ -137,11 +137,17 @@ pub struct Incident {
 pub fn incident(lights: &Lights, i: usize, p: Vec3) -> Option<Incident> {
     let color = lights.color[i];
     match lights.kind[i] {
-        LightKind::Directional => Some(Incident { to_light: -lights.direction[i], intensity: color }),
+        LightKind::Directional => Some(Incident {
+            to_light: -lights.direction[i],
+            intensity: color,
+        }),
         LightKind::Point => {
             let (l, d) = towards(lights.position[i], p)?;
             let f = attenuation(lights.attenuation[i], d);
-            (f > 0.0).then_some(Incident { to_light: l, intensity: color * f })
+            (f > 0.0).then_some(Incident {
+                to_light: l,
+                intensity: color * f,
+            })
         }
         LightKind::Spot => {
             let (l, d) = towards(lights.position[i], p)?;
@@ -150,7 +156,10 @@ pub fn incident(lights: &Lights, i: usize, p: Vec3) -> Option<Incident> {
                 return None;
             }
             let f = attenuation(lights.attenuation[i], d) * s;
-            (f > 0.0).then_some(Incident { to_light: l, intensity: color * f })
+            (f > 0.0).then_some(Incident {
+                to_light: l,
+                intensity: color * f,
+            })
         }
     }
 }
@@ -167,7 +176,14 @@ fn towards(light: Vec3, p: Vec3) -> Option<(Vec3, f32)> {
 /// `n` is the unit shading normal (flip it towards the viewer first for double-sided surfaces),
 /// `v` the unit direction to the viewer, `p` the world position.
 #[must_use]
-pub fn illuminate(lights: &Lights, r: &Reflectance, p: Vec3, n: Vec3, v: Vec3, lighting: Lighting) -> Vec3 {
+pub fn illuminate(
+    lights: &Lights,
+    r: &Reflectance,
+    p: Vec3,
+    n: Vec3,
+    v: Vec3,
+    lighting: Lighting,
+) -> Vec3 {
     match lighting {
         Lighting::Phong => illuminate_with::<false>(lights, r, p, n, v),
         Lighting::Blinn => illuminate_with::<true>(lights, r, p, n, v),
@@ -177,16 +193,28 @@ pub fn illuminate(lights: &Lights, r: &Reflectance, p: Vec3, n: Vec3, v: Vec3, l
 /// [`illuminate`] with the specular law fixed at compile time (`BLINN`): what the shading loops
 /// call after matching [`Lighting`] once.
 #[inline]
-pub(crate) fn illuminate_with<const BLINN: bool>(lights: &Lights, r: &Reflectance, p: Vec3, n: Vec3, v: Vec3) -> Vec3 {
+pub(crate) fn illuminate_with<const BLINN: bool>(
+    lights: &Lights,
+    r: &Reflectance,
+    p: Vec3,
+    n: Vec3,
+    v: Vec3,
+) -> Vec3 {
     let mut sum = r.ambient * lights.ambient;
     for i in 0..lights.len() {
-        let Some(inc) = incident(lights, i, p) else { continue };
+        let Some(inc) = incident(lights, i, p) else {
+            continue;
+        };
         let l = inc.to_light;
         let ndotl = n.dot(l);
         if ndotl <= 0.0 {
             continue;
         }
-        let spec = if BLINN { blinn_specular(n, l, v, r.shininess) } else { phong_specular(n, l, v, r.shininess) };
+        let spec = if BLINN {
+            blinn_specular(n, l, v, r.shininess)
+        } else {
+            phong_specular(n, l, v, r.shininess)
+        };
         sum += inc.intensity * (r.diffuse * ndotl + r.specular * spec);
     }
     sum

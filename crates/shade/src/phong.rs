@@ -13,7 +13,13 @@ use crate::light::{Reflectance, illuminate_with};
 /// The Phong-shaded colour of scene triangle `t` at source weights `w`; `flip` turns the normal
 /// (a double-sided triangle seen from the back).
 #[inline]
-pub(crate) fn pixel<const BLINN: bool>(scene: &Scene, viewer: &Viewer, t: usize, flip: bool, w: Vec3) -> Vec3 {
+pub(crate) fn pixel<const BLINN: bool>(
+    scene: &Scene,
+    viewer: &Viewer,
+    t: usize,
+    flip: bool,
+    w: Vec3,
+) -> Vec3 {
     let vx = &scene.vertices;
     let [a, b, c] = scene.triangles.vertices[t].map(|i| i as usize);
     let p = vx.position[a] * w.x + vx.position[b] * w.y + vx.position[c] * w.z;

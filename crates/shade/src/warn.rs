@@ -63,7 +63,12 @@ pub fn cone_factor(cone: &Cone, cos_gamma: f32) -> f32 {
 /// `(right, up, aim)`: on every enabled axis, `min ≤ coordinate ≤ max`.
 #[inline]
 #[must_use]
-pub fn flaps_contain(flaps: &Flaps, light_position: Vec3, frame: (Vec3, Vec3, Vec3), p: Vec3) -> bool {
+pub fn flaps_contain(
+    flaps: &Flaps,
+    light_position: Vec3,
+    frame: (Vec3, Vec3, Vec3),
+    p: Vec3,
+) -> bool {
     let q = match flaps.frame {
         FlapFrame::Light => {
             let d = p - light_position;

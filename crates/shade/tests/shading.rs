@@ -5,8 +5,8 @@ use std::f32::consts::PI;
 use glam::Vec3;
 use prism_core::procedural::{self, Mesh};
 use prism_core::{
-    Attenuation, Camera, Cone, FlapFrame, Flaps, FrameSize, Image, Lights, Projection, Scene, SceneBuilder,
-    ScreenTriangles, VisibilityBuffer, geometry,
+    Attenuation, Camera, Cone, FlapFrame, Flaps, FrameSize, Image, Lights, Projection, Scene,
+    SceneBuilder, ScreenTriangles, VisibilityBuffer, geometry,
 };
 use prism_shade::light::{self, Reflectance};
 use prism_shade::warn;
@@ -18,14 +18,21 @@ const EXTENT: f32 = 2.2;
 
 fn camera(size: u32) -> Camera {
     let size = FrameSize::new(size, size).unwrap();
-    let proj = Projection::Parallel { height: EXTENT, near: 1.0, far: 10.0 };
+    let proj = Projection::Parallel {
+        height: EXTENT,
+        near: 1.0,
+        far: 10.0,
+    };
     Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, proj, size)
 }
 
 /// World (x, y) of pixel (px, py)'s centre for [`camera`].
 fn world_xy(px: u32, py: u32, side: u32) -> (f32, f32) {
     let s = EXTENT / side as f32;
-    ((px as f32 + 0.5 - side as f32 / 2.0) * s, (side as f32 / 2.0 - py as f32 - 0.5) * s)
+    (
+        (px as f32 + 0.5 - side as f32 / 2.0) * s,
+        (side as f32 / 2.0 - py as f32 - 0.5) * s,
+    )
 }
 
 fn visibility(scene: &Scene, cam: &Camera) -> (ScreenTriangles, VisibilityBuffer) {
@@ -37,11 +44,24 @@ fn visibility(scene: &Scene, cam: &Camera) -> (ScreenTriangles, VisibilityBuffer
 
 fn render(scene: &Scene, cam: &Camera, shading: Shading, lighting: Lighting) -> Image {
     let (screen, vis) = visibility(scene, cam);
-    let config = ShadeConfig { shading, lighting, background: Vec3::ZERO, parallel: true };
+    let config = ShadeConfig {
+        shading,
+        lighting,
+        background: Vec3::ZERO,
+        parallel: true,
+    };
     shade(scene, &screen, &vis, cam, &config)
 }
 
-fn scene_with(mesh: &Mesh, ka: Vec3, kd: Vec3, ks: Vec3, n: f32, double_sided: bool, lights: impl FnOnce(&mut Lights)) -> Scene {
+fn scene_with(
+    mesh: &Mesh,
+    ka: Vec3,
+    kd: Vec3,
+    ks: Vec3,
+    n: f32,
+    double_sided: bool,
+    lights: impl FnOnce(&mut Lights),
+) -> Scene {
     let mut b = SceneBuilder::new();
     let m = b.material(ka, kd, ks, n);
     b.add_mesh(mesh, m, double_sided);
@@ -55,14 +75,29 @@ fn write_png(name: &str, image: &Image) {
     let mut buf = vec![0u8; image.size().pixels() * 3];
     prism_color::rgb::linear_planes_to_srgb8([&image.r, &image.g, &image.b], &mut buf);
     let path = dir.join(name);
-    image::save_buffer(&path, &buf, image.width(), image.height(), image::ColorType::Rgb8).unwrap();
+    image::save_buffer(
+        &path,
+        &buf,
+        image.width(),
+        image.height(),
+        image::ColorType::Rgb8,
+    )
+    .unwrap();
     println!("wrote {}", path.display());
 }
 
 fn head_on_sphere(stacks: u32, slices: u32) -> Scene {
-    scene_with(&procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, slices), Vec3::ZERO, Vec3::splat(0.8), Vec3::ZERO, 1.0, false, |l| {
-        l.push_directional(Vec3::NEG_Z, Vec3::ONE);
-    })
+    scene_with(
+        &procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, slices),
+        Vec3::ZERO,
+        Vec3::splat(0.8),
+        Vec3::ZERO,
+        1.0,
+        false,
+        |l| {
+            l.push_directional(Vec3::NEG_Z, Vec3::ONE);
+        },
+    )
 }
 
 #[test]
@@ -74,7 +109,11 @@ fn sphere_lit_head_on_has_kd_ip_at_centre_and_cosine_falloff() {
         let c = SIDE / 2;
         let centre = image.get((c * SIDE + c) as usize);
         // Flat uses the face normal of a facet near the pole-free equator: slightly below 0.8.
-        let tol = if shading == Shading::Flat { 0.01 } else { 0.002 };
+        let tol = if shading == Shading::Flat {
+            0.01
+        } else {
+            0.002
+        };
         assert!((centre.x - 0.8).abs() < tol, "{shading:?}: centre {centre}");
         let mut worst = 0f32;
         for py in (0..SIDE).step_by(7) {
@@ -88,7 +127,11 @@ fn sphere_lit_head_on_has_kd_ip_at_centre_and_cosine_falloff() {
                 worst = worst.max((image.get((py * SIDE + px) as usize).x - expected).abs());
             }
         }
-        let tol = if shading == Shading::Flat { 0.03 } else { 0.006 };
+        let tol = if shading == Shading::Flat {
+            0.03
+        } else {
+            0.006
+        };
         println!("{shading:?}: worst |I − Kd·cos θ| = {worst}");
         assert!(worst < tol, "{shading:?}: worst deviation {worst}");
     }
@@ -97,19 +140,37 @@ fn sphere_lit_head_on_has_kd_ip_at_centre_and_cosine_falloff() {
 #[test]
 fn specular_peak_sits_at_the_mirror_direction() {
     let to_light = Vec3::new(1.0, 0.0, 1.0).normalize();
-    let scene = scene_with(&procedural::uv_sphere(Vec3::ZERO, 1.0, 96, 192), Vec3::ZERO, Vec3::ZERO, Vec3::ONE, 200.0, false, |l| {
-        l.push_directional(-to_light, Vec3::ONE);
-    });
+    let scene = scene_with(
+        &procedural::uv_sphere(Vec3::ZERO, 1.0, 96, 192),
+        Vec3::ZERO,
+        Vec3::ZERO,
+        Vec3::ONE,
+        200.0,
+        false,
+        |l| {
+            l.push_directional(-to_light, Vec3::ONE);
+        },
+    );
     let cam = camera(SIDE);
     for lighting in [Lighting::Phong, Lighting::Blinn] {
         let image = render(&scene, &cam, Shading::Phong, lighting);
-        let (best, _) = image.r.iter().enumerate().fold((0, f32::MIN), |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) });
+        let (best, _) =
+            image.r.iter().enumerate().fold(
+                (0, f32::MIN),
+                |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) },
+            );
         let (x, y) = world_xy(best as u32 % SIDE, best as u32 / SIDE, SIDE);
         // R = V ⇔ N = H = normalize(L + V): 22.5° from +Z towards the light.
         let expected = (PI / 8.0).sin();
-        println!("{lighting:?}: peak at ({x}, {y}), expected ({expected}, 0), value {}", image.r[best]);
+        println!(
+            "{lighting:?}: peak at ({x}, {y}), expected ({expected}, 0), value {}",
+            image.r[best]
+        );
         let px = EXTENT / SIDE as f32;
-        assert!((x - expected).abs() <= 1.5 * px && y.abs() <= 1.5 * px, "{lighting:?}: peak at ({x}, {y})");
+        assert!(
+            (x - expected).abs() <= 1.5 * px && y.abs() <= 1.5 * px,
+            "{lighting:?}: peak at ({x}, {y})"
+        );
         assert!(image.r[best] > 0.99);
     }
 }
@@ -119,16 +180,30 @@ fn highlight_inside_a_large_triangle_appears_with_phong_and_is_lost_with_gouraud
     let quad = procedural::quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0);
     // A point light right above a point inside triangle [0, 1, 2]: the mirror direction of the
     // light there is the view direction (+Z), so Phong shading peaks at Ks·I.
-    let scene = scene_with(&quad, Vec3::ZERO, Vec3::splat(0.1), Vec3::ONE, 100.0, false, |l| {
-        l.push_point(Vec3::new(0.4, -0.4, 0.5), Vec3::ONE, Attenuation::None);
-    });
+    let scene = scene_with(
+        &quad,
+        Vec3::ZERO,
+        Vec3::splat(0.1),
+        Vec3::ONE,
+        100.0,
+        false,
+        |l| {
+            l.push_point(Vec3::new(0.4, -0.4, 0.5), Vec3::ONE, Attenuation::None);
+        },
+    );
     let cam = camera(SIDE);
     let max = |img: &Image| img.r.iter().copied().fold(0f32, f32::max);
     let phong = render(&scene, &cam, Shading::Phong, Lighting::Phong);
     let gouraud = render(&scene, &cam, Shading::Gouraud, Lighting::Phong);
     println!("peak: phong {}, gouraud {}", max(&phong), max(&gouraud));
-    assert!(max(&phong) > 1.05, "Phong shading shows the highlight (Ks + Kd)");
-    assert!(max(&gouraud) < 0.15, "Gouraud misses it: the vertices are far from the mirror direction");
+    assert!(
+        max(&phong) > 1.05,
+        "Phong shading shows the highlight (Ks + Kd)"
+    );
+    assert!(
+        max(&gouraud) < 0.15,
+        "Gouraud misses it: the vertices are far from the mirror direction"
+    );
     write_png("highlight_phong.png", &phong);
     write_png("highlight_gouraud.png", &gouraud);
 }
@@ -140,7 +215,10 @@ fn edge_jump(image: &Image, screen: &ScreenTriangles, vis: &VisibilityBuffer) ->
     for y in 0..vis.height() as usize {
         for x in 0..w - 1 {
             let (a, b) = (vis.id[y * w + x], vis.id[y * w + x + 1]);
-            if a == VisibilityBuffer::NONE || b == VisibilityBuffer::NONE || screen.source[a as usize] == screen.source[b as usize] {
+            if a == VisibilityBuffer::NONE
+                || b == VisibilityBuffer::NONE
+                || screen.source[a as usize] == screen.source[b as usize]
+            {
                 continue;
             }
             sum += f64::from((image.r[y * w + x] - image.r[y * w + x + 1]).abs());
@@ -157,12 +235,20 @@ fn mach_band_jump_across_edges_is_smaller_with_phong_than_flat() {
     let (screen, vis) = visibility(&scene, &cam);
     let mut jumps = Vec::new();
     for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
-        let config = ShadeConfig { shading, lighting: Lighting::Phong, background: Vec3::ZERO, parallel: true };
+        let config = ShadeConfig {
+            shading,
+            lighting: Lighting::Phong,
+            background: Vec3::ZERO,
+            parallel: true,
+        };
         let image = shade(&scene, &screen, &vis, &cam, &config);
         jumps.push(edge_jump(&image, &screen, &vis));
         write_png(&format!("lowpoly_{shading:?}.png").to_lowercase(), &image);
     }
-    println!("mean edge jump: flat {}, gouraud {}, phong {}", jumps[0], jumps[1], jumps[2]);
+    println!(
+        "mean edge jump: flat {}, gouraud {}, phong {}",
+        jumps[0], jumps[1], jumps[2]
+    );
     assert!(jumps[2] < 0.2 * jumps[0], "{jumps:?}");
     assert!(jumps[1] < 0.2 * jumps[0], "{jumps:?}");
 }
@@ -179,14 +265,21 @@ fn sphere_pictures_under_each_mode() {
         |l| {
             l.ambient = Vec3::splat(0.3);
             l.push_directional(Vec3::new(-1.0, -1.0, -1.0), Vec3::splat(0.9));
-            l.push_point(Vec3::new(-2.0, 1.0, 2.0), Vec3::new(0.2, 0.4, 1.0) * 6.0, Attenuation::InverseSquare);
+            l.push_point(
+                Vec3::new(-2.0, 1.0, 2.0),
+                Vec3::new(0.2, 0.4, 1.0) * 6.0,
+                Attenuation::InverseSquare,
+            );
         },
     );
     let cam = camera(SIDE);
     for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
         for lighting in [Lighting::Phong, Lighting::Blinn] {
             let image = render(&scene, &cam, shading, lighting);
-            write_png(&format!("sphere_{shading:?}_{lighting:?}.png").to_lowercase(), &image);
+            write_png(
+                &format!("sphere_{shading:?}_{lighting:?}.png").to_lowercase(),
+                &image,
+            );
         }
     }
 }
@@ -206,7 +299,15 @@ fn warn_reference_values() {
 fn warn_light_through_the_model_scales_by_cos_power() {
     let mut lights = Lights::default();
     // Light at the origin aimed along +X; the point is 60° off the aim at distance 2.
-    lights.push_spot(Vec3::ZERO, Vec3::X, Vec3::ONE, Attenuation::None, 2.0, None, None);
+    lights.push_spot(
+        Vec3::ZERO,
+        Vec3::X,
+        Vec3::ONE,
+        Attenuation::None,
+        2.0,
+        None,
+        None,
+    );
     let p = Vec3::new(60f32.to_radians().cos(), 60f32.to_radians().sin(), 0.0) * 2.0;
     let inc = light::incident(&lights, 0, p).unwrap();
     assert!((inc.intensity.x - 0.25).abs() < 1e-5, "{}", inc.intensity);
@@ -216,7 +317,15 @@ fn warn_light_through_the_model_scales_by_cos_power() {
 fn flap_plane_scene(flaps: Flaps) -> Scene {
     let quad = procedural::quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0);
     scene_with(&quad, Vec3::ZERO, Vec3::ONE, Vec3::ZERO, 1.0, false, |l| {
-        l.push_spot(Vec3::new(0.0, 0.0, 2.0), Vec3::NEG_Z, Vec3::ONE, Attenuation::None, 0.0, None, Some(flaps));
+        l.push_spot(
+            Vec3::new(0.0, 0.0, 2.0),
+            Vec3::NEG_Z,
+            Vec3::ONE,
+            Attenuation::None,
+            0.0,
+            None,
+            Some(flaps),
+        );
     })
 }
 
@@ -225,10 +334,19 @@ fn flaps_cut_a_rectangle() {
     for frame in [FlapFrame::Light, FlapFrame::World] {
         // In the light's frame (right = +X, up = +Y for a light aimed down −Z), and in the world,
         // x ∈ [−0.5, 0.3], y ∈ [−0.2, 0.6] on the z = 0 plane.
-        let flaps = Flaps { frame, min: Vec3::new(-0.5, -0.2, -10.0), max: Vec3::new(0.3, 0.6, 10.0), enabled: [true, true, false] };
+        let flaps = Flaps {
+            frame,
+            min: Vec3::new(-0.5, -0.2, -10.0),
+            max: Vec3::new(0.3, 0.6, 10.0),
+            enabled: [true, true, false],
+        };
         let scene = flap_plane_scene(flaps);
         let (right, up, aim) = scene.lights.frame(0);
-        assert!((right - Vec3::X).length() < 1e-6 && (up - Vec3::Y).length() < 1e-6 && (aim - Vec3::NEG_Z).length() < 1e-6);
+        assert!(
+            (right - Vec3::X).length() < 1e-6
+                && (up - Vec3::Y).length() < 1e-6
+                && (aim - Vec3::NEG_Z).length() < 1e-6
+        );
         let cam = camera(SIDE);
         let image = render(&scene, &cam, Shading::Phong, Lighting::Phong);
         let (mut inside, mut outside) = (0, 0);
@@ -247,7 +365,10 @@ fn flaps_cut_a_rectangle() {
                 } else if dist_out < -margin {
                     // Lambert with the light straight above: cos of the angle to (0, 0, 2).
                     let expected = 2.0 / (x * x + y * y + 4.0).sqrt();
-                    assert!((v - expected).abs() < 1e-4, "{frame:?}: ({x}, {y}) {v} vs {expected}");
+                    assert!(
+                        (v - expected).abs() < 1e-4,
+                        "{frame:?}: ({x}, {y}) {v} vs {expected}"
+                    );
                     inside += 1;
                 }
             }
@@ -261,10 +382,16 @@ fn flaps_cut_a_rectangle() {
 
 #[test]
 fn cone_cuts_off_and_soft_edge_ramps() {
-    let hard = Cone { inner: 30f32.to_radians(), outer: 30f32.to_radians() };
+    let hard = Cone {
+        inner: 30f32.to_radians(),
+        outer: 30f32.to_radians(),
+    };
     assert_eq!(warn::cone_factor(&hard, 29.9f32.to_radians().cos()), 1.0);
     assert_eq!(warn::cone_factor(&hard, 30.1f32.to_radians().cos()), 0.0);
-    let soft = Cone { inner: 20f32.to_radians(), outer: 30f32.to_radians() };
+    let soft = Cone {
+        inner: 20f32.to_radians(),
+        outer: 30f32.to_radians(),
+    };
     assert_eq!(warn::cone_factor(&soft, 19.9f32.to_radians().cos()), 1.0);
     assert_eq!(warn::cone_factor(&soft, 30.1f32.to_radians().cos()), 0.0);
     let mut last = 1.0;
@@ -275,7 +402,15 @@ fn cone_cuts_off_and_soft_edge_ramps() {
     }
     // Through a light: Warn c = 0 with a hard 30° cone, 2 units away along the aim.
     let mut lights = Lights::default();
-    lights.push_spot(Vec3::ZERO, Vec3::NEG_Z, Vec3::ONE, Attenuation::None, 0.0, Some(hard), None);
+    lights.push_spot(
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        Vec3::ONE,
+        Attenuation::None,
+        0.0,
+        Some(hard),
+        None,
+    );
     let at = |deg: f32| Vec3::new(deg.to_radians().sin(), 0.0, -deg.to_radians().cos()) * 2.0;
     assert!(light::incident(&lights, 0, at(29.0)).is_some());
     assert!(light::incident(&lights, 0, at(31.0)).is_none());
@@ -293,9 +428,17 @@ fn no_specular_on_the_unlit_side() {
     assert_eq!(light::blinn_specular(n, l, v, 10.0), 0.0);
     let mut lights = Lights::default();
     lights.push_directional(-l, Vec3::ONE);
-    let refl = Reflectance { ambient: Vec3::ZERO, diffuse: Vec3::ONE, specular: Vec3::ONE, shininess: 10.0 };
+    let refl = Reflectance {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::ONE,
+        specular: Vec3::ONE,
+        shininess: 10.0,
+    };
     for lighting in [Lighting::Phong, Lighting::Blinn] {
-        assert_eq!(illuminate(&lights, &refl, Vec3::ZERO, n, v, lighting), Vec3::ZERO);
+        assert_eq!(
+            illuminate(&lights, &refl, Vec3::ZERO, n, v, lighting),
+            Vec3::ZERO
+        );
     }
 }
 
@@ -310,17 +453,51 @@ fn attenuation_laws() {
     assert!(light::attenuation(Attenuation::InverseSquare, 0.0).is_finite());
     // Through the model: a point light 2 units above a unit-Kd surface.
     let mut lights = Lights::default();
-    lights.push_point(Vec3::new(0.0, 0.0, 2.0), Vec3::ONE, Attenuation::InverseSquare);
-    let refl = Reflectance { ambient: Vec3::ZERO, diffuse: Vec3::ONE, specular: Vec3::ZERO, shininess: 1.0 };
-    let i = illuminate(&lights, &refl, Vec3::ZERO, Vec3::Z, Vec3::Z, Lighting::Phong);
+    lights.push_point(
+        Vec3::new(0.0, 0.0, 2.0),
+        Vec3::ONE,
+        Attenuation::InverseSquare,
+    );
+    let refl = Reflectance {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::ONE,
+        specular: Vec3::ZERO,
+        shininess: 1.0,
+    };
+    let i = illuminate(
+        &lights,
+        &refl,
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        Lighting::Phong,
+    );
     assert!((i - Vec3::splat(0.25)).length() < 1e-6, "{i}");
     // Per channel, plus ambient: Ka·Ia + Kd·I·(N·L).
-    let mut lights = Lights { ambient: Vec3::new(0.1, 0.2, 0.3), ..Lights::default() };
+    let mut lights = Lights {
+        ambient: Vec3::new(0.1, 0.2, 0.3),
+        ..Lights::default()
+    };
     lights.push_directional(Vec3::new(0.0, -1.0, -1.0), Vec3::new(1.0, 0.5, 0.25));
-    let refl = Reflectance { ambient: Vec3::ONE, diffuse: Vec3::new(0.5, 1.0, 1.0), specular: Vec3::ZERO, shininess: 1.0 };
-    let i = illuminate(&lights, &refl, Vec3::ZERO, Vec3::Z, Vec3::Z, Lighting::Phong);
+    let refl = Reflectance {
+        ambient: Vec3::ONE,
+        diffuse: Vec3::new(0.5, 1.0, 1.0),
+        specular: Vec3::ZERO,
+        shininess: 1.0,
+    };
+    let i = illuminate(
+        &lights,
+        &refl,
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        Lighting::Phong,
+    );
     let c = std::f32::consts::FRAC_1_SQRT_2;
-    assert!((i - (Vec3::new(0.1, 0.2, 0.3) + Vec3::new(0.5, 0.5, 0.25) * c)).length() < 1e-6, "{i}");
+    assert!(
+        (i - (Vec3::new(0.1, 0.2, 0.3) + Vec3::new(0.5, 0.5, 0.25) * c)).length() < 1e-6,
+        "{i}"
+    );
 }
 
 #[test]
@@ -328,27 +505,84 @@ fn double_sided_back_face_is_lit_from_the_viewer_side() {
     // The quad faces −Z (its front is away from the camera on +Z); the light shines from +Z.
     let quad = procedural::quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::Y * 2.0, Vec3::X * 2.0);
     for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
-        let scene = scene_with(&quad, Vec3::ZERO, Vec3::splat(0.5), Vec3::ZERO, 1.0, true, |l| l.push_directional(Vec3::NEG_Z, Vec3::ONE));
+        let scene = scene_with(
+            &quad,
+            Vec3::ZERO,
+            Vec3::splat(0.5),
+            Vec3::ZERO,
+            1.0,
+            true,
+            |l| l.push_directional(Vec3::NEG_Z, Vec3::ONE),
+        );
         let image = render(&scene, &camera(33), shading, Lighting::Phong);
-        assert!((image.get(16 * 33 + 16).x - 0.5).abs() < 1e-5, "{shading:?}");
-        let single = scene_with(&quad, Vec3::ZERO, Vec3::splat(0.5), Vec3::ZERO, 1.0, false, |l| l.push_directional(Vec3::NEG_Z, Vec3::ONE));
+        assert!(
+            (image.get(16 * 33 + 16).x - 0.5).abs() < 1e-5,
+            "{shading:?}"
+        );
+        let single = scene_with(
+            &quad,
+            Vec3::ZERO,
+            Vec3::splat(0.5),
+            Vec3::ZERO,
+            1.0,
+            false,
+            |l| l.push_directional(Vec3::NEG_Z, Vec3::ONE),
+        );
         let image = render(&single, &camera(33), shading, Lighting::Phong);
-        assert_eq!(image.get(16 * 33 + 16).x, 0.0, "{shading:?}: a single-sided back face stays unlit");
+        assert_eq!(
+            image.get(16 * 33 + 16).x,
+            0.0,
+            "{shading:?}: a single-sided back face stays unlit"
+        );
     }
 }
 
 fn busy_scene() -> Scene {
     let mut b = SceneBuilder::new();
-    let red = b.material(Vec3::splat(0.1), Vec3::new(0.8, 0.2, 0.1), Vec3::splat(0.5), 30.0);
-    let blue = b.material(Vec3::splat(0.1), Vec3::new(0.1, 0.3, 0.9), Vec3::splat(0.9), 80.0);
-    b.add_mesh(&procedural::sphere_cloud(12, 2.0, 0.3, 10, 20, 7), red, false);
+    let red = b.material(
+        Vec3::splat(0.1),
+        Vec3::new(0.8, 0.2, 0.1),
+        Vec3::splat(0.5),
+        30.0,
+    );
+    let blue = b.material(
+        Vec3::splat(0.1),
+        Vec3::new(0.1, 0.3, 0.9),
+        Vec3::splat(0.9),
+        80.0,
+    );
+    b.add_mesh(
+        &procedural::sphere_cloud(12, 2.0, 0.3, 10, 20, 7),
+        red,
+        false,
+    );
     b.add_mesh(&procedural::wavy_field(24, 3.0, 0.1), blue, true);
     let l = b.lights();
     l.ambient = Vec3::splat(0.2);
     l.push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::splat(0.7));
-    l.push_point(Vec3::new(1.0, 1.5, 1.0), Vec3::splat(3.0), Attenuation::Range(6.0));
-    let flaps = Flaps { frame: FlapFrame::Light, min: Vec3::splat(-0.6), max: Vec3::splat(0.6), enabled: [true, false, false] };
-    l.push_spot(Vec3::new(0.0, 3.0, 0.0), Vec3::NEG_Y, Vec3::splat(2.0), Attenuation::None, 4.0, Some(Cone { inner: 0.3, outer: 0.5 }), Some(flaps));
+    l.push_point(
+        Vec3::new(1.0, 1.5, 1.0),
+        Vec3::splat(3.0),
+        Attenuation::Range(6.0),
+    );
+    let flaps = Flaps {
+        frame: FlapFrame::Light,
+        min: Vec3::splat(-0.6),
+        max: Vec3::splat(0.6),
+        enabled: [true, false, false],
+    };
+    l.push_spot(
+        Vec3::new(0.0, 3.0, 0.0),
+        Vec3::NEG_Y,
+        Vec3::splat(2.0),
+        Attenuation::None,
+        4.0,
+        Some(Cone {
+            inner: 0.3,
+            outer: 0.5,
+        }),
+        Some(flaps),
+    );
     b.build().unwrap()
 }
 
@@ -356,25 +590,98 @@ fn busy_scene() -> Scene {
 fn parallel_equals_sequential_bit_exact() {
     let scene = busy_scene();
     let size = FrameSize::new(160, 120).unwrap();
-    let cam = Camera::fit(&scene.bounds().unwrap(), Projection::perspective_default(), size);
+    let cam = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::perspective_default(),
+        size,
+    );
     let (screen, vis) = visibility(&scene, &cam);
     println!("covered {}", vis.covered());
     assert!(vis.covered() > 1000);
-    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
     let (one, two) = (pool(1), pool(2));
     for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
         for lighting in [Lighting::Phong, Lighting::Blinn] {
-            let par = ShadeConfig { shading, lighting, background: Vec3::ZERO, parallel: true };
-            let seq = ShadeConfig { parallel: false, ..par };
+            let par = ShadeConfig {
+                shading,
+                lighting,
+                background: Vec3::ZERO,
+                parallel: true,
+            };
+            let seq = ShadeConfig {
+                parallel: false,
+                ..par
+            };
             let a = shade(&scene, &screen, &vis, &cam, &seq);
             let b = one.install(|| shade(&scene, &screen, &vis, &cam, &par));
             let c = two.install(|| shade(&scene, &screen, &vis, &cam, &par));
-            let bits = |img: &Image| [&img.r, &img.g, &img.b].map(|p| p.iter().map(|v| v.to_bits()).collect::<Vec<u32>>());
-            assert!(bits(&a) == bits(&b) && bits(&b) == bits(&c), "{shading:?}/{lighting:?}");
+            let bits = |img: &Image| {
+                [&img.r, &img.g, &img.b]
+                    .map(|p| p.iter().map(|v| v.to_bits()).collect::<Vec<u32>>())
+            };
+            assert!(
+                bits(&a) == bits(&b) && bits(&b) == bits(&c),
+                "{shading:?}/{lighting:?}"
+            );
             assert!(a.r.iter().all(|v| v.is_finite()));
             if lighting == Lighting::Blinn {
                 write_png(&format!("busy_{shading:?}.png").to_lowercase(), &a);
             }
         }
     }
+}
+
+#[test]
+fn warn_spot_picture_with_cone_and_flaps() {
+    let quad = procedural::quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0);
+    let scene = scene_with(
+        &quad,
+        Vec3::ZERO,
+        Vec3::ONE,
+        Vec3::splat(0.3),
+        20.0,
+        false,
+        |l| {
+            l.ambient = Vec3::splat(0.03);
+            let flaps = Flaps {
+                frame: FlapFrame::Light,
+                min: Vec3::new(-0.45, -0.7, -9.0),
+                max: Vec3::new(0.7, 0.35, 9.0),
+                enabled: [true, true, false],
+            };
+            let cone = Cone {
+                inner: 25f32.to_radians(),
+                outer: 32f32.to_radians(),
+            };
+            l.push_spot(
+                Vec3::new(-0.4, 0.3, 1.5),
+                Vec3::new(0.3, -0.2, -1.0),
+                Vec3::new(1.0, 0.9, 0.7) * 3.0,
+                Attenuation::InverseSquare,
+                8.0,
+                Some(cone),
+                Some(flaps),
+            );
+            l.push_spot(
+                Vec3::new(0.7, -0.6, 1.2),
+                Vec3::new(-0.1, 0.1, -1.0),
+                Vec3::new(0.2, 0.4, 1.0),
+                Attenuation::None,
+                2.0,
+                Some(Cone {
+                    inner: 0.4,
+                    outer: 0.4,
+                }),
+                None,
+            );
+        },
+    );
+    let image = render(&scene, &camera(SIDE), Shading::Phong, Lighting::Blinn);
+    assert!(image.r.iter().all(|v| v.is_finite()));
+    write_png("warn_spot.png", &image);
 }

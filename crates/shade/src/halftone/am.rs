@@ -60,10 +60,16 @@ impl Spot {
 fn build_texture(spot: Spot) -> Vec<f32> {
     let n = TEXTURE_SIDE;
     let coord = |i: usize| (i as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-    let values: Vec<f32> = (0..n * n).map(|i| spot.value(coord(i % n), coord(i / n))).collect();
+    let values: Vec<f32> = (0..n * n)
+        .map(|i| spot.value(coord(i % n), coord(i / n)))
+        .collect();
     let mut order: Vec<u32> = (0..(n * n) as u32).collect();
     // Ties (the spot functions are symmetric) break by index, so the ranks are unique and fixed.
-    order.sort_by(|&a, &b| values[a as usize].total_cmp(&values[b as usize]).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| {
+        values[a as usize]
+            .total_cmp(&values[b as usize])
+            .then(a.cmp(&b))
+    });
     let mut tex = vec![0f32; n * n];
     let count = (n * n) as f32;
     for (rank, &i) in order.iter().enumerate() {
@@ -78,9 +84,15 @@ fn build_texture(spot: Spot) -> Vec<f32> {
 pub fn aligned_thresholds(spot: Spot, side: usize) -> Vec<f32> {
     let side = side.max(1);
     let coord = |i: usize| (i as f32 + 0.5) / side as f32 * 2.0 - 1.0;
-    let values: Vec<f32> = (0..side * side).map(|i| spot.value(coord(i % side), coord(i / side))).collect();
+    let values: Vec<f32> = (0..side * side)
+        .map(|i| spot.value(coord(i % side), coord(i / side)))
+        .collect();
     let mut order: Vec<u32> = (0..(side * side) as u32).collect();
-    order.sort_by(|&a, &b| values[a as usize].total_cmp(&values[b as usize]).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| {
+        values[a as usize]
+            .total_cmp(&values[b as usize])
+            .then(a.cmp(&b))
+    });
     let mut rank = vec![0u32; side * side];
     for (r, &i) in order.iter().enumerate() {
         rank[i as usize] = r as u32;
@@ -93,11 +105,23 @@ pub fn aligned_thresholds(spot: Spot, side: usize) -> Vec<f32> {
 ///
 /// # Panics
 /// If the planes differ in length.
-pub fn screen_into(coverage: &[f32], width: usize, cell: f32, angle_deg: f32, spot: Spot, parallel: bool, dst: &mut [f32]) {
+pub fn screen_into(
+    coverage: &[f32],
+    width: usize,
+    cell: f32,
+    angle_deg: f32,
+    spot: Spot,
+    parallel: bool,
+    dst: &mut [f32],
+) {
     assert_eq!(coverage.len(), dst.len(), "plane lengths differ");
     let width = width.max(1);
     let cell = if cell.is_finite() { cell.max(1.0) } else { 8.0 };
-    let a = if angle_deg.is_finite() { angle_deg.to_radians() } else { 0.0 };
+    let a = if angle_deg.is_finite() {
+        angle_deg.to_radians()
+    } else {
+        0.0
+    };
     // A screen at a multiple of 90° with a whole-pixel cell repeats exactly on the pixel grid:
     // rank the spot function at the cell's own pixel centres (an ordered-dither matrix), so the
     // tone is exact to half a level (1/(2·cell²)) instead of depending on where the centres fall.
@@ -127,8 +151,16 @@ pub fn screen_into(coverage: &[f32], width: usize, cell: f32, angle_deg: f32, sp
         }
     };
     if parallel {
-        coverage.par_chunks(width).zip(dst.par_chunks_mut(width)).enumerate().for_each(row);
+        coverage
+            .par_chunks(width)
+            .zip(dst.par_chunks_mut(width))
+            .enumerate()
+            .for_each(row);
     } else {
-        coverage.chunks(width).zip(dst.chunks_mut(width)).enumerate().for_each(row);
+        coverage
+            .chunks(width)
+            .zip(dst.chunks_mut(width))
+            .enumerate()
+            .for_each(row);
     }
 }

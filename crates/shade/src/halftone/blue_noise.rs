@@ -27,7 +27,11 @@ pub const SEED: u64 = 0x5eed_b10e;
 #[must_use]
 pub fn void_and_cluster(side: usize, sigma: f32, seed: u64) -> Vec<u32> {
     let n = side.clamp(2, 256);
-    let sigma = if sigma > 0.0 && sigma.is_finite() { sigma } else { 1.5 };
+    let sigma = if sigma > 0.0 && sigma.is_finite() {
+        sigma
+    } else {
+        1.5
+    };
     let count = n * n;
     let mut kernel = vec![0f32; count];
     for dy in 0..n {

@@ -21,14 +21,32 @@ impl Kernel {
     pub fn taps(self) -> (&'static [(i32, i32, f32)], f32) {
         const FS: [(i32, i32, f32); 4] = [(1, 0, 7.0), (-1, 1, 3.0), (0, 1, 5.0), (1, 1, 1.0)];
         const JJN: [(i32, i32, f32); 12] = [
-            (1, 0, 7.0), (2, 0, 5.0),
-            (-2, 1, 3.0), (-1, 1, 5.0), (0, 1, 7.0), (1, 1, 5.0), (2, 1, 3.0),
-            (-2, 2, 1.0), (-1, 2, 3.0), (0, 2, 5.0), (1, 2, 3.0), (2, 2, 1.0),
+            (1, 0, 7.0),
+            (2, 0, 5.0),
+            (-2, 1, 3.0),
+            (-1, 1, 5.0),
+            (0, 1, 7.0),
+            (1, 1, 5.0),
+            (2, 1, 3.0),
+            (-2, 2, 1.0),
+            (-1, 2, 3.0),
+            (0, 2, 5.0),
+            (1, 2, 3.0),
+            (2, 2, 1.0),
         ];
         const STUCKI: [(i32, i32, f32); 12] = [
-            (1, 0, 8.0), (2, 0, 4.0),
-            (-2, 1, 2.0), (-1, 1, 4.0), (0, 1, 8.0), (1, 1, 4.0), (2, 1, 2.0),
-            (-2, 2, 1.0), (-1, 2, 2.0), (0, 2, 4.0), (1, 2, 2.0), (2, 2, 1.0),
+            (1, 0, 8.0),
+            (2, 0, 4.0),
+            (-2, 1, 2.0),
+            (-1, 1, 4.0),
+            (0, 1, 8.0),
+            (1, 1, 4.0),
+            (2, 1, 2.0),
+            (-2, 2, 1.0),
+            (-1, 2, 2.0),
+            (0, 2, 4.0),
+            (1, 2, 2.0),
+            (2, 2, 1.0),
         ];
         match self {
             Kernel::FloydSteinberg => (&FS, 16.0),
@@ -42,10 +60,23 @@ impl Kernel {
 ///
 /// # Panics
 /// If the planes are not `width · height` long.
-pub fn diffuse_into(coverage: &[f32], width: usize, height: usize, kernel: Kernel, serpentine: bool, dst: &mut [f32]) {
-    assert!(coverage.len() == width * height && dst.len() == coverage.len(), "plane lengths differ");
+pub fn diffuse_into(
+    coverage: &[f32],
+    width: usize,
+    height: usize,
+    kernel: Kernel,
+    serpentine: bool,
+    dst: &mut [f32],
+) {
+    assert!(
+        coverage.len() == width * height && dst.len() == coverage.len(),
+        "plane lengths differ"
+    );
     let (taps, divisor) = kernel.taps();
-    let taps: Vec<(i32, i32, f32)> = taps.iter().map(|&(dx, dy, w)| (dx, dy, w / divisor)).collect();
+    let taps: Vec<(i32, i32, f32)> = taps
+        .iter()
+        .map(|&(dx, dy, w)| (dx, dy, w / divisor))
+        .collect();
     // `dst` doubles as the working buffer: it holds coverage plus diffused error until a pixel is
     // decided.
     for (d, &c) in dst.iter_mut().zip(coverage) {

@@ -74,14 +74,21 @@ pub enum Method {
 
 impl Default for Method {
     fn default() -> Self {
-        Method::Am { cell: 8.0, spot: Spot::Euclidean }
+        Method::Am {
+            cell: 8.0,
+            spot: Spot::Euclidean,
+        }
     }
 }
 
 /// The AM cell size in pixels for a screen of `lpi` lines per inch printed at `dpi` dots per inch.
 #[must_use]
 pub fn cell_from_lpi(lpi: f32, dpi: f32) -> f32 {
-    if lpi > 0.0 && dpi > 0.0 { (dpi / lpi).max(1.0) } else { 8.0 }
+    if lpi > 0.0 && dpi > 0.0 {
+        (dpi / lpi).max(1.0)
+    } else {
+        8.0
+    }
 }
 
 /// Which inks print.
@@ -171,7 +178,13 @@ pub struct HalftoneConfig {
 
 impl Default for HalftoneConfig {
     fn default() -> Self {
-        HalftoneConfig { method: Method::default(), inks: Inks::Grey, angle: 45.0, cmyk: CmykConfig::default(), parallel: true }
+        HalftoneConfig {
+            method: Method::default(),
+            inks: Inks::Grey,
+            angle: 45.0,
+            cmyk: CmykConfig::default(),
+            parallel: true,
+        }
     }
 }
 
@@ -220,15 +233,32 @@ pub fn separate(image: &Image, inks: Inks, cmyk: &CmykConfig) -> Vec<(Ink, Vec<f
             let k = (0..n).map(|i| 1.0 - enc(luminance(image.get(i)))).collect();
             vec![(Ink::Black, k)]
         }
-        Inks::Cmy => [(Ink::Cyan, &image.r), (Ink::Magenta, &image.g), (Ink::Yellow, &image.b)]
-            .into_iter()
-            .map(|(ink, p)| (ink, p.iter().map(|&v| 1.0 - enc(v)).collect()))
-            .collect(),
+        Inks::Cmy => [
+            (Ink::Cyan, &image.r),
+            (Ink::Magenta, &image.g),
+            (Ink::Yellow, &image.b),
+        ]
+        .into_iter()
+        .map(|(ink, p)| (ink, p.iter().map(|&v| 1.0 - enc(v)).collect()))
+        .collect(),
         Inks::Cmyk => {
-            let planes: Vec<Vec<f32>> = [&image.r, &image.g, &image.b].iter().map(|p| p.iter().map(|&v| enc(v)).collect()).collect();
-            let (mut c, mut m, mut y, mut k) = (vec![0f32; n], vec![0f32; n], vec![0f32; n], vec![0f32; n]);
-            prism_color::rgb_to_cmyk_planes([&planes[0], &planes[1], &planes[2]], [&mut c, &mut m, &mut y, &mut k], cmyk);
-            vec![(Ink::Cyan, c), (Ink::Magenta, m), (Ink::Yellow, y), (Ink::Black, k)]
+            let planes: Vec<Vec<f32>> = [&image.r, &image.g, &image.b]
+                .iter()
+                .map(|p| p.iter().map(|&v| enc(v)).collect())
+                .collect();
+            let (mut c, mut m, mut y, mut k) =
+                (vec![0f32; n], vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+            prism_color::rgb_to_cmyk_planes(
+                [&planes[0], &planes[1], &planes[2]],
+                [&mut c, &mut m, &mut y, &mut k],
+                cmyk,
+            );
+            vec![
+                (Ink::Cyan, c),
+                (Ink::Magenta, m),
+                (Ink::Yellow, y),
+                (Ink::Black, k),
+            ]
         }
     }
 }
@@ -249,24 +279,55 @@ pub fn screen_plane_into(
     parallel: bool,
     dst: &mut [f32],
 ) {
-    assert!(coverage.len() == width * height && dst.len() == coverage.len(), "plane lengths differ");
+    assert!(
+        coverage.len() == width * height && dst.len() == coverage.len(),
+        "plane lengths differ"
+    );
     match *method {
-        Method::Am { cell, spot } => am::screen_into(coverage, width, cell, angle_deg, spot, parallel, dst),
+        Method::Am { cell, spot } => {
+            am::screen_into(coverage, width, cell, angle_deg, spot, parallel, dst)
+        }
         Method::Bayer { order } => {
             let order = order.min(12);
             let m = ordered::thresholds(&ordered::bayer_matrix(order));
             ordered::dither_into(coverage, width, &m, 1 << order, phase, parallel, dst);
         }
-        Method::ErrorDiffusion { kernel, serpentine } => diffusion::diffuse_into(coverage, width, height, kernel, serpentine, dst),
-        Method::BlueNoise => ordered::dither_into(coverage, width, blue_noise::thresholds_64(), blue_noise::SIDE, phase, parallel, dst),
+        Method::ErrorDiffusion { kernel, serpentine } => {
+            diffusion::diffuse_into(coverage, width, height, kernel, serpentine, dst)
+        }
+        Method::BlueNoise => ordered::dither_into(
+            coverage,
+            width,
+            blue_noise::thresholds_64(),
+            blue_noise::SIDE,
+            phase,
+            parallel,
+            dst,
+        ),
     }
 }
 
 /// [`screen_plane_into`] into a new plane.
 #[must_use]
-pub fn screen_plane(coverage: &[f32], width: usize, height: usize, method: &Method, angle_deg: f32, parallel: bool) -> Vec<f32> {
+pub fn screen_plane(
+    coverage: &[f32],
+    width: usize,
+    height: usize,
+    method: &Method,
+    angle_deg: f32,
+    parallel: bool,
+) -> Vec<f32> {
     let mut dst = vec![0f32; coverage.len()];
-    screen_plane_into(coverage, width, height, method, angle_deg, (0, 0), parallel, &mut dst);
+    screen_plane_into(
+        coverage,
+        width,
+        height,
+        method,
+        angle_deg,
+        (0, 0),
+        parallel,
+        &mut dst,
+    );
     dst
 }
 
@@ -299,10 +360,29 @@ pub fn halftone(image: &Image, config: &HalftoneConfig) -> Halftoned {
     let planes = separate(image, config.inks, &config.cmyk);
     let screen = |(ink, coverage): (Ink, Vec<f32>)| {
         let mut dots = vec![0f32; coverage.len()];
-        screen_plane_into(&coverage, w, h, &config.method, ink.angle(config.angle), ink.phase(), config.parallel, &mut dots);
-        Separation { ink, coverage, dots }
+        screen_plane_into(
+            &coverage,
+            w,
+            h,
+            &config.method,
+            ink.angle(config.angle),
+            ink.phase(),
+            config.parallel,
+            &mut dots,
+        );
+        Separation {
+            ink,
+            coverage,
+            dots,
+        }
     };
-    let separations: Vec<Separation> =
-        if config.parallel { planes.into_par_iter().map(screen).collect() } else { planes.into_iter().map(screen).collect() };
-    Halftoned { image: composite(size, &separations), separations }
+    let separations: Vec<Separation> = if config.parallel {
+        planes.into_par_iter().map(screen).collect()
+    } else {
+        planes.into_iter().map(screen).collect()
+    };
+    Halftoned {
+        image: composite(size, &separations),
+        separations,
+    }
 }

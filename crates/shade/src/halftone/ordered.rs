@@ -54,7 +54,10 @@ pub fn dither_into(
     parallel: bool,
     dst: &mut [f32],
 ) {
-    assert!(side > 0 && matrix.len() == side * side, "threshold array must be side × side");
+    assert!(
+        side > 0 && matrix.len() == side * side,
+        "threshold array must be side × side"
+    );
     assert_eq!(coverage.len(), dst.len(), "plane lengths differ");
     let width = width.max(1);
     let row = |(y, (src, out)): (usize, (&[f32], &mut [f32]))| {
@@ -64,8 +67,16 @@ pub fn dither_into(
         }
     };
     if parallel {
-        coverage.par_chunks(width).zip(dst.par_chunks_mut(width)).enumerate().for_each(row);
+        coverage
+            .par_chunks(width)
+            .zip(dst.par_chunks_mut(width))
+            .enumerate()
+            .for_each(row);
     } else {
-        coverage.chunks(width).zip(dst.chunks_mut(width)).enumerate().for_each(row);
+        coverage
+            .chunks(width)
+            .zip(dst.chunks_mut(width))
+            .enumerate()
+            .for_each(row);
     }
 }

@@ -15,7 +15,9 @@ pub fn gaussian_blur(src: &[f32], width: usize, height: usize, sigma: f32) -> Ve
         return src.to_vec();
     }
     let radius = (3.0 * sigma).ceil().min(1024.0) as i32;
-    let mut k: Vec<f32> = (-radius..=radius).map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp()).collect();
+    let mut k: Vec<f32> = (-radius..=radius)
+        .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
+        .collect();
     let sum: f32 = k.iter().sum();
     k.iter_mut().for_each(|v| *v /= sum);
     let (w, h) = (width as i32, height as i32);
@@ -54,8 +56,17 @@ pub fn psnr(a: &[f32], b: &[f32]) -> f32 {
     if a.is_empty() {
         return f32::INFINITY;
     }
-    let mse: f64 = a.iter().zip(b).map(|(&x, &y)| f64::from(x - y).powi(2)).sum::<f64>() / a.len() as f64;
-    if mse == 0.0 { f32::INFINITY } else { (10.0 * (1.0 / mse).log10()) as f32 }
+    let mse: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| f64::from(x - y).powi(2))
+        .sum::<f64>()
+        / a.len() as f64;
+    if mse == 0.0 {
+        f32::INFINITY
+    } else {
+        (10.0 * (1.0 / mse).log10()) as f32
+    }
 }
 
 /// PSNR between a continuous-tone plane and its halftone, both low-passed with a Gaussian of
@@ -64,6 +75,15 @@ pub fn psnr(a: &[f32], b: &[f32]) -> f32 {
 /// # Panics
 /// If the planes are not `width · height` long.
 #[must_use]
-pub fn filtered_psnr(original: &[f32], halftone: &[f32], width: usize, height: usize, sigma: f32) -> f32 {
-    psnr(&gaussian_blur(original, width, height, sigma), &gaussian_blur(halftone, width, height, sigma))
+pub fn filtered_psnr(
+    original: &[f32],
+    halftone: &[f32],
+    width: usize,
+    height: usize,
+    sigma: f32,
+) -> f32 {
+    psnr(
+        &gaussian_blur(original, width, height, sigma),
+        &gaussian_blur(halftone, width, height, sigma),
+    )
 }
