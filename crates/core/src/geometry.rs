@@ -200,7 +200,8 @@ fn outcode(p: Vec4) -> u8 {
     let mut code = 0;
     for plane in 0..PLANES {
         // A NaN distance counts as outside, so such triangles never reach the raster.
-        if !(plane_distance(p, plane) >= 0.0) {
+        let d = plane_distance(p, plane);
+        if d < 0.0 || d.is_nan() {
             code |= 1 << plane;
         }
     }
