@@ -1,2 +1,142 @@
-//! placeholder
-fn main() {}
+//! Whole-frame benches: every hidden-surface algorithm ([`HsrAlgorithm::ALL`]) through the
+//! pipeline with Phong shading and Blinn-Phong lighting, and the `euc` crate as a peer rendering
+//! the same triangles with the same camera and a Blinn-Phong fragment shader, in one group so
+//! the report reads Prism's time over euc's from one run.
+//!
+//! Group `frame/<scene>/<width>x<height>`: `prism-<algorithm>` and `euc`. Throughput is pixels.
+//! Run: `cargo bench --bench frame` (`PRISM_BENCH_FULL=1` for the huge cases).
+#![allow(missing_docs)]
+
+mod common;
+
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, Throughput, black_box, criterion_group, criterion_main};
+use euc::buffer::Buffer2d;
+use euc::rasterizer::{BackfaceCullingEnabled, Triangles};
+use euc::{Interpolate, Pipeline};
+use glam::{Mat4, Vec3};
+use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
+use prism::shade::{Lighting, ShadeConfig, Shading};
+
+/// World position and normal, interpolated by euc.
+#[derive(Clone, Copy)]
+struct Varyings([f32; 6]);
+
+impl Interpolate for Varyings {
+    #[inline(always)]
+    fn lerp2(a: Self, b: Self, x: f32, y: f32) -> Self {
+        Varyings(std::array::from_fn(|i| a.0[i] * x + b.0[i] * y))
+    }
+    #[inline(always)]
+    fn lerp3(a: Self, b: Self, c: Self, x: f32, y: f32, z: f32) -> Self {
+        Varyings(std::array::from_fn(|i| {
+            a.0[i] * x + b.0[i] * y + c.0[i] * z
+        }))
+    }
+}
+
+/// Blinn-Phong with one point light, as in the common scenes.
+struct EucBlinn<'a> {
+    view_projection: Mat4,
+    positions: &'a [Vec3],
+    normals: &'a [Vec3],
+    eye: Vec3,
+    light: Vec3,
+}
+
+impl Pipeline for EucBlinn<'_> {
+    type Vertex = u32;
+    type VsOut = Varyings;
+    type Pixel = u32;
+
+    #[inline(always)]
+    fn vert(&self, v: &u32) -> ([f32; 4], Varyings) {
+        let p = self.positions[*v as usize];
+        let n = self.normals[*v as usize];
+        let clip = self.view_projection * p.extend(1.0);
+        (clip.to_array(), Varyings([p.x, p.y, p.z, n.x, n.y, n.z]))
+    }
+
+    #[inline(always)]
+    fn frag(&self, v: &Varyings) -> u32 {
+        let p = Vec3::new(v.0[0], v.0[1], v.0[2]);
+        let n = Vec3::new(v.0[3], v.0[4], v.0[5]).normalize_or_zero();
+        let l = (self.light - p).normalize_or_zero();
+        let h = (l + (self.eye - p).normalize_or_zero()).normalize_or_zero();
+        let c = Vec3::new(0.1, 0.1, 0.12)
+            + Vec3::new(0.7, 0.5, 0.3) * n.dot(l).max(0.0)
+            + Vec3::splat(0.5) * n.dot(h).max(0.0).powf(32.0);
+        let c = (c.clamp(Vec3::ZERO, Vec3::ONE) * 255.0).as_uvec3();
+        c.x << 16 | c.y << 8 | c.z
+    }
+}
+
+fn frame_benches(c: &mut Criterion) {
+    let mut cases = common::procedural_cases();
+    cases.extend(common::flight_helmet());
+    for case in &cases {
+        let scene = &case.scene;
+        let indices: Vec<u32> = scene.triangles.vertices.iter().flatten().copied().collect();
+        for res in common::resolutions() {
+            let camera = common::camera(scene, res);
+            let mut group = c.benchmark_group(format!("frame/{}/{}x{}", case.name, res.0, res.1));
+            group
+                .sample_size(10)
+                .warm_up_time(Duration::from_millis(300))
+                .measurement_time(Duration::from_secs(1));
+            group.throughput(Throughput::Elements(u64::from(res.0) * u64::from(res.1)));
+            let mut frame = Frame::new(&camera);
+            for algorithm in HsrAlgorithm::ALL {
+                let config = FrameConfig {
+                    hsr: algorithm,
+                    shade: ShadeConfig {
+                        shading: Shading::Phong,
+                        lighting: Lighting::Blinn,
+                        ..ShadeConfig::default()
+                    },
+                    ..FrameConfig::new()
+                };
+                group.bench_function(
+                    BenchmarkId::from_parameter(format!("prism-{}", algorithm.name())),
+                    |b| {
+                        b.iter(|| black_box(pipeline::render(scene, &camera, &config, &mut frame)));
+                    },
+                );
+            }
+            let euc = EucBlinn {
+                view_projection: camera.view_projection(),
+                positions: &scene.vertices.position,
+                normals: &scene.vertices.normal,
+                eye: camera.eye(),
+                light: Vec3::new(-4.0, 6.0, 8.0),
+            };
+            let (w, h) = (res.0 as usize, res.1 as usize);
+            let mut color = Buffer2d::new([w, h], 0u32);
+            let mut depth = Buffer2d::new([w, h], 1.0f32);
+            group.bench_function(BenchmarkId::from_parameter("euc"), |b| {
+                b.iter(|| {
+                    euc::Target::clear(&mut color, 0);
+                    euc::Target::clear(&mut depth, 1.0);
+                    euc.draw::<Triangles<_, BackfaceCullingEnabled>, _>(
+                        &indices,
+                        &mut color,
+                        Some(&mut depth),
+                    );
+                });
+            });
+            // A sanity line: both renderers should cover about the same pixels.
+            let euc_covered = depth.as_ref().iter().filter(|&&d| d < 1.0).count();
+            eprintln!(
+                "{}: covered pixels prism {} euc {}",
+                case.name,
+                frame.vis.covered(),
+                euc_covered
+            );
+            group.finish();
+        }
+    }
+}
+
+criterion_group!(benches, frame_benches);
+criterion_main!(benches);

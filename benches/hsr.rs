@@ -9,6 +9,8 @@
 //! Run: `cargo bench --bench hsr` (a few minutes), `PRISM_BENCH_FULL=1 cargo bench --bench hsr`,
 //! or filter: `cargo bench --bench hsr -- FlightHelmet/1920x1080`.
 
+#![allow(missing_docs)]
+
 mod common;
 
 use std::time::Duration;
@@ -26,7 +28,10 @@ fn zbuffer_benches(c: &mut Criterion) {
             let camera = common::camera(&case.scene, res);
             let (tris, selection) = common::screen(&case.scene, &camera);
             let mut group = c.benchmark_group(format!("zbuffer/{}/{}x{}", case.name, res.0, res.1));
-            group.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(1));
+            group
+                .sample_size(10)
+                .warm_up_time(Duration::from_millis(300))
+                .measurement_time(Duration::from_secs(1));
             group.throughput(Throughput::Elements(selection.len() as u64));
             let mut vis = VisibilityBuffer::new(tris.size);
             // The huge reference scans are slow; only the default matrix runs them everywhere.
@@ -41,7 +46,9 @@ fn zbuffer_benches(c: &mut Criterion) {
             });
             for (name, pool) in [("tiled-1t", &one), ("tiled-2t", &two)] {
                 group.bench_function(BenchmarkId::from_parameter(name), |b| {
-                    pool.install(|| b.iter(|| black_box(zbuffer::render_into(&tris, &selection, &mut vis))));
+                    pool.install(|| {
+                        b.iter(|| black_box(zbuffer::render_into(&tris, &selection, &mut vis)))
+                    });
                 });
             }
             group.finish();

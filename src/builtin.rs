@@ -49,12 +49,20 @@ pub fn scene() -> Scene {
     let cell = size / n as f32;
     for i in 0..n {
         for j in 0..n {
-            let o = Vec3::new(-size / 2.0 + j as f32 * cell, 0.0, -size / 2.0 + i as f32 * cell);
+            let o = Vec3::new(
+                -size / 2.0 + j as f32 * cell,
+                0.0,
+                -size / 2.0 + i as f32 * cell,
+            );
             b.add_mesh(&quad(o, Vec3::Z * cell, Vec3::X * cell), ground, false);
         }
     }
     // A red sphere sunk into a blue box: their surfaces intersect in a closed curve.
-    b.add_mesh(&uv_sphere(Vec3::new(-1.1, 1.0, 0.3), 1.0, 24, 48), red, false);
+    b.add_mesh(
+        &uv_sphere(Vec3::new(-1.1, 1.0, 0.3), 1.0, 24, 48),
+        red,
+        false,
+    );
     b.add_mesh_transformed(
         &cuboid(Vec3::splat(-0.75), Vec3::splat(0.75)),
         Mat4::from_rotation_translation(Quat::from_rotation_y(0.5), Vec3::new(-0.1, 0.75, 0.9)),
@@ -77,8 +85,16 @@ pub fn scene() -> Scene {
 
     let lights = b.lights();
     lights.ambient = Vec3::splat(0.08);
-    lights.push_point(Vec3::new(-4.0, 5.0, 4.0), Vec3::new(14.0, 13.0, 12.0), Attenuation::InverseSquare);
-    lights.push_point(Vec3::new(4.0, 3.0, 5.0), Vec3::new(3.0, 4.0, 6.0), Attenuation::InverseSquare);
+    lights.push_point(
+        Vec3::new(-4.0, 5.0, 4.0),
+        Vec3::new(14.0, 13.0, 12.0),
+        Attenuation::InverseSquare,
+    );
+    lights.push_point(
+        Vec3::new(4.0, 3.0, 5.0),
+        Vec3::new(3.0, 4.0, 6.0),
+        Attenuation::InverseSquare,
+    );
     // Warn's studio light above the front right of the stage, aimed down at the ground; its flaps
     // (in the light's own frame) cut a sharp rectangle out of the cone of light.
     let spot_pos = Vec3::new(2.5, 5.0, 2.5);
@@ -89,7 +105,10 @@ pub fn scene() -> Scene {
         Vec3::splat(16.0),
         Attenuation::InverseSquare,
         4.0,
-        Some(Cone { inner: 0.40, outer: 0.45 }),
+        Some(Cone {
+            inner: 0.40,
+            outer: 0.45,
+        }),
         Some(Flaps {
             frame: FlapFrame::Light,
             min: Vec3::new(-0.8, -0.5, 0.0),
@@ -108,7 +127,11 @@ pub fn camera(size: FrameSize) -> Camera {
         Vec3::new(2.5, 4.2, 8.5),
         Vec3::new(0.3, 0.8, 0.0),
         Vec3::Y,
-        Projection::Perspective { fov_y: 45f32.to_radians(), near: 1.0, far: 30.0 },
+        Projection::Perspective {
+            fov_y: 45f32.to_radians(),
+            near: 1.0,
+            far: 30.0,
+        },
         size,
     )
 }

@@ -11,6 +11,7 @@ use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, FrameStats, HsrAlgorithm};
 use prism::{Camera, FrameSize, Projection, Scene};
 
+mod bench_cmd;
 mod color_cmd;
 mod halftone_cmd;
 
@@ -34,6 +35,8 @@ enum Command {
     Render(RenderArgs),
     /// Render with every hidden-surface algorithm and measure how far each agrees with the z-buffer.
     Compare(RenderArgs),
+    /// Time every hidden-surface algorithm and shading mode over growing scenes; write a report.
+    Bench(bench_cmd::BenchArgs),
     /// Halftone any PNG: clustered dots (AM), Bayer, error diffusion or blue noise; grey or CMYK.
     Halftone(halftone_cmd::HalftoneArgs),
     /// Convert a colour between sRGB, linear RGB, HSV, XYZ, xyY, CMY, CMYK, wavelengths and
@@ -182,9 +185,17 @@ struct RenderArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected WIDTHxHEIGHT, got `{s}`"))?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("bad width `{w}` in `{s}`"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("bad height `{h}` in `{s}`"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got `{s}`"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width `{w}` in `{s}`"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height `{h}` in `{s}`"))?;
     Ok((w, h))
 }
 
@@ -195,7 +206,10 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
     let mut v = [0.0f32; 3];
     for (slot, p) in v.iter_mut().zip(&parts) {
-        *slot = p.trim().parse().map_err(|_| format!("bad number `{p}` in `{s}`"))?;
+        *slot = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("bad number `{p}` in `{s}`"))?;
         if !slot.is_finite() {
             return Err(format!("`{p}` in `{s}` is not a finite number"));
         }
@@ -204,7 +218,9 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 }
 
 fn parse_light(s: &str) -> Result<Vec3, String> {
-    let rest = s.strip_prefix("dir:").ok_or_else(|| format!("expected dir:X,Y,Z, got `{s}`"))?;
+    let rest = s
+        .strip_prefix("dir:")
+        .ok_or_else(|| format!("expected dir:X,Y,Z, got `{s}`"))?;
     let d = parse_vec3(rest)?;
     if d.length_squared() == 0.0 {
         return Err("the light direction must not be zero".into());
@@ -218,6 +234,7 @@ fn main() -> ExitCode {
         Command::Render(args) if args.hsr == HsrArg::All => compare(args),
         Command::Render(args) => render(args),
         Command::Compare(args) => compare(args),
+        Command::Bench(args) => bench_cmd::bench(args),
         Command::Halftone(args) => halftone_cmd::halftone(args),
         Command::Color(args) => color_cmd::color(args),
         Command::Chromaticity(args) => color_cmd::chromaticity(args),
@@ -268,7 +285,11 @@ fn choose_camera(scene: &Scene, args: &RenderArgs, size: FrameSize) -> Camera {
         let projection = if parallel {
             Projection::parallel_default()
         } else {
-            Projection::Perspective { fov_y: fov.unwrap_or(45f32.to_radians()), near: 0.1, far: 100.0 }
+            Projection::Perspective {
+                fov_y: fov.unwrap_or(45f32.to_radians()),
+                near: 0.1,
+                far: 100.0,
+            }
         };
         match &bounds {
             Some(b) => Camera::fit_from(b, dir, projection, size),
@@ -280,20 +301,38 @@ fn choose_camera(scene: &Scene, args: &RenderArgs, size: FrameSize) -> Camera {
         let radius = bounds.map_or(1.0, |b| b.radius().max(1e-3));
         let target = args.target.unwrap_or(center);
         let distance = (eye - center).length();
-        let near = (distance - radius * 1.5).max((distance + radius) * 1e-3).max(1e-3);
+        let near = (distance - radius * 1.5)
+            .max((distance + radius) * 1e-3)
+            .max(1e-3);
         let far = (distance + radius * 1.5).max(near * 2.0);
         let projection = if parallel {
-            Projection::Parallel { height: 2.1 * radius, near: 0.0f32.max(near * 0.5), far }
+            Projection::Parallel {
+                height: 2.1 * radius,
+                near: 0.0f32.max(near * 0.5),
+                far,
+            }
         } else {
-            Projection::Perspective { fov_y: fov.unwrap_or(45f32.to_radians()), near, far }
+            Projection::Perspective {
+                fov_y: fov.unwrap_or(45f32.to_radians()),
+                near,
+                far,
+            }
         };
         return Camera::look_at(eye, target, args.up, projection, size);
     }
     match scene.camera {
-        Some(camera) if args.projection.is_none_or(|p| (p == ProjectionArg::Parallel) == camera.projection.is_parallel()) => {
+        Some(camera)
+            if args.projection.is_none_or(|p| {
+                (p == ProjectionArg::Parallel) == camera.projection.is_parallel()
+            }) =>
+        {
             let mut camera = camera.with_size(size);
             if let (Some(f), Projection::Perspective { near, far, .. }) = (fov, camera.projection) {
-                camera.projection = Projection::Perspective { fov_y: f, near, far };
+                camera.projection = Projection::Perspective {
+                    fov_y: f,
+                    near,
+                    far,
+                };
             }
             camera
         }
@@ -306,12 +345,17 @@ fn choose_camera(scene: &Scene, args: &RenderArgs, size: FrameSize) -> Camera {
 fn light_scene(scene: &mut Scene, camera: &Camera, light: Option<Vec3>) {
     if let Some(dir) = light {
         let ambient = scene.lights.ambient;
-        scene.lights = prism::Lights { ambient, ..Default::default() };
+        scene.lights = prism::Lights {
+            ambient,
+            ..Default::default()
+        };
         scene.lights.push_directional(dir, Vec3::ONE);
     } else if scene.lights.is_empty() {
         let f = camera.forward();
         let right = f.cross(Vec3::Y).normalize_or(Vec3::X);
-        scene.lights.push_directional(f - Vec3::Y * 0.9 + right * 0.7, Vec3::splat(0.9));
+        scene
+            .lights
+            .push_directional(f - Vec3::Y * 0.9 + right * 0.7, Vec3::splat(0.9));
     }
     if scene.lights.ambient == Vec3::ZERO {
         scene.lights.ambient = Vec3::splat(0.1);
@@ -386,11 +430,22 @@ fn compare(args: &RenderArgs) -> Result<()> {
         rows.push((hsr, a, ms));
     }
     if args.stats {
-        let parts: Vec<String> =
-            rows.iter().map(|(h, a, ms)| format!("\"{}\":{{\"ms\":{ms:.3},\"agreement\":{}}}", h.name(), a.json())).collect();
+        let parts: Vec<String> = rows
+            .iter()
+            .map(|(h, a, ms)| {
+                format!(
+                    "\"{}\":{{\"ms\":{ms:.3},\"agreement\":{}}}",
+                    h.name(),
+                    a.json()
+                )
+            })
+            .collect();
         println!("{{{}}}", parts.join(","));
     } else {
-        println!("{:<13} {:>9} {:>10} {:>9} {:>13} {:>8} {:>12}", "algorithm", "ms", "equal %", "near-tie", "intersection", "edge", "unexplained");
+        println!(
+            "{:<13} {:>9} {:>10} {:>9} {:>13} {:>8} {:>12}",
+            "algorithm", "ms", "equal %", "near-tie", "intersection", "edge", "unexplained"
+        );
         for (h, a, ms) in &rows {
             println!(
                 "{:<13} {:>9.2} {:>10.4} {:>9} {:>13} {:>8} {:>12}",
@@ -428,7 +483,13 @@ fn render(args: &RenderArgs) -> Result<()> {
             OverlayArg::Order => prism::overlay::Overlay::Order,
             OverlayArg::Culled => prism::overlay::Overlay::Culled,
         };
-        prism::overlay::draw(overlay, &frame.overlay, &frame.screen, &frame.vis, &mut frame.image);
+        prism::overlay::draw(
+            overlay,
+            &frame.overlay,
+            &frame.screen,
+            &frame.vis,
+            &mut frame.image,
+        );
     }
     let t = Instant::now();
     if args.halftone.method.is_some() {

@@ -40,7 +40,13 @@ fn blend(image: &mut Image, i: usize, c: Vec3, a: f32) {
 }
 
 /// Draws `overlay` over `image`.
-pub fn draw(overlay: Overlay, data: &OverlayData, screen: &ScreenTriangles, vis: &VisibilityBuffer, image: &mut Image) {
+pub fn draw(
+    overlay: Overlay,
+    data: &OverlayData,
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    image: &mut Image,
+) {
     let w = image.width() as usize;
     match overlay {
         Overlay::Windows => {
@@ -83,7 +89,9 @@ pub fn draw(overlay: Overlay, data: &OverlayData, screen: &ScreenTriangles, vis:
         Overlay::Culled => {
             let mut hit = vec![false; vis.id.len()];
             for &row in &data.culled {
-                let Some(s) = TriangleSetup::new(screen, row as usize) else { continue };
+                let Some(s) = TriangleSetup::new(screen, row as usize) else {
+                    continue;
+                };
                 for y in s.bbox.y0..s.bbox.y1 {
                     for x in s.bbox.x0..s.bbox.x1 {
                         if s.covers(x, y) {

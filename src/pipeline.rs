@@ -61,7 +61,9 @@ impl HsrAlgorithm {
     pub fn contract(self) -> prism_hsr::agreement::ContractKind {
         use prism_hsr::agreement::ContractKind;
         match self {
-            HsrAlgorithm::ZBuffer | HsrAlgorithm::Warnock | HsrAlgorithm::WarnockList => ContractKind::Exact,
+            HsrAlgorithm::ZBuffer | HsrAlgorithm::Warnock | HsrAlgorithm::WarnockList => {
+                ContractKind::Exact
+            }
             HsrAlgorithm::Painter => ContractKind::Painter,
             HsrAlgorithm::Raycast => ContractKind::Raycast,
         }
@@ -102,7 +104,10 @@ impl FrameConfig {
     /// The default with another hidden-surface algorithm.
     #[must_use]
     pub fn with_hsr(hsr: HsrAlgorithm) -> Self {
-        FrameConfig { hsr, ..Self::default() }
+        FrameConfig {
+            hsr,
+            ..Self::default()
+        }
     }
 }
 
@@ -187,40 +192,73 @@ fn ms_since(t: Instant) -> f64 {
 }
 
 /// Runs the geometry stage and back-face selection into `frame` (the part every algorithm shares).
-pub fn prepare(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> (GeometryStats, f64, f64) {
+pub fn prepare(
+    scene: &Scene,
+    camera: &Camera,
+    config: &FrameConfig,
+    frame: &mut Frame,
+) -> (GeometryStats, f64, f64) {
     let t = Instant::now();
     let geometry = geometry::transform_into(scene, camera, &mut frame.screen);
     let geometry_ms = ms_since(t);
     let t = Instant::now();
-    backface::select_into(scene, camera, &frame.screen, &config.backface, &mut frame.selection);
+    backface::select_into(
+        scene,
+        camera,
+        &frame.screen,
+        &config.backface,
+        &mut frame.selection,
+    );
     let backface_ms = ms_since(t);
     (geometry, geometry_ms, backface_ms)
 }
 
 /// Runs one hidden-surface algorithm over the prepared frame; returns its statistics as JSON.
-pub fn visibility(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> String {
+pub fn visibility(
+    scene: &Scene,
+    camera: &Camera,
+    config: &FrameConfig,
+    frame: &mut Frame,
+) -> String {
     let rows = &frame.selection.rows;
     let screen = &frame.screen;
     let vis = &mut frame.vis;
     match config.hsr {
         HsrAlgorithm::ZBuffer => zbuffer::render_into(screen, rows, vis).json(),
         HsrAlgorithm::Painter => {
-            let stats = painter::render_ordered_into(screen, rows, vis, &PainterConfig::default(), &mut frame.overlay.order);
+            let stats = painter::render_ordered_into(
+                screen,
+                rows,
+                vis,
+                &PainterConfig::default(),
+                &mut frame.overlay.order,
+            );
             stats.json()
         }
         HsrAlgorithm::Warnock | HsrAlgorithm::WarnockList => {
-            let mut wc = if config.hsr == HsrAlgorithm::Warnock { WarnockConfig::default() } else { WarnockConfig::list() };
+            let mut wc = if config.hsr == HsrAlgorithm::Warnock {
+                WarnockConfig::default()
+            } else {
+                WarnockConfig::list()
+            };
             wc.record_windows = config.record_overlay;
             let mut stats = warnock::render_into(screen, rows, vis, &wc);
             frame.overlay.windows = std::mem::take(&mut stats.windows);
             stats.json()
         }
-        HsrAlgorithm::Raycast => raycast::render_into(scene, camera, screen, rows, vis, &RaycastConfig::default()).json(),
+        HsrAlgorithm::Raycast => {
+            raycast::render_into(scene, camera, screen, rows, vis, &RaycastConfig::default()).json()
+        }
     }
 }
 
 /// Renders one frame of a validated scene into `frame`.
-pub fn render(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut Frame) -> FrameStats {
+pub fn render(
+    scene: &Scene,
+    camera: &Camera,
+    config: &FrameConfig,
+    frame: &mut Frame,
+) -> FrameStats {
     let start = Instant::now();
     let mut ms = PassTimes::default();
     let (geometry, geometry_ms, backface_ms) = prepare(scene, camera, config, frame);
@@ -232,7 +270,14 @@ pub fn render(scene: &Scene, camera: &Camera, config: &FrameConfig, frame: &mut 
     ms.hsr = ms_since(t);
 
     let t = Instant::now();
-    prism_shade::shade_into(scene, &frame.screen, &frame.vis, camera, &config.shade, &mut frame.image);
+    prism_shade::shade_into(
+        scene,
+        &frame.screen,
+        &frame.vis,
+        camera,
+        &config.shade,
+        &mut frame.image,
+    );
     ms.shade = ms_since(t);
     ms.frame = ms_since(start);
 

@@ -71,15 +71,25 @@ fn check_model(path: &std::path::Path, projection: Projection) {
 fn every_algorithm_keeps_the_contract_on_every_shared_model() {
     let Some(shared) = shared() else { return };
     for model in MODELS {
-        check_model(&shared.join("models").join(model), Projection::perspective_default());
+        check_model(
+            &shared.join("models").join(model),
+            Projection::perspective_default(),
+        );
     }
 }
 
 #[test]
 fn every_algorithm_keeps_the_contract_under_parallel_projection() {
     let Some(shared) = shared() else { return };
-    for model in ["Duck/glTF-Binary/Duck.glb", "BrainStem/glTF-Binary/BrainStem.glb", "UtahTeapot/teapot.obj"] {
-        check_model(&shared.join("models").join(model), Projection::parallel_default());
+    for model in [
+        "Duck/glTF-Binary/Duck.glb",
+        "BrainStem/glTF-Binary/BrainStem.glb",
+        "UtahTeapot/teapot.obj",
+    ] {
+        check_model(
+            &shared.join("models").join(model),
+            Projection::parallel_default(),
+        );
     }
 }
 
@@ -97,6 +107,7 @@ fn every_algorithm_keeps_the_contract_on_the_builtin_scene() {
         pipeline::prepare(&scene, &camera, &config, &mut frame);
         pipeline::visibility(&scene, &camera, &config, &mut frame);
         let a = agreement::compare(&frame.screen, &reference.vis, &frame.vis);
-        agreement::check_contract(hsr.contract(), &a).unwrap_or_else(|e| panic!("{}: {e}", hsr.name()));
+        agreement::check_contract(hsr.contract(), &a)
+            .unwrap_or_else(|e| panic!("{}: {e}", hsr.name()));
     }
 }

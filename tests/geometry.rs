@@ -74,7 +74,11 @@ fn unexplained(size: FrameSize, raster: &VisibilityBuffer, reference: &[bool]) -
             let near_boundary = (-1..=1).any(|dy| {
                 (-1..=1).any(|dx| {
                     let (nx, ny) = (x + dx, y + dy);
-                    nx >= 0 && ny >= 0 && nx < w && ny < h && reference[(ny * w + nx) as usize] != reference[i]
+                    nx >= 0
+                        && ny >= 0
+                        && nx < w
+                        && ny < h
+                        && reference[(ny * w + nx) as usize] != reference[i]
                 })
             });
             if !near_boundary {
@@ -92,20 +96,34 @@ fn triangle_crossing_the_near_plane_renders_exactly_its_visible_part() {
         Vec3::ZERO,
         Vec3::NEG_Z,
         Vec3::Y,
-        Projection::Perspective { fov_y: 60f32.to_radians(), near: 1.0, far: 50.0 },
+        Projection::Perspective {
+            fov_y: 60f32.to_radians(),
+            near: 1.0,
+            far: 50.0,
+        },
         size,
     );
     // A long triangle from behind the camera to far in front, below the eye.
-    let tri = [Vec3::new(-3.0, -1.0, 4.0), Vec3::new(3.0, -1.0, 4.0), Vec3::new(0.5, -0.2, -20.0)];
-    let scene = scene_of(&Mesh { positions: tri.to_vec(), indices: vec![[0, 1, 2]] });
+    let tri = [
+        Vec3::new(-3.0, -1.0, 4.0),
+        Vec3::new(3.0, -1.0, 4.0),
+        Vec3::new(0.5, -0.2, -20.0),
+    ];
+    let scene = scene_of(&Mesh {
+        positions: tri.to_vec(),
+        indices: vec![[0, 1, 2]],
+    });
     let mut screen = prism::ScreenTriangles::default();
     let stats = geometry::transform_into(&scene, &camera, &mut screen);
     assert_eq!(stats.clipped, 1, "the triangle must be clipped");
-    assert!(screen.len() >= 1);
+    assert!(!screen.is_empty());
     let vis = zbuffer::render(&screen, &all_rows(screen.len()));
     let reference = reference_coverage(&camera, tri);
     let expected = reference.iter().filter(|&&c| c).count();
-    assert!(expected > 1000, "the visible part should be large, got {expected}");
+    assert!(
+        expected > 1000,
+        "the visible part should be large, got {expected}"
+    );
     assert_eq!(unexplained(size, &vis, &reference), 0);
     // The clipped pieces share edges: no pixel is drawn twice.
     let mut hits = vec![0u32; size.pixels()];
@@ -119,7 +137,10 @@ fn triangle_crossing_the_near_plane_renders_exactly_its_visible_part() {
             }
         }
     }
-    assert!(hits.iter().all(|&h| h <= 1), "a pixel was covered by two clipped pieces");
+    assert!(
+        hits.iter().all(|&h| h <= 1),
+        "a pixel was covered by two clipped pieces"
+    );
 }
 
 #[test]
@@ -129,23 +150,45 @@ fn huge_triangles_are_clipped_without_overflow() {
         Vec3::new(0.0, 0.0, 5.0),
         Vec3::ZERO,
         Vec3::Y,
-        Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.1, far: 1e7 },
+        Projection::Perspective {
+            fov_y: 50f32.to_radians(),
+            near: 0.1,
+            far: 1e7,
+        },
         size,
     );
     // One covers the whole view with coordinates far beyond the fixed-point range; one lies far
     // off screen; one has a vertex behind the eye at a huge distance.
     let big = 1.0e6;
     let tris = [
-        [Vec3::new(-big, -big, 0.0), Vec3::new(big, -big, 0.0), Vec3::new(0.0, big, 0.0)],
-        [Vec3::new(big, big, 0.0), Vec3::new(big * 2.0, big, 0.0), Vec3::new(big, big * 2.0, 0.0)],
-        [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, big)],
+        [
+            Vec3::new(-big, -big, 0.0),
+            Vec3::new(big, -big, 0.0),
+            Vec3::new(0.0, big, 0.0),
+        ],
+        [
+            Vec3::new(big, big, 0.0),
+            Vec3::new(big * 2.0, big, 0.0),
+            Vec3::new(big, big * 2.0, 0.0),
+        ],
+        [
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, big),
+        ],
     ];
     for tri in tris {
-        let scene = scene_of(&Mesh { positions: tri.to_vec(), indices: vec![[0, 1, 2]] });
+        let scene = scene_of(&Mesh {
+            positions: tri.to_vec(),
+            indices: vec![[0, 1, 2]],
+        });
         let screen = geometry::transform(&scene, &camera);
         for xy in &screen.xy {
             for p in xy {
-                assert!(p.x.abs() < 1 << 26 && p.y.abs() < 1 << 26, "snapped coordinate {p} escaped the guard band");
+                assert!(
+                    p.x.abs() < 1 << 26 && p.y.abs() < 1 << 26,
+                    "snapped coordinate {p} escaped the guard band"
+                );
             }
         }
         let vis = zbuffer::render(&screen, &all_rows(screen.len()));
@@ -153,16 +196,32 @@ fn huge_triangles_are_clipped_without_overflow() {
         assert_eq!(unexplained(size, &vis, &reference), 0, "triangle {tri:?}");
     }
     // The first one covers every pixel.
-    let scene = scene_of(&Mesh { positions: tris[0].to_vec(), indices: vec![[0, 1, 2]] });
+    let scene = scene_of(&Mesh {
+        positions: tris[0].to_vec(),
+        indices: vec![[0, 1, 2]],
+    });
     let screen = geometry::transform(&scene, &camera);
-    assert_eq!(zbuffer::render(&screen, &all_rows(screen.len())).covered(), size.pixels());
+    assert_eq!(
+        zbuffer::render(&screen, &all_rows(screen.len())).covered(),
+        size.pixels()
+    );
 }
 
 #[test]
 fn triangles_behind_the_camera_vanish() {
     let size = FrameSize::new(32, 32).unwrap();
-    let camera = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, Projection::perspective_default(), size);
-    let scene = scene_of(&quad(Vec3::new(-1.0, -1.0, 3.0), Vec3::X * 2.0, Vec3::Y * 2.0));
+    let camera = Camera::look_at(
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        Vec3::Y,
+        Projection::perspective_default(),
+        size,
+    );
+    let scene = scene_of(&quad(
+        Vec3::new(-1.0, -1.0, 3.0),
+        Vec3::X * 2.0,
+        Vec3::Y * 2.0,
+    ));
     let mut screen = prism::ScreenTriangles::default();
     let stats = geometry::transform_into(&scene, &camera, &mut screen);
     assert_eq!(screen.len(), 0);
@@ -176,7 +235,10 @@ fn a_closed_mesh_covers_its_silhouette_once_per_layer() {
     let size = FrameSize::new(96, 72).unwrap();
     let mesh = prism::procedural::uv_sphere(Vec3::ZERO, 1.0, 12, 24);
     let scene = scene_of(&mesh);
-    for projection in [Projection::perspective_default(), Projection::parallel_default()] {
+    for projection in [
+        Projection::perspective_default(),
+        Projection::parallel_default(),
+    ] {
         let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
         let screen = geometry::transform(&scene, &camera);
         let mut front = vec![0u32; size.pixels()];
@@ -193,7 +255,10 @@ fn a_closed_mesh_covers_its_silhouette_once_per_layer() {
             }
         }
         assert!(front.iter().all(|&h| h <= 1) && back.iter().all(|&h| h <= 1));
-        assert_eq!(front, back, "front and back layers must cover the same silhouette");
+        assert_eq!(
+            front, back,
+            "front and back layers must cover the same silhouette"
+        );
         assert!(front.iter().filter(|&&h| h == 1).count() > 500);
     }
 }

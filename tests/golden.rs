@@ -6,8 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
-use prism::pipeline::{self, Frame, FrameConfig};
 use prism::FrameSize;
+use prism::pipeline::{self, Frame, FrameConfig};
 use prism::shade::{Lighting, Shading};
 
 /// Largest allowed difference of one 8-bit channel, and the share of pixels allowed to differ at all.
@@ -19,7 +19,10 @@ fn golden_dir() -> PathBuf {
 }
 
 fn encode(frame: &Frame) -> Vec<u8> {
-    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-encode-{:?}.png", std::thread::current().id()));
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "golden-encode-{:?}.png",
+        std::thread::current().id()
+    ));
     prism::io::png::write_image(&path, &frame.image).unwrap();
     let (_, _, data) = prism::io::png::read_rgb8(&path).unwrap();
     data
@@ -37,14 +40,31 @@ fn check(name: &str, config: &FrameConfig) {
         prism::io::png::write_rgb8(&reference, size.width(), size.height(), &actual).unwrap();
         return;
     }
-    let (w, h, expected) = prism::io::png::read_rgb8(&reference)
-        .unwrap_or_else(|e| panic!("missing reference {} ({e}); run with UPDATE_GOLDEN=1 to create it", reference.display()));
-    assert_eq!((w, h), (size.width(), size.height()), "reference {name} has another size");
+    let (w, h, expected) = prism::io::png::read_rgb8(&reference).unwrap_or_else(|e| {
+        panic!(
+            "missing reference {} ({e}); run with UPDATE_GOLDEN=1 to create it",
+            reference.display()
+        )
+    });
+    assert_eq!(
+        (w, h),
+        (size.width(), size.height()),
+        "reference {name} has another size"
+    );
     let mut worst = 0u8;
     let mut differing = 0usize;
     let mut diff = vec![0u8; actual.len()];
-    for (p, (a, e)) in actual.chunks_exact(3).zip(expected.chunks_exact(3)).enumerate() {
-        let d = a.iter().zip(e).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+    for (p, (a, e)) in actual
+        .chunks_exact(3)
+        .zip(expected.chunks_exact(3))
+        .enumerate()
+    {
+        let d = a
+            .iter()
+            .zip(e)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0);
         worst = worst.max(d);
         if d > 0 {
             differing += 1;
@@ -82,7 +102,10 @@ fn builtin_flat() {
 
 #[test]
 fn builtin_gouraud() {
-    check("builtin-gouraud", &shaded(Shading::Gouraud, Lighting::Phong));
+    check(
+        "builtin-gouraud",
+        &shaded(Shading::Gouraud, Lighting::Phong),
+    );
 }
 
 #[test]
@@ -92,5 +115,8 @@ fn builtin_phong() {
 
 #[test]
 fn builtin_phong_blinn() {
-    check("builtin-phong-blinn", &shaded(Shading::Phong, Lighting::Blinn));
+    check(
+        "builtin-phong-blinn",
+        &shaded(Shading::Phong, Lighting::Blinn),
+    );
 }

@@ -12,14 +12,30 @@ fn interpenetrating_quads_meet_on_the_analytic_line() {
     let size = FrameSize::new(128, 96).unwrap();
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
-    b.add_mesh(&quad(Vec3::new(-2.0, -1.5, 0.0), Vec3::X * 4.0, Vec3::Y * 3.0), m, false);
-    b.add_mesh(&quad(Vec3::new(-2.0, -1.5, -1.0), Vec3::new(4.0, 0.0, 2.0), Vec3::Y * 3.0), m, false);
+    b.add_mesh(
+        &quad(Vec3::new(-2.0, -1.5, 0.0), Vec3::X * 4.0, Vec3::Y * 3.0),
+        m,
+        false,
+    );
+    b.add_mesh(
+        &quad(
+            Vec3::new(-2.0, -1.5, -1.0),
+            Vec3::new(4.0, 0.0, 2.0),
+            Vec3::Y * 3.0,
+        ),
+        m,
+        false,
+    );
     let scene = b.build().unwrap();
     let camera = Camera::look_at(
         Vec3::new(0.0, 0.0, 10.0),
         Vec3::ZERO,
         Vec3::Y,
-        Projection::Parallel { height: 3.0, near: 1.0, far: 20.0 },
+        Projection::Parallel {
+            height: 3.0,
+            near: 1.0,
+            far: 20.0,
+        },
         size,
     );
     let screen = geometry::transform(&scene, &camera);
@@ -51,10 +67,22 @@ fn equal_depth_goes_to_the_lower_row_in_any_order() {
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
     // Two coplanar overlapping quads.
-    b.add_mesh(&quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0), m, false);
-    b.add_mesh(&quad(Vec3::new(-0.5, -0.5, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0), m, false);
+    b.add_mesh(
+        &quad(Vec3::new(-1.0, -1.0, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0),
+        m,
+        false,
+    );
+    b.add_mesh(
+        &quad(Vec3::new(-0.5, -0.5, 0.0), Vec3::X * 2.0, Vec3::Y * 2.0),
+        m,
+        false,
+    );
     let scene = b.build().unwrap();
-    let camera = Camera::fit(&scene.bounds().unwrap(), Projection::parallel_default(), size);
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::parallel_default(),
+        size,
+    );
     let screen = geometry::transform(&scene, &camera);
     let forward: Vec<u32> = (0..screen.len() as u32).collect();
     let backward: Vec<u32> = forward.iter().rev().copied().collect();

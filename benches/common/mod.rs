@@ -8,7 +8,10 @@
 use std::path::PathBuf;
 
 use glam::Vec3;
-use prism::{Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, ScreenTriangles, geometry, procedural};
+use prism::{
+    Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, ScreenTriangles, geometry,
+    procedural,
+};
 
 /// True when the huge cases are asked for (`PRISM_BENCH_FULL=1`).
 pub fn full() -> bool {
@@ -34,11 +37,20 @@ pub struct Case {
 
 fn build(mesh: &procedural::Mesh) -> Scene {
     let mut b = SceneBuilder::new();
-    let m = b.material(Vec3::new(0.1, 0.1, 0.12), Vec3::new(0.7, 0.5, 0.3), Vec3::splat(0.5), 32.0);
+    let m = b.material(
+        Vec3::new(0.1, 0.1, 0.12),
+        Vec3::new(0.7, 0.5, 0.3),
+        Vec3::splat(0.5),
+        32.0,
+    );
     b.add_mesh(mesh, m, false);
     let lights = b.lights();
     lights.ambient = Vec3::splat(0.1);
-    lights.push_point(Vec3::new(-4.0, 6.0, 8.0), Vec3::splat(1.0), Attenuation::None);
+    lights.push_point(
+        Vec3::new(-4.0, 6.0, 8.0),
+        Vec3::splat(1.0),
+        Attenuation::None,
+    );
     b.build().expect("procedural scenes are valid")
 }
 
@@ -46,20 +58,29 @@ fn build(mesh: &procedural::Mesh) -> Scene {
 pub fn sphere(triangles: usize) -> Case {
     let stacks = ((triangles as f64 / 4.0).sqrt() as u32).max(2) + 1;
     let mesh = procedural::uv_sphere(Vec3::ZERO, 1.0, stacks, 2 * (stacks - 1));
-    Case { name: format!("sphere-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+    Case {
+        name: format!("sphere-{}", short(mesh.triangle_count())),
+        scene: build(&mesh),
+    }
 }
 
 /// A wavy terrain of about `triangles` triangles (seen from above at an angle).
 pub fn field(triangles: usize) -> Case {
     let n = ((triangles as f64 / 2.0).sqrt() as u32).max(1);
     let mesh = procedural::wavy_field(n, 4.0, 0.25);
-    Case { name: format!("field-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+    Case {
+        name: format!("field-{}", short(mesh.triangle_count())),
+        scene: build(&mesh),
+    }
 }
 
 /// `count` overlapping spheres of 512 triangles each in a cube (depth complexity grows with it).
 pub fn cloud(count: u32) -> Case {
     let mesh = procedural::sphere_cloud(count, 4.0, 0.7, 9, 32, 0x5eed);
-    Case { name: format!("cloud{count}-{}", short(mesh.triangle_count())), scene: build(&mesh) }
+    Case {
+        name: format!("cloud{count}-{}", short(mesh.triangle_count())),
+        scene: build(&mesh),
+    }
 }
 
 /// The procedural matrix: 1k to 100k (1M in the full matrix) plus depth-complex clouds.
@@ -100,7 +121,10 @@ pub fn flight_helmet() -> Option<Case> {
     };
     let path = models.join("FlightHelmet/glTF/FlightHelmet.gltf");
     match prism::io::load(&path) {
-        Ok(loaded) => Some(Case { name: "FlightHelmet".into(), scene: loaded.scene }),
+        Ok(loaded) => Some(Case {
+            name: "FlightHelmet".into(),
+            scene: loaded.scene,
+        }),
         Err(e) => {
             eprintln!("skipping FlightHelmet: {e}");
             None
@@ -130,5 +154,8 @@ pub fn screen(scene: &Scene, camera: &Camera) -> (ScreenTriangles, Vec<u32>) {
 
 /// A rayon pool of `threads` threads.
 pub fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool")
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
 }

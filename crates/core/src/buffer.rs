@@ -32,7 +32,12 @@ impl FrameSize {
         }
         if width > Self::MAX_SIDE || height > Self::MAX_SIDE {
             let bytes = u64::from(width) * u64::from(height) * Self::BYTES_PER_PIXEL;
-            return Err(SizeError::TooLarge { width, height, bytes, max: Self::MAX_SIDE });
+            return Err(SizeError::TooLarge {
+                width,
+                height,
+                bytes,
+                max: Self::MAX_SIDE,
+            });
         }
         Ok(FrameSize { width, height })
     }
@@ -64,7 +69,10 @@ impl FrameSize {
 
 impl Default for FrameSize {
     fn default() -> Self {
-        FrameSize { width: 640, height: 480 }
+        FrameSize {
+            width: 640,
+            height: 480,
+        }
     }
 }
 
@@ -88,7 +96,11 @@ impl VisibilityBuffer {
     /// A cleared buffer.
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
-        VisibilityBuffer { size, id: vec![Self::NONE; size.pixels()], depth: vec![1.0; size.pixels()] }
+        VisibilityBuffer {
+            size,
+            id: vec![Self::NONE; size.pixels()],
+            depth: vec![1.0; size.pixels()],
+        }
     }
 
     /// Resets every pixel to background at depth 1.0, resizing if needed.
@@ -162,13 +174,22 @@ impl Image {
     #[must_use]
     pub fn new(size: FrameSize, background: Vec3) -> Self {
         let n = size.pixels();
-        Image { size, r: vec![background.x; n], g: vec![background.y; n], b: vec![background.z; n] }
+        Image {
+            size,
+            r: vec![background.x; n],
+            g: vec![background.y; n],
+            b: vec![background.z; n],
+        }
     }
 
     /// Refills with `background`, resizing if needed.
     pub fn clear(&mut self, size: FrameSize, background: Vec3) {
         self.size = size;
-        for (plane, v) in [(&mut self.r, background.x), (&mut self.g, background.y), (&mut self.b, background.z)] {
+        for (plane, v) in [
+            (&mut self.r, background.x),
+            (&mut self.g, background.y),
+            (&mut self.b, background.z),
+        ] {
             plane.clear();
             plane.resize(size.pixels(), v);
         }

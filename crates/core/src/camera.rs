@@ -58,13 +58,21 @@ impl Projection {
     /// Perspective with a 45° vertical field of view; planes are set when the camera is fitted.
     #[must_use]
     pub fn perspective_default() -> Self {
-        Projection::Perspective { fov_y: 45f32.to_radians(), near: 0.1, far: 100.0 }
+        Projection::Perspective {
+            fov_y: 45f32.to_radians(),
+            near: 0.1,
+            far: 100.0,
+        }
     }
 
     /// Parallel projection; its extent and planes are set when the camera is fitted.
     #[must_use]
     pub fn parallel_default() -> Self {
-        Projection::Parallel { height: 2.0, near: 0.1, far: 100.0 }
+        Projection::Parallel {
+            height: 2.0,
+            near: 0.1,
+            far: 100.0,
+        }
     }
 
     /// True for a parallel projection.
@@ -90,14 +98,28 @@ impl Camera {
     /// target, up parallel to the view direction) are repaired: the view direction falls back to
     /// −Z and `up` to a perpendicular axis.
     #[must_use]
-    pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, projection: Projection, size: FrameSize) -> Self {
+    pub fn look_at(
+        eye: Vec3,
+        target: Vec3,
+        up: Vec3,
+        projection: Projection,
+        size: FrameSize,
+    ) -> Self {
         let forward = (target - eye).normalize_or(Vec3::NEG_Z);
         let mut up = up.normalize_or(Vec3::Y);
         if forward.cross(up).length_squared() < 1e-10 {
-            up = if forward.y.abs() < 0.9 { Vec3::Y } else { Vec3::Z };
+            up = if forward.y.abs() < 0.9 {
+                Vec3::Y
+            } else {
+                Vec3::Z
+            };
         }
         let view = glam::camera::rh::view::look_to_mat4(eye, forward, up);
-        Camera { view, projection, size }
+        Camera {
+            view,
+            projection,
+            size,
+        }
     }
 
     /// A camera that frames `bounds`: it looks at the centre from the front-right-above direction
@@ -112,7 +134,12 @@ impl Camera {
 
     /// Like [`Camera::fit`], with the eye on the ray from the centre along `from_dir`.
     #[must_use]
-    pub fn fit_from(bounds: &Aabb, from_dir: Vec3, projection: Projection, size: FrameSize) -> Self {
+    pub fn fit_from(
+        bounds: &Aabb,
+        from_dir: Vec3,
+        projection: Projection,
+        size: FrameSize,
+    ) -> Self {
         let center = bounds.center();
         let radius = bounds.radius().max(1e-3);
         let dir = from_dir.normalize_or(Vec3::Z);
@@ -141,7 +168,11 @@ impl Camera {
                     center + dir * distance,
                     center,
                     Vec3::Y,
-                    Projection::Parallel { height, near: radius * 0.5, far: distance + radius * 1.5 },
+                    Projection::Parallel {
+                        height,
+                        near: radius * 0.5,
+                        far: distance + radius * 1.5,
+                    },
                     size,
                 )
             }
@@ -160,7 +191,9 @@ impl Camera {
     pub fn projection_matrix(&self) -> Mat4 {
         let aspect = self.size.aspect();
         match self.projection {
-            Projection::Perspective { fov_y, near, far } => proj::perspective(fov_y, aspect, near, far),
+            Projection::Perspective { fov_y, near, far } => {
+                proj::perspective(fov_y, aspect, near, far)
+            }
             Projection::Parallel { height, near, far } => {
                 let h = height * 0.5;
                 let w = h * aspect;
@@ -184,7 +217,10 @@ impl Camera {
     /// The unit view direction in world space (the view's −Z).
     #[must_use]
     pub fn forward(&self) -> Vec3 {
-        self.view.inverse().transform_vector3(Vec3::NEG_Z).normalize_or(Vec3::NEG_Z)
+        self.view
+            .inverse()
+            .transform_vector3(Vec3::NEG_Z)
+            .normalize_or(Vec3::NEG_Z)
     }
 
     /// The unit vector from a world point towards the viewer: towards the eye for perspective,

@@ -18,7 +18,9 @@ pub enum SceneError {
         expected: usize,
     },
     /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} refers to vertex {vertex}, but there are only {vertices} vertices")]
+    #[error(
+        "triangle {triangle} refers to vertex {vertex}, but there are only {vertices} vertices"
+    )]
     VertexOutOfRange {
         /// The triangle row.
         triangle: usize,
@@ -28,7 +30,9 @@ pub enum SceneError {
         vertices: usize,
     },
     /// A triangle refers to a material that does not exist.
-    #[error("triangle {triangle} refers to material {material}, but there are only {materials} materials")]
+    #[error(
+        "triangle {triangle} refers to material {material}, but there are only {materials} materials"
+    )]
     MaterialOutOfRange {
         /// The triangle row.
         triangle: usize,

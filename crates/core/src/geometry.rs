@@ -134,13 +134,24 @@ pub fn transform_into(scene: &Scene, camera: &Camera, out: &mut ScreenTriangles)
     let size = camera.size;
     out.clear(size);
     let vp = camera.view_projection();
-    let clip: Vec<Vec4> = scene.vertices.position.iter().map(|&p| vp * p.extend(1.0)).collect();
-    let mut stats = GeometryStats { input: scene.triangles.len(), ..GeometryStats::default() };
+    let clip: Vec<Vec4> = scene
+        .vertices
+        .position
+        .iter()
+        .map(|&p| vp * p.extend(1.0))
+        .collect();
+    let mut stats = GeometryStats {
+        input: scene.triangles.len(),
+        ..GeometryStats::default()
+    };
     let mut poly = Vec::with_capacity(12);
     let mut scratch = Vec::with_capacity(12);
     for (row, tri) in scene.triangles.vertices.iter().enumerate() {
         let source = TriangleId(row as u32);
-        let v = [0, 1, 2].map(|k| ClipVertex { pos: clip[tri[k] as usize], bary: Vec3::AXES[k] });
+        let v = [0, 1, 2].map(|k| ClipVertex {
+            pos: clip[tri[k] as usize],
+            bary: Vec3::AXES[k],
+        });
         let out_codes = v.map(|c| outcode(c.pos));
         if out_codes[0] & out_codes[1] & out_codes[2] != 0 || !v.iter().all(|c| c.pos.is_finite()) {
             stats.outside += 1;
@@ -186,12 +197,12 @@ const PLANES: usize = 6;
 fn plane_distance(p: Vec4, plane: usize) -> f32 {
     let g = GUARD_BAND * p.w;
     match plane {
-        0 => p.z,         // near: z ≥ 0
-        1 => p.w - p.z,   // far: z ≤ w
-        2 => g + p.x,     // left guard band
-        3 => g - p.x,     // right
-        4 => g + p.y,     // bottom
-        _ => g - p.y,     // top
+        0 => p.z,       // near: z ≥ 0
+        1 => p.w - p.z, // far: z ≤ w
+        2 => g + p.x,   // left guard band
+        3 => g - p.x,   // right
+        4 => g + p.y,   // bottom
+        _ => g - p.y,   // top
     }
 }
 
@@ -231,14 +242,22 @@ fn clip_polygon(input: &[ClipVertex], plane: usize, output: &mut Vec<ClipVertex>
 /// that the shared edge of two triangles gives the same point whichever way it is walked.
 fn intersect(a: ClipVertex, b: ClipVertex, plane: usize) -> ClipVertex {
     let key = |v: &ClipVertex| v.pos.to_array().map(f32::to_bits);
-    let (p, q, swapped) = if key(&a) <= key(&b) { (a, b, false) } else { (b, a, true) };
+    let (p, q, swapped) = if key(&a) <= key(&b) {
+        (a, b, false)
+    } else {
+        (b, a, true)
+    };
     let dp = plane_distance(p.pos, plane);
     let dq = plane_distance(q.pos, plane);
     let t = dp / (dp - dq);
     let pos = p.pos + (q.pos - p.pos) * t;
     // The barycentric weights belong to each triangle, so lerp them with the same t (the positions
     // are shared, the weights are not).
-    let bary = if swapped { b.bary + (a.bary - b.bary) * t } else { a.bary + (b.bary - a.bary) * t };
+    let bary = if swapped {
+        b.bary + (a.bary - b.bary) * t
+    } else {
+        a.bary + (b.bary - a.bary) * t
+    };
     let mut pos = pos;
     // Put the point exactly on the plane it was clipped to, so later planes see it inside.
     match plane {

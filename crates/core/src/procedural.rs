@@ -22,7 +22,8 @@ impl Mesh {
     pub fn append(&mut self, other: &Mesh) {
         let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
-        self.indices.extend(other.indices.iter().map(|t| t.map(|i| i + base)));
+        self.indices
+            .extend(other.indices.iter().map(|t| t.map(|i| i + base)));
     }
 }
 
@@ -37,7 +38,11 @@ pub fn uv_sphere(center: Vec3, radius: f32, stacks: u32, slices: u32) -> Mesh {
         let theta = std::f32::consts::PI * i as f32 / stacks as f32;
         for j in 0..slices {
             let phi = std::f32::consts::TAU * j as f32 / slices as f32;
-            let dir = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            let dir = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
             positions.push(center + dir * radius);
         }
     }
@@ -50,7 +55,12 @@ pub fn uv_sphere(center: Vec3, radius: f32, stacks: u32, slices: u32) -> Mesh {
     }
     for i in 1..stacks - 1 {
         for j in 0..slices {
-            let (a, b, c, d) = (ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1));
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+                ring(i, j + 1),
+            );
             indices.push([a, b, c]);
             indices.push([a, c, d]);
         }
@@ -69,10 +79,22 @@ pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
     let d = max - min;
     let faces = [
         (Vec3::new(min.x, min.y, max.z), Vec3::X * d.x, Vec3::Y * d.y), // +Z
-        (Vec3::new(max.x, min.y, min.z), Vec3::NEG_X * d.x, Vec3::Y * d.y), // −Z
-        (Vec3::new(max.x, min.y, max.z), Vec3::NEG_Z * d.z, Vec3::Y * d.y), // +X
+        (
+            Vec3::new(max.x, min.y, min.z),
+            Vec3::NEG_X * d.x,
+            Vec3::Y * d.y,
+        ), // −Z
+        (
+            Vec3::new(max.x, min.y, max.z),
+            Vec3::NEG_Z * d.z,
+            Vec3::Y * d.y,
+        ), // +X
         (Vec3::new(min.x, min.y, min.z), Vec3::Z * d.z, Vec3::Y * d.y), // −X
-        (Vec3::new(min.x, max.y, max.z), Vec3::X * d.x, Vec3::NEG_Z * d.z), // +Y
+        (
+            Vec3::new(min.x, max.y, max.z),
+            Vec3::X * d.x,
+            Vec3::NEG_Z * d.z,
+        ), // +Y
         (Vec3::new(min.x, min.y, min.z), Vec3::X * d.x, Vec3::Z * d.z), // −Y
     ];
     for (o, u, v) in faces {
@@ -84,7 +106,10 @@ pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
 /// A parallelogram `o, o+u, o+u+v, o+v` (2 triangles), front face towards `u × v`.
 #[must_use]
 pub fn quad(o: Vec3, u: Vec3, v: Vec3) -> Mesh {
-    Mesh { positions: vec![o, o + u, o + u + v, o + v], indices: vec![[0, 1, 2], [0, 2, 3]] }
+    Mesh {
+        positions: vec![o, o + u, o + u + v, o + v],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    }
 }
 
 /// A grid of `n × n` cells over `[−size/2, size/2]²` in x–z at height `y = f(x, z)`, facing +Y
@@ -115,7 +140,9 @@ pub fn height_field(n: u32, size: f32, f: impl Fn(f32, f32) -> f32) -> Mesh {
 /// A wavy height field (the benches' "terrain").
 #[must_use]
 pub fn wavy_field(n: u32, size: f32, amplitude: f32) -> Mesh {
-    height_field(n, size, |x, z| amplitude * ((x * 3.0).sin() * (z * 2.0).cos() + 0.5 * (x * 7.0 + z * 5.0).sin()))
+    height_field(n, size, |x, z| {
+        amplitude * ((x * 3.0).sin() * (z * 2.0).cos() + 0.5 * (x * 7.0 + z * 5.0).sin())
+    })
 }
 
 /// A closed torus around the y axis (`2·rings·sides` triangles).
@@ -183,11 +210,22 @@ impl Rng {
 /// `count` UV spheres at seeded random places inside a cube of side `spread`, each with
 /// `stacks × slices` resolution: depth complexity grows with `count`.
 #[must_use]
-pub fn sphere_cloud(count: u32, spread: f32, radius: f32, stacks: u32, slices: u32, seed: u64) -> Mesh {
+pub fn sphere_cloud(
+    count: u32,
+    spread: f32,
+    radius: f32,
+    stacks: u32,
+    slices: u32,
+    seed: u64,
+) -> Mesh {
     let mut rng = Rng::new(seed);
     let mut mesh = Mesh::default();
     for _ in 0..count {
-        let c = Vec3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)) * spread;
+        let c = Vec3::new(
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+        ) * spread;
         mesh.append(&uv_sphere(c, radius, stacks, slices));
     }
     mesh

@@ -85,7 +85,12 @@ impl PixelRect {
     /// The whole frame.
     #[must_use]
     pub fn frame(size: FrameSize) -> Self {
-        PixelRect { x0: 0, y0: 0, x1: size.width() as i32, y1: size.height() as i32 }
+        PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: size.width() as i32,
+            y1: size.height() as i32,
+        }
     }
 
     /// True when the rectangle holds no pixel.
@@ -170,7 +175,12 @@ impl TriangleSetup {
 
     /// Sets up a triangle from snapped vertices, their depths and `1 / w`.
     #[must_use]
-    pub fn from_vertices(xy: [IVec2; 3], z: [f32; 3], inv_w: [f32; 3], size: FrameSize) -> Option<Self> {
+    pub fn from_vertices(
+        xy: [IVec2; 3],
+        z: [f32; 3],
+        inv_w: [f32; 3],
+        size: FrameSize,
+    ) -> Option<Self> {
         let raw = orient2d(xy[0], xy[1], xy[2]);
         if raw == 0 {
             return None;
@@ -191,7 +201,12 @@ impl TriangleSetup {
             // Top edge: horizontal with the inside below (gradient +y); left edge: inside to the
             // right (gradient +x).
             let top_left = a > 0 || (a == 0 && b > 0);
-            EdgeFn { a, b, c, bias: i64::from(!top_left) }
+            EdgeFn {
+                a,
+                b,
+                c,
+                bias: i64::from(!top_left),
+            }
         });
 
         let one = SUBPIXEL_ONE;
@@ -202,8 +217,13 @@ impl TriangleSetup {
         // Pixel x's centre is 256·x + 128; the first centre ≥ min is ceil((min − 128) / 256).
         let first = |m: i32| (m - one / 2 + one - 1).div_euclid(one);
         let last = |m: i32| (m - one / 2).div_euclid(one) + 1;
-        let bbox = PixelRect { x0: first(min_x), y0: first(min_y), x1: last(max_x), y1: last(max_y) }
-            .intersect(&PixelRect::frame(size));
+        let bbox = PixelRect {
+            x0: first(min_x),
+            y0: first(min_y),
+            x1: last(max_x),
+            y1: last(max_y),
+        }
+        .intersect(&PixelRect::frame(size));
 
         let (x0, y0) = (bbox.x0, bbox.y0);
         let af = area2 as f64;
@@ -212,8 +232,21 @@ impl TriangleSetup {
         let depth0 = e[0] * z0f + e[1] * z1f + e[2] * z2f;
         let dzdx = (edge[0].a as f64 * z0f + edge[1].a as f64 * z1f + edge[2].a as f64 * z2f) / af;
         let dzdy = (edge[0].b as f64 * z0f + edge[1].b as f64 * z1f + edge[2].b as f64 * z2f) / af;
-        let depth = DepthPlane { x0, y0, z0: depth0 as f32, dzdx: dzdx as f32, dzdy: dzdy as f32 };
-        Some(TriangleSetup { edge, area2, bbox, depth, inv_w, ccw: raw < 0 })
+        let depth = DepthPlane {
+            x0,
+            y0,
+            z0: depth0 as f32,
+            dzdx: dzdx as f32,
+            dzdy: dzdy as f32,
+        };
+        Some(TriangleSetup {
+            edge,
+            area2,
+            bbox,
+            depth,
+            inv_w,
+            ccw: raw < 0,
+        })
     }
 
     /// Whether the centre of pixel `(x, y)` is covered under the top-left rule.
@@ -248,7 +281,11 @@ impl TriangleSetup {
     pub fn perspective_barycentrics(&self, x: i32, y: i32) -> Vec3 {
         let l = self.screen_barycentrics(x, y) * Vec3::from(self.inv_w);
         let sum = l.x + l.y + l.z;
-        if sum != 0.0 && sum.is_finite() { l / sum } else { self.screen_barycentrics(x, y) }
+        if sum != 0.0 && sum.is_finite() {
+            l / sum
+        } else {
+            self.screen_barycentrics(x, y)
+        }
     }
 }
 
@@ -257,7 +294,13 @@ impl TriangleSetup {
 /// clipped piece and the whole triangle.
 #[inline]
 #[must_use]
-pub fn source_barycentrics(tris: &ScreenTriangles, row: usize, setup: &TriangleSetup, x: i32, y: i32) -> Vec3 {
+pub fn source_barycentrics(
+    tris: &ScreenTriangles,
+    row: usize,
+    setup: &TriangleSetup,
+    x: i32,
+    y: i32,
+) -> Vec3 {
     let l = setup.perspective_barycentrics(x, y);
     let [b0, b1, b2] = tris.bary[row];
     b0 * l.x + b1 * l.y + b2 * l.z

@@ -204,12 +204,30 @@ impl Lights {
     /// Appends a directional light travelling along `direction`.
     pub fn push_directional(&mut self, direction: Vec3, color: Vec3) {
         let d = direction.normalize_or(Vec3::NEG_Y);
-        self.push_row(LightKind::Directional, Vec3::ZERO, d, color, Attenuation::None, 0.0, None, None);
+        self.push_row(
+            LightKind::Directional,
+            Vec3::ZERO,
+            d,
+            color,
+            Attenuation::None,
+            0.0,
+            None,
+            None,
+        );
     }
 
     /// Appends a point light.
     pub fn push_point(&mut self, position: Vec3, color: Vec3, attenuation: Attenuation) {
-        self.push_row(LightKind::Point, position, Vec3::NEG_Y, color, attenuation, 0.0, None, None);
+        self.push_row(
+            LightKind::Point,
+            position,
+            Vec3::NEG_Y,
+            color,
+            attenuation,
+            0.0,
+            None,
+            None,
+        );
     }
 
     /// Appends a Warn spotlight at `position` aimed along `direction`.
@@ -225,7 +243,16 @@ impl Lights {
         flaps: Option<Flaps>,
     ) {
         let d = direction.normalize_or(Vec3::NEG_Y);
-        self.push_row(LightKind::Spot, position, d, color, attenuation, warn_exponent, cone, flaps);
+        self.push_row(
+            LightKind::Spot,
+            position,
+            d,
+            color,
+            attenuation,
+            warn_exponent,
+            cone,
+            flaps,
+        );
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -264,7 +291,11 @@ impl Lights {
 /// direction is vertical).
 #[must_use]
 pub fn default_up(direction: Vec3) -> Vec3 {
-    let reference = if direction.y.abs() > 0.999 { Vec3::Z } else { Vec3::Y };
+    let reference = if direction.y.abs() > 0.999 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
     (reference - direction * direction.dot(reference)).normalize_or(Vec3::Z)
 }
 
@@ -324,7 +355,11 @@ impl Scene {
         for (triangle, (tri, mat)) in t.vertices.iter().zip(&t.material).enumerate() {
             for &vertex in tri {
                 if vertex as usize >= n {
-                    return Err(SceneError::VertexOutOfRange { triangle, vertex, vertices: n });
+                    return Err(SceneError::VertexOutOfRange {
+                        triangle,
+                        vertex,
+                        vertices: n,
+                    });
                 }
             }
             if mat.index() >= nm {
@@ -352,7 +387,12 @@ impl Scene {
             finite("lights", "direction", row, l.direction[row])?;
             finite("lights", "up", row, l.up[row])?;
             finite("lights", "color", row, l.color[row])?;
-            finite("lights", "warn_exponent", row, Vec3::splat(l.warn_exponent[row]))?;
+            finite(
+                "lights",
+                "warn_exponent",
+                row,
+                Vec3::splat(l.warn_exponent[row]),
+            )?;
             if let Attenuation::Range(r) = l.attenuation[row] {
                 finite("lights", "attenuation", row, Vec3::splat(r))?;
             }
@@ -376,7 +416,10 @@ impl Scene {
                 let p = self.vertices.position[i as usize];
                 b = Some(match b {
                     None => Aabb { min: p, max: p },
-                    Some(a) => Aabb { min: a.min.min(p), max: a.max.max(p) },
+                    Some(a) => Aabb {
+                        min: a.min.min(p),
+                        max: a.max.max(p),
+                    },
                 });
             }
         }
@@ -392,22 +435,45 @@ impl Scene {
     }
 }
 
-fn check_len(table: &'static str, column: &'static str, len: usize, expected: usize) -> Result<(), SceneError> {
+fn check_len(
+    table: &'static str,
+    column: &'static str,
+    len: usize,
+    expected: usize,
+) -> Result<(), SceneError> {
     if len == expected {
         Ok(())
     } else {
-        Err(SceneError::ColumnLength { table, column, len, expected })
+        Err(SceneError::ColumnLength {
+            table,
+            column,
+            len,
+            expected,
+        })
     }
 }
 
 fn check_rows(table: &'static str, len: usize) -> Result<(), SceneError> {
     // u32::MAX itself is reserved as the "no row" marker in the visibility buffer.
     let max = u32::MAX as usize - 1;
-    if len > max { Err(SceneError::TooManyRows { table, len, max }) } else { Ok(()) }
+    if len > max {
+        Err(SceneError::TooManyRows { table, len, max })
+    } else {
+        Ok(())
+    }
 }
 
-fn finite(table: &'static str, column: &'static str, row: usize, v: Vec3) -> Result<(), SceneError> {
-    if v.is_finite() { Ok(()) } else { Err(SceneError::NotFinite { table, column, row }) }
+fn finite(
+    table: &'static str,
+    column: &'static str,
+    row: usize,
+    v: Vec3,
+) -> Result<(), SceneError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneError::NotFinite { table, column, row })
+    }
 }
 
 /// Area-weighted vertex normals: each face adds its unnormalised cross product (twice its area
@@ -417,7 +483,11 @@ fn finite(table: &'static str, column: &'static str, row: usize, v: Vec3) -> Res
 pub fn area_weighted_normals(position: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut sum = vec![Vec3::ZERO; position.len()];
     for &[a, b, c] in triangles {
-        let (pa, pb, pc) = (position[a as usize], position[b as usize], position[c as usize]);
+        let (pa, pb, pc) = (
+            position[a as usize],
+            position[b as usize],
+            position[c as usize],
+        );
         let n = (pb - pa).cross(pc - pa);
         if n.is_finite() {
             sum[a as usize] += n;
@@ -442,9 +512,17 @@ impl SceneBuilder {
     }
 
     /// Adds a material with the given Phong coefficients.
-    pub fn material(&mut self, ambient: Vec3, diffuse: Vec3, specular: Vec3, shininess: f32) -> MaterialId {
+    pub fn material(
+        &mut self,
+        ambient: Vec3,
+        diffuse: Vec3,
+        specular: Vec3,
+        shininess: f32,
+    ) -> MaterialId {
         let name = format!("material{}", self.scene.materials.len());
-        self.scene.materials.push(ambient, diffuse, specular, shininess, &name)
+        self.scene
+            .materials
+            .push(ambient, diffuse, specular, shininess, &name)
     }
 
     /// Adds a matte material: `Ka = Kd = diffuse`, a weak white highlight.
@@ -468,15 +546,23 @@ impl SceneBuilder {
     ) -> &mut Self {
         let base = self.scene.vertices.position.len() as u32;
         let node = self.node_count();
-        let positions: Vec<Vec3> = mesh.positions.iter().map(|&p| transform.transform_point3(p)).collect();
+        let positions: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|&p| transform.transform_point3(p))
+            .collect();
         let flip = transform.determinant() < 0.0;
-        let tris: Vec<[u32; 3]> =
-            mesh.indices.iter().map(|&[a, b, c]| if flip { [a, c, b] } else { [a, b, c] }).collect();
+        let tris: Vec<[u32; 3]> = mesh
+            .indices
+            .iter()
+            .map(|&[a, b, c]| if flip { [a, c, b] } else { [a, b, c] })
+            .collect();
         let normals = area_weighted_normals(&positions, &tris);
         let v = &mut self.scene.vertices;
         v.position.extend_from_slice(&positions);
         v.normal.extend_from_slice(&normals);
-        v.color.extend(std::iter::repeat_n(Vec3::ONE, positions.len()));
+        v.color
+            .extend(std::iter::repeat_n(Vec3::ONE, positions.len()));
         let t = &mut self.scene.triangles;
         for [a, b, c] in tris {
             t.vertices.push([a + base, b + base, c + base]);

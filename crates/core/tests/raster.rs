@@ -16,7 +16,9 @@ fn size() -> FrameSize {
 fn hits(tris: &[[IVec2; 3]]) -> Vec<u32> {
     let mut count = vec![0u32; (W * H) as usize];
     for t in tris {
-        let Some(s) = TriangleSetup::from_vertices(*t, [0.5; 3], [1.0; 3], size()) else { continue };
+        let Some(s) = TriangleSetup::from_vertices(*t, [0.5; 3], [1.0; 3], size()) else {
+            continue;
+        };
         for y in s.bbox.y0..s.bbox.y1 {
             for x in s.bbox.x0..s.bbox.x1 {
                 if s.covers(x, y) {
@@ -46,7 +48,9 @@ fn closed_random_fans_cover_every_inner_centre_exactly_once() {
         // Jittered angles keep every gap below π, so the fan does not fold over itself.
         let n = 4 + (rng.next_u64() % 12) as usize;
         let step = std::f32::consts::TAU / n as f32;
-        let angles: Vec<f32> = (0..n).map(|i| (i as f32 + rng.range(0.0, 0.9)) * step).collect();
+        let angles: Vec<f32> = (0..n)
+            .map(|i| (i as f32 + rng.range(0.0, 0.9)) * step)
+            .collect();
         let rim: Vec<IVec2> = angles
             .iter()
             .map(|&a| fixed(c + Vec2::new(a.cos(), a.sin()) * rng.range(3.0, 30.0)))
@@ -54,7 +58,10 @@ fn closed_random_fans_cover_every_inner_centre_exactly_once() {
         let centre = fixed(c);
         let tris: Vec<[IVec2; 3]> = (0..n).map(|i| [centre, rim[i], rim[(i + 1) % n]]).collect();
         let count = hits(&tris);
-        assert!(count.iter().all(|&k| k <= 1), "a pixel centre was covered twice");
+        assert!(
+            count.iter().all(|&k| k <= 1),
+            "a pixel centre was covered twice"
+        );
         // Every centre strictly inside one fan triangle (not on any edge) is covered.
         for t in &tris {
             let area = side(t[0], t[1], f64::from(t[2].x), f64::from(t[2].y));
@@ -63,13 +70,18 @@ fn closed_random_fans_cover_every_inner_centre_exactly_once() {
             }
             for y in 0..H {
                 for x in 0..W {
-                    let (px, py) = (
-                        f64::from(x * 256 + 128),
-                        f64::from(y * 256 + 128),
-                    );
-                    let s = [side(t[1], t[2], px, py), side(t[2], t[0], px, py), side(t[0], t[1], px, py)];
+                    let (px, py) = (f64::from(x * 256 + 128), f64::from(y * 256 + 128));
+                    let s = [
+                        side(t[1], t[2], px, py),
+                        side(t[2], t[0], px, py),
+                        side(t[0], t[1], px, py),
+                    ];
                     if s.iter().all(|&v| v * area.signum() > 0.0) {
-                        assert_eq!(count[(y * W + x) as usize], 1, "inner centre ({x},{y}) missed");
+                        assert_eq!(
+                            count[(y * W + x) as usize],
+                            1,
+                            "inner centre ({x},{y}) missed"
+                        );
                     }
                 }
             }
@@ -85,18 +97,28 @@ fn two_triangulations_of_a_convex_polygon_cover_the_same_centres() {
         let c = rng.vec2(Vec2::new(10.0, 10.0), Vec2::new(54.0, 38.0));
         let r = rng.vec2(Vec2::new(2.0, 2.0), Vec2::new(40.0, 30.0));
         let n = 3 + (rng.next_u64() % 10) as usize;
-        let mut angles: Vec<f32> = (0..n).map(|_| rng.range(0.0, std::f32::consts::TAU)).collect();
+        let mut angles: Vec<f32> = (0..n)
+            .map(|_| rng.range(0.0, std::f32::consts::TAU))
+            .collect();
         angles.sort_by(f32::total_cmp);
-        let mut p: Vec<IVec2> = angles.iter().map(|&a| fixed(c + Vec2::new(a.cos(), a.sin()) * r)).collect();
+        let mut p: Vec<IVec2> = angles
+            .iter()
+            .map(|&a| fixed(c + Vec2::new(a.cos(), a.sin()) * r))
+            .collect();
         p.dedup();
         if p.len() < 3 {
             continue;
         }
         let m = p.len();
         let fan_a: Vec<[IVec2; 3]> = (1..m - 1).map(|i| [p[0], p[i], p[i + 1]]).collect();
-        let fan_b: Vec<[IVec2; 3]> = (1..m - 1).map(|i| [p[1], p[(i + 1) % m], p[(i + 2) % m]]).collect();
+        let fan_b: Vec<[IVec2; 3]> = (1..m - 1)
+            .map(|i| [p[1], p[(i + 1) % m], p[(i + 2) % m]])
+            .collect();
         let (ha, hb) = (hits(&fan_a), hits(&fan_b));
-        assert!(ha.iter().all(|&k| k <= 1) && hb.iter().all(|&k| k <= 1), "double hit");
+        assert!(
+            ha.iter().all(|&k| k <= 1) && hb.iter().all(|&k| k <= 1),
+            "double hit"
+        );
         assert_eq!(ha, hb, "the two triangulations disagree on some pixel");
     }
 }
@@ -123,14 +145,22 @@ fn pixel_grid_squares_cover_exactly_their_pixels() {
     for y in 0..H {
         for x in 0..W {
             let inside = (4..12).contains(&x) && (4..12).contains(&y);
-            assert_eq!(count[(y * W + x) as usize], u32::from(inside), "pixel ({x},{y})");
+            assert_eq!(
+                count[(y * W + x) as usize],
+                u32::from(inside),
+                "pixel ({x},{y})"
+            );
         }
     }
 }
 
 #[test]
 fn depth_plane_interpolates_vertex_depths() {
-    let t = [IVec2::new(0, 0), IVec2::new(64 * 256, 0), IVec2::new(0, 48 * 256)];
+    let t = [
+        IVec2::new(0, 0),
+        IVec2::new(64 * 256, 0),
+        IVec2::new(0, 48 * 256),
+    ];
     let s = TriangleSetup::from_vertices(t, [0.0, 1.0, 0.5], [1.0; 3], size()).unwrap();
     // z = x/64 + 0.5·y/48 at pixel centres.
     for (x, y) in [(0, 0), (10, 5), (30, 10)] {

@@ -55,7 +55,11 @@ impl Agreement {
     /// Share of pixels with equal ids (1.0 for an empty comparison).
     #[must_use]
     pub fn rate(&self) -> f64 {
-        if self.pixels == 0 { 1.0 } else { self.equal as f64 / self.pixels as f64 }
+        if self.pixels == 0 {
+            1.0
+        } else {
+            self.equal as f64 / self.pixels as f64
+        }
     }
 
     /// The agreement as one JSON object.
@@ -109,7 +113,12 @@ pub fn check_contract(kind: ContractKind, agreement: &Agreement) -> Result<(), S
     if bad.is_empty() {
         Ok(())
     } else {
-        Err(format!("{kind:?} contract broken: {} mismatching pixels ({}); {}", a.mismatches(), bad.join(", "), a.json()))
+        Err(format!(
+            "{kind:?} contract broken: {} mismatching pixels ({}); {}",
+            a.mismatches(),
+            bad.join(", "),
+            a.json()
+        ))
     }
 }
 
@@ -131,10 +140,21 @@ pub enum Mismatch {
 /// # Panics
 /// If the buffers' sizes differ from each other.
 #[must_use]
-pub fn compare(tris: &ScreenTriangles, reference: &VisibilityBuffer, other: &VisibilityBuffer) -> Agreement {
-    assert_eq!(reference.size(), other.size(), "visibility buffers of different sizes");
+pub fn compare(
+    tris: &ScreenTriangles,
+    reference: &VisibilityBuffer,
+    other: &VisibilityBuffer,
+) -> Agreement {
+    assert_eq!(
+        reference.size(),
+        other.size(),
+        "visibility buffers of different sizes"
+    );
     let width = reference.width() as usize;
-    let mut a = Agreement { pixels: reference.id.len() as u64, ..Agreement::default() };
+    let mut a = Agreement {
+        pixels: reference.id.len() as u64,
+        ..Agreement::default()
+    };
     for (i, (&r, &o)) in reference.id.iter().zip(&other.id).enumerate() {
         if r == o {
             a.equal += 1;
@@ -164,7 +184,9 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
             Err(())
         }
     };
-    let (Ok(sr), Ok(so)) = (setup(r), setup(o)) else { return Mismatch::Unexplained };
+    let (Ok(sr), Ok(so)) = (setup(r), setup(o)) else {
+        return Mismatch::Unexplained;
+    };
     let covers = |s: &Option<TriangleSetup>| s.as_ref().is_some_and(|s| s.covers(x, y));
     if let (Some(a), Some(b)) = (&sr, &so) {
         if covers(&sr) && covers(&so) {
@@ -177,7 +199,8 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
             }
         }
     }
-    let near_edge = |id: u32| id != VisibilityBuffer::NONE && edge_distance(tris, id as usize, x, y) <= 1.0;
+    let near_edge =
+        |id: u32| id != VisibilityBuffer::NONE && edge_distance(tris, id as usize, x, y) <= 1.0;
     if near_edge(r) || near_edge(o) {
         return Mismatch::Edge;
     }
@@ -189,7 +212,11 @@ fn near_tie_tolerance(a: &TriangleSetup, b: &TriangleSetup) -> f64 {
     let slope = |s: &TriangleSetup| f64::from(s.depth.dzdx).hypot(f64::from(s.depth.dzdy));
     let snap = std::f64::consts::SQRT_2 / (2.0 * f64::from(SUBPIXEL_ONE));
     let t = f64::from(NEAR_TIE) + (slope(a) + slope(b)) * snap;
-    if t.is_finite() { t } else { f64::from(NEAR_TIE) }
+    if t.is_finite() {
+        t
+    } else {
+        f64::from(NEAR_TIE)
+    }
 }
 
 /// Whether pixel `(x, y)` is within √2 pixels of the line where the depth planes of `a` and `b`
@@ -197,7 +224,9 @@ fn near_tie_tolerance(a: &TriangleSetup, b: &TriangleSetup) -> f64 {
 fn near_plane_crossing(a: &TriangleSetup, b: &TriangleSetup, x: i32, y: i32) -> bool {
     let plane = |s: &TriangleSetup, x: f64, y: f64| {
         let d = s.depth;
-        f64::from(d.z0) + f64::from(d.dzdx) * (x - f64::from(d.x0)) + f64::from(d.dzdy) * (y - f64::from(d.y0))
+        f64::from(d.z0)
+            + f64::from(d.dzdx) * (x - f64::from(d.x0))
+            + f64::from(d.dzdy) * (y - f64::from(d.y0))
     };
     let (fx, fy) = (f64::from(x), f64::from(y));
     let diff = plane(a, fx, fy) - plane(b, fx, fy);
@@ -223,7 +252,11 @@ fn edge_distance(tris: &ScreenTriangles, row: usize, x: i32, y: i32) -> f64 {
             let (bx, by) = v[(i + 1) % 3];
             let (dx, dy) = (bx - ax, by - ay);
             let len2 = dx * dx + dy * dy;
-            let t = if len2 > 0.0 { (((px - ax) * dx + (py - ay) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if len2 > 0.0 {
+                (((px - ax) * dx + (py - ay) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             (px - (ax + t * dx)).hypot(py - (ay + t * dy))
         })
         .fold(f64::INFINITY, f64::min)

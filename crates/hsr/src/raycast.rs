@@ -74,7 +74,12 @@ impl RaycastStats {
     pub fn json(&self) -> String {
         format!(
             "{{\"triangles\":{},\"bvh_nodes\":{},\"rays\":{},\"hits\":{},\"nodes_visited\":{},\"triangles_tested\":{}}}",
-            self.triangles, self.bvh_nodes, self.rays, self.hits, self.nodes_visited, self.triangles_tested
+            self.triangles,
+            self.bvh_nodes,
+            self.rays,
+            self.hits,
+            self.nodes_visited,
+            self.triangles_tested
         )
     }
 }
@@ -116,7 +121,10 @@ pub fn render_into(
     config: &RaycastConfig,
 ) -> RaycastStats {
     vis.clear(tris.size);
-    let mut pairs: Vec<(u32, u32)> = selection.iter().map(|&r| (tris.source[r as usize].get(), r)).collect();
+    let mut pairs: Vec<(u32, u32)> = selection
+        .iter()
+        .map(|&r| (tris.source[r as usize].get(), r))
+        .collect();
     pairs.sort_unstable();
     pairs.dedup();
     let mut sources: Vec<Source> = Vec::new();
@@ -133,9 +141,16 @@ pub fn render_into(
         }
     }
     // Setups of the selected rows, for picking the covering piece of a clipped triangle.
-    let setups: Vec<(u32, TriangleSetup)> =
-        pairs.iter().filter_map(|&(_, r)| TriangleSetup::new(tris, r as usize).map(|s| (r, s))).collect();
-    let setup_of = |row: u32| setups.binary_search_by_key(&row, |&(r, _)| r).ok().map(|i| &setups[i].1);
+    let setups: Vec<(u32, TriangleSetup)> = pairs
+        .iter()
+        .filter_map(|&(_, r)| TriangleSetup::new(tris, r as usize).map(|s| (r, s)))
+        .collect();
+    let setup_of = |row: u32| {
+        setups
+            .binary_search_by_key(&row, |&(r, _)| r)
+            .ok()
+            .map(|i| &setups[i].1)
+    };
 
     let magnitude = sources
         .iter()
@@ -152,19 +167,32 @@ pub fn render_into(
             Aabb::new(lo, hi)
         })
         .collect();
-    let bvh = obvhs::bvh2::builder::build_bvh2(&boxes, obvhs::BvhBuildParams::fast_build(), &mut std::time::Duration::default());
+    let bvh = obvhs::bvh2::builder::build_bvh2(
+        &boxes,
+        obvhs::BvhBuildParams::fast_build(),
+        &mut std::time::Duration::default(),
+    );
 
     let vp = camera.view_projection().as_dmat4();
     let inv = vp.inverse();
     let (w, h) = (tris.size.width() as usize, tris.size.height() as usize);
-    let ctx = Ctx { sources: &sources, bvh: &bvh, vp, inv, w: w as f64, h: h as f64 };
+    let ctx = Ctx {
+        sources: &sources,
+        bvh: &bvh,
+        vp,
+        inv,
+        w: w as f64,
+        h: h as f64,
+    };
 
     let trace_row = |(y, (ids, depths)): (usize, (&mut [u32], &mut [f32]))| -> RaycastStats {
         let mut stats = RaycastStats::default();
         let mut stack = Vec::new();
         for x in 0..w {
             stats.rays += 1;
-            let Some((src, depth)) = ctx.trace(x, y, &mut stack, &mut stats) else { continue };
+            let Some((src, depth)) = ctx.trace(x, y, &mut stack, &mut stats) else {
+                continue;
+            };
             stats.hits += 1;
             let rows = &sources[src].rows;
             let row = rows
@@ -178,11 +206,22 @@ pub fn render_into(
         stats
     };
     let per_row: Vec<RaycastStats> = if config.parallel {
-        vis_rows_par(&mut vis.id, &mut vis.depth, w).map(trace_row).collect()
+        vis_rows_par(&mut vis.id, &mut vis.depth, w)
+            .map(trace_row)
+            .collect()
     } else {
-        vis.id.chunks_mut(w.max(1)).zip(vis.depth.chunks_mut(w.max(1))).enumerate().map(trace_row).collect()
+        vis.id
+            .chunks_mut(w.max(1))
+            .zip(vis.depth.chunks_mut(w.max(1)))
+            .enumerate()
+            .map(trace_row)
+            .collect()
     };
-    let mut stats = RaycastStats { triangles: sources.len() as u64, bvh_nodes: bvh.nodes.len() as u64, ..Default::default() };
+    let mut stats = RaycastStats {
+        triangles: sources.len() as u64,
+        bvh_nodes: bvh.nodes.len() as u64,
+        ..Default::default()
+    };
     for s in &per_row {
         stats.add(s);
     }
@@ -194,7 +233,9 @@ fn vis_rows_par<'a>(
     depth: &'a mut [f32],
     w: usize,
 ) -> impl IndexedParallelIterator<Item = (usize, (&'a mut [u32], &'a mut [f32]))> {
-    id.par_chunks_mut(w.max(1)).zip(depth.par_chunks_mut(w.max(1))).enumerate()
+    id.par_chunks_mut(w.max(1))
+        .zip(depth.par_chunks_mut(w.max(1)))
+        .enumerate()
 }
 
 struct Ctx<'a> {
@@ -208,7 +249,13 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// The nearest hit of pixel `(x, y)`'s ray: the source index and the projected depth.
-    fn trace(&self, x: usize, y: usize, stack: &mut Vec<u32>, stats: &mut RaycastStats) -> Option<(usize, f32)> {
+    fn trace(
+        &self,
+        x: usize,
+        y: usize,
+        stack: &mut Vec<u32>,
+        stats: &mut RaycastStats,
+    ) -> Option<(usize, f32)> {
         if self.bvh.nodes.is_empty() {
             return None;
         }
@@ -242,7 +289,9 @@ impl Ctx<'_> {
                 for k in first..first + node.prim_count as usize {
                     let s = self.bvh.primitive_indices[k] as usize;
                     stats.triangles_tested += 1;
-                    let Some(t) = intersect(&self.sources[s].p, o, d) else { continue };
+                    let Some(t) = intersect(&self.sources[s].p, o, d) else {
+                        continue;
+                    };
                     let key = (t, self.sources[s].rows[0], s);
                     if best.is_none_or(|b| (key.0, key.1) < (b.0, b.1)) {
                         best = Some(key);
@@ -261,7 +310,11 @@ impl Ctx<'_> {
 }
 
 fn safe_inv(v: f32) -> f32 {
-    if v.abs() <= f32::EPSILON * 1e-10 { 1.0 / (f32::EPSILON * 1e-10).copysign(v) } else { 1.0 / v }
+    if v.abs() <= f32::EPSILON * 1e-10 {
+        1.0 / (f32::EPSILON * 1e-10).copysign(v)
+    } else {
+        1.0 / v
+    }
 }
 
 /// Slab test of the segment `t ∈ [0, tmax]`.

@@ -38,10 +38,16 @@
 //! # Candidates: BVH or list
 //! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors.
 //! [`Candidates::Bvh`] builds one obvhs BVH2 per frame over the screen-space boxes of the triangles
-//! (x, y = pixel bbox, z = conservative depth range) and queries it once per window, front to back:
-//! a node is skipped when it is disjoint from the window or when the nearest surrounding polygon
-//! found so far (or inherited from the parent window) is entirely in front of the node's minimum
-//! depth. Both variants produce the same picture and the same decisions; they differ in the work done.
+//! (x, y = pixel bbox; z = conservative depth range, refitted after a build over the xy boxes)
+//! and answers each window with an overlap query, nearer child first: a node is skipped when it is
+//! disjoint from the window or when the nearest surrounding polygon found so far (or inherited from
+//! the parent window) lies entirely in front of the node's minimum depth — whole hidden subtrees
+//! are never touched. A window hands its children its *frontier* (the first node on each path no
+//! larger than the window, or a leaf), so a child's query does not walk the upper tree again; once
+//! a window has at most `BVH_TO_LIST` survivors its children filter that list instead, since a
+//! frontier's leaves would bring back triangles already known to be outside. Both variants produce
+//! the same picture and the same windows; they differ in the work done (and in how fills split
+//! between "surround" and "in front", which depends on what the source still offers a window).
 //!
 //! # Parallelism and bounds
 //! Windows with more than [`WarnockConfig::task_pixels`] pixels are processed sequentially from
@@ -89,7 +95,12 @@ pub struct WarnockConfig {
 
 impl Default for WarnockConfig {
     fn default() -> Self {
-        WarnockConfig { candidates: Candidates::Bvh, record_windows: false, parallel: true, task_pixels: 4096 }
+        WarnockConfig {
+            candidates: Candidates::Bvh,
+            record_windows: false,
+            parallel: true,
+            task_pixels: 4096,
+        }
     }
 }
 
@@ -97,7 +108,10 @@ impl WarnockConfig {
     /// The classic list variant with default options.
     #[must_use]
     pub fn list() -> Self {
-        WarnockConfig { candidates: Candidates::List, ..Self::default() }
+        WarnockConfig {
+            candidates: Candidates::List,
+            ..Self::default()
+        }
     }
 }
 
@@ -199,8 +213,15 @@ impl WarnockStats {
     /// The statistics as one JSON object (numbers and arrays only).
     #[must_use]
     pub fn json(&self) -> String {
-        let levels = self.windows_per_level.iter().rposition(|&n| n > 0).map_or(0, |i| i + 1);
-        let per_level: Vec<String> = self.windows_per_level[..levels].iter().map(u64::to_string).collect();
+        let levels = self
+            .windows_per_level
+            .iter()
+            .rposition(|&n| n > 0)
+            .map_or(0, |i| i + 1);
+        let per_level: Vec<String> = self.windows_per_level[..levels]
+            .iter()
+            .map(u64::to_string)
+            .collect();
         format!(
             concat!(
                 "{{\"triangles\":{},\"windows\":{},\"windows_per_level\":[{}],",
@@ -237,7 +258,11 @@ impl WarnockStats {
 /// # Panics
 /// If a selected row is out of range.
 #[must_use]
-pub fn render(tris: &ScreenTriangles, selection: &[u32], config: &WarnockConfig) -> (VisibilityBuffer, WarnockStats) {
+pub fn render(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    config: &WarnockConfig,
+) -> (VisibilityBuffer, WarnockStats) {
     let mut vis = VisibilityBuffer::new(tris.size);
     let stats = render_into(tris, selection, &mut vis, config);
     (vis, stats)
@@ -253,7 +278,15 @@ pub fn render_list_into(
     vis: &mut VisibilityBuffer,
     config: &WarnockConfig,
 ) -> WarnockStats {
-    render_into(tris, selection, vis, &WarnockConfig { candidates: Candidates::List, ..*config })
+    render_into(
+        tris,
+        selection,
+        vis,
+        &WarnockConfig {
+            candidates: Candidates::List,
+            ..*config
+        },
+    )
 }
 
 /// Renders the rows in `selection` of `tris` into `vis` (cleared first) by area subdivision.
@@ -267,49 +300,98 @@ pub fn render_into(
     config: &WarnockConfig,
 ) -> WarnockStats {
     vis.clear(tris.size);
-    let prims: Vec<Prim> = selection.iter().filter_map(|&row| Prim::new(tris, row)).collect();
+    let mut prims: Vec<Prim> = selection
+        .iter()
+        .filter_map(|&row| Prim::new(tris, row))
+        .collect();
     let bvh = match config.candidates {
-        Candidates::Bvh => Some(build_bvh(&prims)),
+        Candidates::Bvh => {
+            let bvh = build_bvh(&prims);
+            // Lay the triangles out in leaf order, so a leaf's triangles are contiguous in memory
+            // and `primitive_indices` need not be followed during queries.
+            prims = bvh
+                .primitive_indices
+                .iter()
+                .map(|&i| prims[i as usize])
+                .collect();
+            Some(bvh)
+        }
         Candidates::List => None,
     };
-    let ctx = Ctx { prims: &prims, bvh: bvh.as_ref(), config };
+    let ctx = Ctx {
+        prims: &prims,
+        bvh: bvh.as_ref(),
+        config,
+    };
     let frame = PixelRect::frame(tris.size);
-    let mut stats = WarnockStats { triangles: prims.len() as u64, ..WarnockStats::default() };
+    let mut stats = WarnockStats {
+        triangles: prims.len() as u64,
+        ..WarnockStats::default()
+    };
     stats.bvh_nodes = bvh.as_ref().map_or(0, |b| b.nodes.len() as u64);
 
-    let root_entries: Vec<Entry> =
-        if bvh.is_some() { Vec::new() } else { (0..prims.len() as u32).map(|prim| Entry { prim, surround: false }).collect() };
+    let root_start = match &bvh {
+        Some(b) if !b.nodes.is_empty() => Start::Bvh(vec![0]),
+        Some(_) => Start::Bvh(Vec::new()),
+        None => Start::List(
+            (0..prims.len() as u32)
+                .map(|prim| Entry {
+                    prim,
+                    surround: false,
+                })
+                .collect(),
+        ),
+    };
     let mut tasks = Vec::new();
-    let root = Task { rect: frame, level: 0, entries: root_entries, cull: f32::INFINITY };
+    let root = Task {
+        rect: frame,
+        level: 0,
+        start: root_start,
+        cull: f32::INFINITY,
+    };
     if pixels(&frame) <= u64::from(config.task_pixels) {
         tasks.push(root);
     } else {
         // Phase 1: the large windows, sequentially, straight into the frame.
-        let mut worker = Worker::new(&ctx, root.entries);
-        let len = worker.arena.len();
+        let (mut worker, from) = Worker::new(&ctx, root.start);
         let (id, depth) = (&mut vis.id[..], &mut vis.depth[..]);
-        let mut canvas = Canvas { rect: frame, id, depth };
-        worker.window(&mut canvas, frame, 0, 0..len, f32::INFINITY, Some(&mut tasks));
+        let mut canvas = Canvas {
+            rect: frame,
+            id,
+            depth,
+        };
+        worker.window(&mut canvas, frame, 0, from, f32::INFINITY, Some(&mut tasks));
         stats.add(&worker.stats);
     }
 
     // Phase 2: the small windows, in parallel, into private buffers.
-    let run = |task: &Task| -> TaskOut {
-        let mut worker = Worker::new(&ctx, task.entries.clone());
-        let len = worker.arena.len();
+    let run = |task: Task| -> TaskOut {
+        let (mut worker, from) = Worker::new(&ctx, task.start);
         let n = pixels(&task.rect) as usize;
         let (mut id, mut depth) = (vec![VisibilityBuffer::NONE; n], vec![1.0f32; n]);
-        let mut canvas = Canvas { rect: task.rect, id: &mut id, depth: &mut depth };
-        worker.window(&mut canvas, task.rect, task.level, 0..len, task.cull, None);
-        TaskOut { id, depth, stats: worker.stats }
+        let mut canvas = Canvas {
+            rect: task.rect,
+            id: &mut id,
+            depth: &mut depth,
+        };
+        worker.window(&mut canvas, task.rect, task.level, from, task.cull, None);
+        TaskOut {
+            rect: task.rect,
+            id,
+            depth,
+            stats: worker.stats,
+        }
     };
-    let outs: Vec<TaskOut> =
-        if config.parallel { tasks.par_iter().map(run).collect() } else { tasks.iter().map(run).collect() };
+    let outs: Vec<TaskOut> = if config.parallel {
+        tasks.into_par_iter().map(run).collect()
+    } else {
+        tasks.into_iter().map(run).collect()
+    };
 
     // Phase 3: copy back in task order.
     let width = tris.size.width() as usize;
-    for (task, out) in tasks.iter().zip(&outs) {
-        let r = task.rect;
+    for out in &outs {
+        let r = out.rect;
         let w = r.width() as usize;
         for (k, y) in (r.y0..r.y1).enumerate() {
             let dst = y as usize * width + r.x0 as usize;
@@ -319,6 +401,17 @@ pub fn render_into(
         stats.add(&out.stats);
     }
     stats
+}
+
+/// [`PixelRect::intersect`], inlined into the classification loop.
+#[inline(always)]
+fn intersect(a: &PixelRect, b: &PixelRect) -> PixelRect {
+    PixelRect {
+        x0: a.x0.max(b.x0),
+        y0: a.y0.max(b.y0),
+        x1: a.x1.min(b.x1),
+        y1: a.y1.min(b.y1),
+    }
 }
 
 fn pixels(r: &PixelRect) -> u64 {
@@ -347,36 +440,48 @@ impl Prim {
         let z = tris.z[row as usize];
         let (zmin, zmax) = tris.depth_range(row as usize);
         let d = setup.depth;
-        let (bw, bh) = (f64::from(setup.bbox.width()), f64::from(setup.bbox.height()));
+        let (bw, bh) = (
+            f64::from(setup.bbox.width()),
+            f64::from(setup.bbox.height()),
+        );
         let af = setup.area2 as f64;
         // Rounding of z0, dzdx, dzdy to f32 and of the three f32 operations: a few ulps of the
         // magnitudes involved; rounding of the f64 sums that produced them: a few f64 ulps of the
         // sums of absolute terms. Both are over-estimated by large factors.
-        let f32_part = (f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * bw + f64::from(d.dzdy).abs() * bh)
-            * 2f64.powi(-19);
+        let f32_part =
+            (f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * bw + f64::from(d.dzdy).abs() * bh)
+                * 2f64.powi(-19);
         let e0 = setup.edge.map(|e| e.eval(setup.bbox.x0, setup.bbox.y0));
         let mut abs_terms = 0.0;
         for ((zi, ei), e) in z.iter().zip(e0).zip(&setup.edge) {
             let zi = f64::from(*zi).abs();
-            abs_terms += (ei as f64).abs() * zi + (e.a as f64).abs() * zi * bw + (e.b as f64).abs() * zi * bh;
+            abs_terms += (ei as f64).abs() * zi
+                + (e.a as f64).abs() * zi * bw
+                + (e.b as f64).abs() * zi * bh;
         }
         let f64_part = abs_terms / af * 2f64.powi(-40);
         // The last term covers rounding `zlo` itself to f32.
         let err = f32_part + f64_part + f64::from(zmin).abs() * 2f64.powi(-21) + 1e-12;
         let zlo64 = f64::from(zmin) - err;
-        let zlo = if zlo64.is_finite() && d.z0.is_finite() && d.dzdx.is_finite() && d.dzdy.is_finite() {
-            zlo64 as f32
-        } else {
-            -f32::MAX
-        };
-        Some(Prim { setup, row, zlo: zlo.max(-f32::MAX), zhi: zmax.max(zlo) })
+        let zlo =
+            if zlo64.is_finite() && d.z0.is_finite() && d.dzdx.is_finite() && d.dzdy.is_finite() {
+                zlo64 as f32
+            } else {
+                -f32::MAX
+            };
+        Some(Prim {
+            setup,
+            row,
+            zlo: zlo.max(-f32::MAX),
+            zhi: zmax.max(zlo),
+        })
     }
 
     /// Exact class against window `w` (non-empty).
     #[inline]
     fn classify(&self, w: &PixelRect) -> Class {
         let b = self.setup.bbox;
-        let r = b.intersect(w);
+        let r = intersect(&b, w);
         if r.is_empty() {
             return Class::Outside;
         }
@@ -410,19 +515,33 @@ impl Prim {
     #[inline]
     fn max_depth(&self, w: &PixelRect) -> f32 {
         let s = &self.setup;
-        let c = [s.depth_at(w.x0, w.y0), s.depth_at(w.x1 - 1, w.y0), s.depth_at(w.x0, w.y1 - 1), s.depth_at(w.x1 - 1, w.y1 - 1)];
-        if c.iter().any(|v| v.is_nan()) { f32::INFINITY } else { c[0].max(c[1]).max(c[2]).max(c[3]) }
+        let c = [
+            s.depth_at(w.x0, w.y0),
+            s.depth_at(w.x1 - 1, w.y0),
+            s.depth_at(w.x0, w.y1 - 1),
+            s.depth_at(w.x1 - 1, w.y1 - 1),
+        ];
+        if c.iter().any(|v| v.is_nan()) {
+            f32::INFINITY
+        } else {
+            c[0].max(c[1]).max(c[2]).max(c[3])
+        }
     }
 
     /// A lower bound of `depth_at` over the pixels of `w` the triangle covers.
     #[inline]
     fn min_depth(&self, w: &PixelRect) -> f32 {
         let s = &self.setup;
-        let r = s.bbox.intersect(w);
+        let r = intersect(&s.bbox, w);
         if r.is_empty() {
             return f32::INFINITY;
         }
-        let c = [s.depth_at(r.x0, r.y0), s.depth_at(r.x1 - 1, r.y0), s.depth_at(r.x0, r.y1 - 1), s.depth_at(r.x1 - 1, r.y1 - 1)];
+        let c = [
+            s.depth_at(r.x0, r.y0),
+            s.depth_at(r.x1 - 1, r.y0),
+            s.depth_at(r.x0, r.y1 - 1),
+            s.depth_at(r.x1 - 1, r.y1 - 1),
+        ];
         if c.iter().any(|v| v.is_nan()) {
             return self.zlo;
         }
@@ -439,18 +558,42 @@ enum Class {
 }
 
 /// The screen-space BVH: x, y = the pixel bbox (inclusive pixel indices), z = [zlo, zhi].
+///
+/// The tree is built over the xy boxes alone (flat in z): the queries are 2D window overlaps, and
+/// a Morton order that weighed depth like x and y would cluster far-apart triangles. The depth
+/// ranges are then filled in at the leaves and refitted up the tree for the hidden-node test.
 fn build_bvh(prims: &[Prim]) -> Bvh2 {
     let boxes: Vec<Aabb> = prims
         .iter()
         .map(|p| {
             let b = p.setup.bbox;
             Aabb::new(
-                Vec3A::new(b.x0 as f32, b.y0 as f32, p.zlo),
-                Vec3A::new((b.x1 - 1) as f32, (b.y1 - 1) as f32, p.zhi),
+                Vec3A::new(b.x0 as f32, b.y0 as f32, 0.0),
+                Vec3A::new((b.x1 - 1) as f32, (b.y1 - 1) as f32, 0.0),
             )
         })
         .collect();
-    obvhs::bvh2::builder::build_bvh2(&boxes, obvhs::BvhBuildParams::fast_build(), &mut std::time::Duration::default())
+    let mut bvh = obvhs::bvh2::builder::build_bvh2(
+        &boxes,
+        obvhs::BvhBuildParams::fast_build(),
+        &mut std::time::Duration::default(),
+    );
+    for node in &mut bvh.nodes {
+        if node.is_leaf() {
+            let first = node.first_index as usize;
+            let mut a = *node.aabb();
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for &i in &bvh.primitive_indices[first..first + node.prim_count as usize] {
+                lo = lo.min(prims[i as usize].zlo);
+                hi = hi.max(prims[i as usize].zhi);
+            }
+            a.min.z = lo;
+            a.max.z = hi;
+            node.set_aabb(a);
+        }
+    }
+    bvh.refit_all();
+    bvh
 }
 
 struct Ctx<'a> {
@@ -466,17 +609,33 @@ struct Entry {
     surround: bool,
 }
 
+/// Where a window's candidates come from: ranges of the worker's arena or frontier.
+#[derive(Clone, Debug)]
+enum From {
+    List(Range<usize>),
+    Frontier(Range<usize>),
+}
+
+/// The BVH variant hands its survivors down as a list once a window has at most this many.
+const BVH_TO_LIST: usize = 48;
+
+/// What a worker starts from: the parent's survivors (list) or BVH frontier.
+enum Start {
+    List(Vec<Entry>),
+    Bvh(Vec<u32>),
+}
+
 /// A subtree of the quadtree run as one parallel task.
 struct Task {
     rect: PixelRect,
     level: usize,
-    /// The parent's survivors (list variant) or empty (BVH variant).
-    entries: Vec<Entry>,
+    start: Start,
     /// The parent's nearest surrounding maximum depth (prunes BVH nodes).
     cull: f32,
 }
 
 struct TaskOut {
+    rect: PixelRect,
     id: Vec<u32>,
     depth: Vec<f32>,
     stats: WarnockStats,
@@ -494,7 +653,8 @@ impl Canvas<'_> {
     fn put(&mut self, x: i32, y: i32, row: u32, depth: f32) {
         // The test a cleared z-buffer applies: depth ≤ 1.0 (and not NaN) wins over background.
         if VisibilityBuffer::closer(depth, row, 1.0, VisibilityBuffer::NONE) {
-            let i = (y - self.rect.y0) as usize * self.rect.width() as usize + (x - self.rect.x0) as usize;
+            let i = (y - self.rect.y0) as usize * self.rect.width() as usize
+                + (x - self.rect.x0) as usize;
             self.id[i] = row;
             self.depth[i] = depth;
         }
@@ -506,12 +666,34 @@ struct Worker<'a> {
     stats: WarnockStats,
     /// Candidate lists of the windows on the current path, one after another.
     arena: Vec<Entry>,
-    stack: Vec<u32>,
+    /// BVH frontiers of the windows on the current path, one after another.
+    frontier: Vec<u32>,
+    stack: Vec<(u32, bool)>,
 }
 
 impl<'a> Worker<'a> {
-    fn new(ctx: &'a Ctx<'a>, arena: Vec<Entry>) -> Self {
-        Worker { ctx, stats: WarnockStats::default(), arena, stack: Vec::new() }
+    /// A worker and the candidate source of its first window.
+    fn new(ctx: &'a Ctx<'a>, start: Start) -> (Self, From) {
+        let (arena, frontier, from) = match start {
+            Start::List(a) => {
+                let n = a.len();
+                (a, Vec::new(), From::List(0..n))
+            }
+            Start::Bvh(f) => {
+                let n = f.len();
+                (Vec::new(), f, From::Frontier(0..n))
+            }
+        };
+        (
+            Worker {
+                ctx,
+                stats: WarnockStats::default(),
+                arena,
+                frontier,
+                stack: Vec::new(),
+            },
+            from,
+        )
     }
 
     fn record(&mut self, rect: PixelRect, decision: Decision) {
@@ -536,7 +718,10 @@ impl<'a> Worker<'a> {
             Class::Surrounding => {
                 self.stats.surrounding += 1;
                 *best = best.min(prim.max_depth(w));
-                self.arena.push(Entry { prim: p, surround: true });
+                self.arena.push(Entry {
+                    prim: p,
+                    surround: true,
+                });
             }
             class => {
                 if class == Class::Contained {
@@ -544,21 +729,39 @@ impl<'a> Worker<'a> {
                 } else {
                     self.stats.intersecting += 1;
                 }
-                self.arena.push(Entry { prim: p, surround: false });
+                self.arena.push(Entry {
+                    prim: p,
+                    surround: false,
+                });
             }
         }
     }
 
-    /// Front-to-back overlap query of the BVH against `w`.
-    fn gather_bvh(&mut self, bvh: &Bvh2, w: &PixelRect, cull_in: f32, best: &mut f32) {
-        if bvh.nodes.is_empty() {
-            return;
-        }
-        let (fx0, fx1, fy0, fy1) = (w.x0 as f32, (w.x1 - 1) as f32, w.y0 as f32, (w.y1 - 1) as f32);
+    /// Overlap query of the BVH against `w`, starting from the parent's frontier nodes
+    /// (`self.frontier[parent]`), nearer child first. Appends `w`'s own frontier — the first node
+    /// on each path whose box is no larger than `w` (all its descendants are no larger either), or
+    /// a leaf — so the children need not walk the upper tree again. Every triangle overlapping a
+    /// child overlaps `w`, so it lies under one of these nodes unless hidden or disjoint.
+    fn gather_bvh(
+        &mut self,
+        bvh: &Bvh2,
+        w: &PixelRect,
+        parent: Range<usize>,
+        cull_in: f32,
+        best: &mut f32,
+    ) {
+        let (fx0, fx1, fy0, fy1) = (
+            w.x0 as f32,
+            (w.x1 - 1) as f32,
+            w.y0 as f32,
+            (w.y1 - 1) as f32,
+        );
+        let (ww, wh) = (w.width() as f32, w.height() as f32);
         let mut stack = std::mem::take(&mut self.stack);
         stack.clear();
-        stack.push(0);
-        while let Some(n) = stack.pop() {
+        // (node, whether an ancestor on its path is already in the new frontier)
+        stack.extend(self.frontier[parent].iter().rev().map(|&n| (n, false)));
+        while let Some((n, recorded)) = stack.pop() {
             self.stats.bvh_nodes_visited += 1;
             let node = &bvh.nodes[n as usize];
             let a = node.aabb();
@@ -569,45 +772,56 @@ impl<'a> Worker<'a> {
                 self.stats.bvh_nodes_hidden += 1;
                 continue;
             }
+            let small = a.max.x - a.min.x < ww && a.max.y - a.min.y < wh;
+            let record = !recorded && (small || node.is_leaf());
+            if record {
+                self.frontier.push(n);
+            }
             if node.is_leaf() {
                 let first = node.first_index as usize;
                 for k in first..first + node.prim_count as usize {
-                    self.consider(bvh.primitive_indices[k], w, best);
+                    self.consider(k as u32, w, best);
                 }
             } else {
                 let (l, r) = (node.first_index, node.first_index + 1);
+                let below = recorded || record;
                 // Pop the nearer child first so surrounding polygons are found early.
                 if bvh.nodes[l as usize].aabb().min.z <= bvh.nodes[r as usize].aabb().min.z {
-                    stack.push(r);
-                    stack.push(l);
+                    stack.push((r, below));
+                    stack.push((l, below));
                 } else {
-                    stack.push(l);
-                    stack.push(r);
+                    stack.push((l, below));
+                    stack.push((r, below));
                 }
             }
         }
         self.stack = stack;
     }
 
-    /// Processes window `w`: `parent` is the parent's candidate range in the arena (list variant),
-    /// `cull_in` the parent's nearest surrounding maximum depth. With `tasks`, children small
-    /// enough become tasks instead of being recursed into.
+    /// Processes window `w`: `from` is where its candidates come from (the parent's survivors in
+    /// the arena, or the parent's BVH frontier), `cull_in` the parent's nearest surrounding maximum
+    /// depth. With `tasks`, children small enough become tasks instead of being recursed into.
     fn window(
         &mut self,
         canvas: &mut Canvas<'_>,
         w: PixelRect,
         level: usize,
-        parent: Range<usize>,
+        from: From,
         cull_in: f32,
         mut tasks: Option<&mut Vec<Task>>,
     ) {
         self.stats.windows_per_level[level.min(MAX_LEVELS - 1)] += 1;
         let start = self.arena.len();
+        let fstart = self.frontier.len();
         let mut best = f32::INFINITY;
-        match self.ctx.bvh {
-            Some(bvh) => self.gather_bvh(bvh, &w, cull_in, &mut best),
-            None => {
-                for i in parent {
+        let bvh_mode = matches!(from, From::Frontier(_));
+        match (from, self.ctx.bvh) {
+            (From::Frontier(range), Some(bvh)) => {
+                self.gather_bvh(bvh, &w, range, cull_in, &mut best)
+            }
+            (From::Frontier(_), None) => {}
+            (From::List(range), _) => {
+                for i in range {
                     let p = self.arena[i].prim;
                     self.consider(p, &w, &mut best);
                 }
@@ -642,9 +856,16 @@ impl<'a> Worker<'a> {
                         canvas.put(x, y, prim.row, prim.setup.depth_at(x, y));
                     }
                 }
-                self.record(w, if found > 1 { Decision::InFrontFill } else { Decision::SurroundFill });
+                self.record(
+                    w,
+                    if found > 1 {
+                        Decision::InFrontFill
+                    } else {
+                        Decision::SurroundFill
+                    },
+                );
             } else {
-                let r = prim.setup.bbox.intersect(&w);
+                let r = intersect(&prim.setup.bbox, &w);
                 for y in r.y0..r.y1 {
                     for x in r.x0..r.x1 {
                         if prim.setup.covers(x, y) {
@@ -675,27 +896,56 @@ impl<'a> Worker<'a> {
         } else {
             self.stats.subdivided += 1;
             let limit = u64::from(self.ctx.config.task_pixels);
+            // Once few candidates are left, filtering them beats walking the BVH frontier (whose
+            // leaves hold triangles that are already outside); the decisions are the same.
+            let frontier = bvh_mode && n > BVH_TO_LIST;
+            let fend = self.frontier.len();
             for child in split(&w) {
+                let from = if frontier {
+                    From::Frontier(fstart..fend)
+                } else {
+                    From::List(start..keep)
+                };
                 match tasks.as_deref_mut() {
                     Some(list) if pixels(&child) <= limit => {
-                        let entries = if self.ctx.bvh.is_some() { Vec::new() } else { self.arena[start..keep].to_vec() };
-                        list.push(Task { rect: child, level: level + 1, entries, cull: best });
+                        let start = match from {
+                            From::Frontier(r) => Start::Bvh(self.frontier[r].to_vec()),
+                            From::List(r) => Start::List(self.arena[r].to_vec()),
+                        };
+                        list.push(Task {
+                            rect: child,
+                            level: level + 1,
+                            start,
+                            cull: best,
+                        });
                     }
-                    _ => self.window(canvas, child, level + 1, start..keep, best, tasks.as_deref_mut()),
+                    _ => self.window(canvas, child, level + 1, from, best, tasks.as_deref_mut()),
                 }
             }
         }
         self.arena.truncate(start);
+        self.frontier.truncate(fstart);
     }
 }
 
 /// The four (or two) children of a window: each axis longer than one pixel is split at its middle.
 fn split(w: &PixelRect) -> impl Iterator<Item = PixelRect> {
-    let mx = if w.width() > 1 { w.x0 + w.width() / 2 } else { w.x1 };
-    let my = if w.height() > 1 { w.y0 + w.height() / 2 } else { w.y1 };
+    let mx = if w.width() > 1 {
+        w.x0 + w.width() / 2
+    } else {
+        w.x1
+    };
+    let my = if w.height() > 1 {
+        w.y0 + w.height() / 2
+    } else {
+        w.y1
+    };
     let xs = [(w.x0, mx), (mx, w.x1)];
     let ys = [(w.y0, my), (my, w.y1)];
     ys.into_iter()
-        .flat_map(move |(y0, y1)| xs.into_iter().map(move |(x0, x1)| PixelRect { x0, y0, x1, y1 }))
+        .flat_map(move |(y0, y1)| {
+            xs.into_iter()
+                .map(move |(x0, x1)| PixelRect { x0, y0, x1, y1 })
+        })
         .filter(|r| !r.is_empty())
 }

@@ -4,7 +4,7 @@
 //!
 //! # Design
 //! The frame is cut into square tiles of [`TILE`] × [`TILE`] pixels, whose depth and id (32 KiB)
-//! stay in the L1/L2 cache while every triangle that touches the tile is drawn into them.
+//! stay in the L2 cache while every triangle that touches the tile is drawn into them.
 //!
 //! 1. **Setup and binning** ([`bin`]): the selection is cut into fixed chunks of rows; each chunk
 //!    (one rayon task) sets its triangles up once with [`TriangleSetup::new`], keeps a compact
@@ -13,14 +13,14 @@
 //!    per-tile bins with a counting sort (count, prefix sum, scatter). Bins are read back in chunk
 //!    order, so every tile sees its triangles in selection order whatever the thread count.
 //! 2. **Tiles** ([`raster`]): one rayon task per band of tiles (a band is [`TILE`] rows of the
-//!    frame, a contiguous slice of both buffers). Each tile is cleared with `fill`, then every
+//!    frame, a contiguous slice of both buffers, cleared with one `fill`). In each tile every
 //!    binned triangle is classified against the tile's corners edge by edge: outside one edge →
 //!    skipped; inside an edge → that edge is dropped from the per-pixel test; inside all three →
 //!    the tile part is drawn with no edge test at all. The remaining pixels are stepped in blocks
 //!    of [`LANES`] with fixed-size arrays (`i32` edge values, `f32` depths, `u32` ids, branch-free
 //!    selects), which the compiler turns into SIMD.
-//! 3. The finished tile is copied into the frame once: the frame memory is written exactly one
-//!    time, and the clear is part of the tile work.
+//!    Tiles draw straight into the frame (a tile touches only its `TILE` × `TILE` part of the
+//!    band, which stays in cache), so there is no copy, and the clear is part of the band's task.
 //!
 //! Depth is evaluated per pixel with exactly the expression of [`TriangleSetup::depth_at`]
 //! (never stepped incrementally, which would change bits), coverage is the exact integer edge test
@@ -38,7 +38,7 @@ use rayon::prelude::*;
 /// Side of a square tile in pixels.
 pub const TILE: usize = 64;
 /// Pixels per block in the inner loop.
-pub const LANES: usize = 8;
+pub const LANES: usize = 4;
 
 /// What the z-buffer did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -63,7 +63,12 @@ impl ZBufferStats {
     pub fn json(&self) -> String {
         format!(
             "{{\"triangles\":{},\"fragments\":{},\"writes\":{},\"bin_entries\":{},\"tile_rejects\":{},\"tile_accepts\":{}}}",
-            self.triangles, self.fragments, self.writes, self.bin_entries, self.tile_rejects, self.tile_accepts
+            self.triangles,
+            self.fragments,
+            self.writes,
+            self.bin_entries,
+            self.tile_rejects,
+            self.tile_accepts
         )
     }
 
@@ -105,7 +110,11 @@ pub fn render(tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
 ///
 /// # Panics
 /// If a selected row is out of range.
-pub fn render_into(tris: &ScreenTriangles, selection: &[u32], vis: &mut VisibilityBuffer) -> ZBufferStats {
+pub fn render_into(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    vis: &mut VisibilityBuffer,
+) -> ZBufferStats {
     render_with(tris, selection, vis, &ZBufferConfig::default())
 }
 
@@ -120,7 +129,7 @@ pub fn render_with(
     config: &ZBufferConfig,
 ) -> ZBufferStats {
     let size = tris.size;
-    // Every pixel is written by its tile, so only a size change needs the buffers rebuilt.
+    // Every band is cleared by its own task, so only a size change needs the buffers rebuilt.
     if vis.size() != size || vis.id.len() != size.pixels() || vis.depth.len() != size.pixels() {
         vis.clear(size);
     }
@@ -133,12 +142,14 @@ pub fn render_with(
         stats.triangles += c.set_up;
     }
     let work = |(ty, (depth, id)): (usize, (&mut [f32], &mut [u32]))| {
-        let mut tile = raster::TileBuffers::new();
         let mut s = ZBufferStats::default();
-        for tx in 0..grid.cols {
-            raster::draw_tile(&grid, tx, ty, &bins, &mut tile, &mut s);
-            tile.store(&grid, tx, ty, width, depth, id);
-        }
+        let mut band = raster::Band {
+            depth,
+            id,
+            width,
+            y0: (ty * TILE) as i32,
+        };
+        raster::draw_band(&grid, ty, &bins, &mut band, &mut s);
         s
     };
     let parts: Vec<ZBufferStats> = if config.parallel {
@@ -150,7 +161,12 @@ pub fn render_with(
             .map(work)
             .collect()
     } else {
-        vis.depth.chunks_mut(band).zip(vis.id.chunks_mut(band)).enumerate().map(work).collect()
+        vis.depth
+            .chunks_mut(band)
+            .zip(vis.id.chunks_mut(band))
+            .enumerate()
+            .map(work)
+            .collect()
     };
     for p in &parts {
         stats.add(p);
@@ -164,12 +180,18 @@ pub fn render_with(
 ///
 /// # Panics
 /// If a selected row is out of range.
-pub fn render_reference(tris: &ScreenTriangles, selection: &[u32], vis: &mut VisibilityBuffer) -> ZBufferStats {
+pub fn render_reference(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    vis: &mut VisibilityBuffer,
+) -> ZBufferStats {
     vis.clear(tris.size);
     let width = tris.size.width() as usize;
     let mut stats = ZBufferStats::default();
     for &row in selection {
-        let Some(setup) = TriangleSetup::new(tris, row as usize) else { continue };
+        let Some(setup) = TriangleSetup::new(tris, row as usize) else {
+            continue;
+        };
         stats.triangles += 1;
         let b = setup.bbox;
         for y in b.y0..b.y1 {

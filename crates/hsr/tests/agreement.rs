@@ -7,11 +7,17 @@ use prism_hsr::agreement::{self, Agreement, ContractKind, Mismatch};
 use prism_hsr::zbuffer;
 
 fn px(x: f32, y: f32) -> IVec2 {
-    IVec2::new((x * SUBPIXEL_ONE as f32) as i32, (y * SUBPIXEL_ONE as f32) as i32)
+    IVec2::new(
+        (x * SUBPIXEL_ONE as f32) as i32,
+        (y * SUBPIXEL_ONE as f32) as i32,
+    )
 }
 
 fn screen_of(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangles {
-    let mut t = ScreenTriangles { size, ..ScreenTriangles::default() };
+    let mut t = ScreenTriangles {
+        size,
+        ..ScreenTriangles::default()
+    };
     for (k, (xy, z)) in tris.iter().enumerate() {
         t.source.push(TriangleId(k as u32));
         t.xy.push(*xy);
@@ -35,7 +41,10 @@ fn scene() -> ScreenTriangles {
             (big, [0.2; 3]),
             (big, [0.8; 3]),
             (big, [0.2; 3]),
-            ([px(2.0, 2.0), px(38.0, 4.0), px(20.0, 28.0)], [0.1, 0.3, 0.2]),
+            (
+                [px(2.0, 2.0), px(38.0, 4.0), px(20.0, 28.0)],
+                [0.1, 0.3, 0.2],
+            ),
         ],
     )
 }
@@ -52,7 +61,14 @@ fn identical_buffers_agree_fully() {
     let sel: Vec<u32> = (0..tris.len() as u32).collect();
     let z = zbuffer::render(&tris, &sel);
     let a = agreement::compare(&tris, &z, &z);
-    assert_eq!(a, Agreement { pixels: u64::from(W * H), equal: u64::from(W * H), ..Agreement::default() });
+    assert_eq!(
+        a,
+        Agreement {
+            pixels: u64::from(W * H),
+            equal: u64::from(W * H),
+            ..Agreement::default()
+        }
+    );
     assert_eq!(a.rate(), 1.0);
     agreement::check_contract(ContractKind::Exact, &a).unwrap();
     assert!(a.json().contains("\"rate\":1"));
@@ -66,8 +82,17 @@ fn a_row_far_behind_is_unexplained() {
     assert_eq!(z.id[(25 * W + 30) as usize], 0);
     let other = swapped(&z, 30, 25, 1);
     let a = agreement::compare(&tris, &z, &other);
-    assert_eq!((a.equal, a.unexplained), (u64::from(W * H) - 1, 1), "{}", a.json());
-    for kind in [ContractKind::Exact, ContractKind::Painter, ContractKind::Raycast] {
+    assert_eq!(
+        (a.equal, a.unexplained),
+        (u64::from(W * H) - 1, 1),
+        "{}",
+        a.json()
+    );
+    for kind in [
+        ContractKind::Exact,
+        ContractKind::Painter,
+        ContractKind::Raycast,
+    ] {
         assert!(agreement::check_contract(kind, &a).is_err());
     }
     // An id that is no row at all.
@@ -91,7 +116,10 @@ fn background_beside_an_edge_is_an_edge_mismatch() {
     // Find a covered pixel next to an uncovered one: on the triangle's boundary.
     let (x, y) = (0..H)
         .flat_map(|y| (1..W).map(move |x| (x, y)))
-        .find(|&(x, y)| z.id[(y * W + x) as usize] == 3 && z.id[(y * W + x - 1) as usize] == VisibilityBuffer::NONE)
+        .find(|&(x, y)| {
+            z.id[(y * W + x) as usize] == 3
+                && z.id[(y * W + x - 1) as usize] == VisibilityBuffer::NONE
+        })
         .unwrap();
     let a = agreement::compare(&tris, &z, &swapped(&z, x, y, VisibilityBuffer::NONE));
     assert_eq!(a.edge, 1, "{}", a.json());
@@ -108,14 +136,18 @@ fn a_swap_at_the_crossing_line_is_an_intersection() {
     let z = zbuffer::render(&tris, &[0, 3]);
     // Along row y = 12, find where row 3 stops being in front of row 0 (the crossing line).
     let y = 12;
-    let x = (1..W).find(|&x| z.id[(y * W + x - 1) as usize] != z.id[(y * W + x) as usize] && {
-        let (a, b) = (z.id[(y * W + x - 1) as usize], z.id[(y * W + x) as usize]);
-        a != VisibilityBuffer::NONE && b != VisibilityBuffer::NONE
+    let s3 = prism_core::TriangleSetup::new(&tris, 3).unwrap();
+    let x = (3..W - 2).find(|&x| {
+        z.id[(y * W + x - 1) as usize] != z.id[(y * W + x) as usize]
+            && (x - 3..x + 3).all(|k| s3.covers(k as i32, y as i32))
     });
     let x = x.expect("a crossing on row 12");
     let cur = z.id[(y * W + x) as usize];
     let flip = if cur == 0 { 3 } else { 0 };
-    assert_eq!(agreement::classify(&tris, cur, flip, x as i32, y as i32), Mismatch::Intersection);
+    assert_eq!(
+        agreement::classify(&tris, cur, flip, x as i32, y as i32),
+        Mismatch::Intersection
+    );
     let a = agreement::compare(&tris, &z, &swapped(&z, x, y, flip));
     assert_eq!(a.intersection, 1, "{}", a.json());
     assert!(agreement::check_contract(ContractKind::Exact, &a).is_err());

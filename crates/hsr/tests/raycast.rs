@@ -1,7 +1,9 @@
 //! Ray casting against the z-buffer under its contract: mismatches only at near ties and edges.
 
 use glam::Vec3;
-use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, geometry, procedural};
+use prism_core::{
+    Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, geometry, procedural,
+};
 use prism_hsr::agreement::{self, Agreement, ContractKind};
 use prism_hsr::raycast::{self, RaycastConfig};
 use prism_hsr::zbuffer;
@@ -29,10 +31,15 @@ fn built_cases_agree_with_the_zbuffer_under_the_raycast_contract() {
             let tris = geometry::transform(&case.scene, camera);
             let sel = all_rows(&tris);
             let reference = zbuffer::render(&tris, &sel);
-            let (vis, stats) = raycast::render(&case.scene, camera, &tris, &sel, &RaycastConfig::default());
+            let (vis, stats) =
+                raycast::render(&case.scene, camera, &tris, &sel, &RaycastConfig::default());
             let a = agreement::compare(&tris, &reference, &vis);
-            agreement::check_contract(ContractKind::Raycast, &a)
-                .unwrap_or_else(|e| panic!("{} {:?} {:?}: {e}", case.name, camera.projection, camera.size));
+            agreement::check_contract(ContractKind::Raycast, &a).unwrap_or_else(|e| {
+                panic!(
+                    "{} {:?} {:?}: {e}",
+                    case.name, camera.projection, camera.size
+                )
+            });
             assert_eq!(stats.rays, tris.size.pixels() as u64);
             assert!(!stats.json().contains("NaN"));
             add(&mut per_case, &a);
@@ -41,25 +48,50 @@ fn built_cases_agree_with_the_zbuffer_under_the_raycast_contract() {
         println!("{:>20}: {}", case.name, per_case.json());
         add(&mut total, &per_case);
     }
-    println!("raycast: {frames} frames, agreement rate {:.6}: {}", total.rate(), total.json());
+    println!(
+        "raycast: {frames} frames, agreement rate {:.6}: {}",
+        total.rate(),
+        total.json()
+    );
     assert_eq!(total.unexplained, 0);
     // Pixels at the crossing lines of interpenetrating spheres, where the snapped screen planes and
     // the world-space triangles differ by more than the near-tie tolerance: a handful.
-    assert!(total.intersection * 100_000 <= total.pixels, "{}", total.json());
+    assert!(
+        total.intersection * 100_000 <= total.pixels,
+        "{}",
+        total.json()
+    );
     assert!(total.rate() > 0.99);
 }
 
 #[test]
 fn parallel_equals_sequential() {
-    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "sphere_cloud_medium").unwrap();
+    let case = agreement::cases::all(false)
+        .into_iter()
+        .find(|c| c.name == "sphere_cloud_medium")
+        .unwrap();
     let camera = case.cameras[0];
     let tris = geometry::transform(&case.scene, &camera);
     let sel = all_rows(&tris);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let a = one.install(|| raycast::render(&case.scene, &camera, &tris, &sel, &RaycastConfig::default()));
-    let b = two.install(|| raycast::render(&case.scene, &camera, &tris, &sel, &RaycastConfig::default()));
-    let c = raycast::render(&case.scene, &camera, &tris, &sel, &RaycastConfig { parallel: false });
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let a = one
+        .install(|| raycast::render(&case.scene, &camera, &tris, &sel, &RaycastConfig::default()));
+    let b = two
+        .install(|| raycast::render(&case.scene, &camera, &tris, &sel, &RaycastConfig::default()));
+    let c = raycast::render(
+        &case.scene,
+        &camera,
+        &tris,
+        &sel,
+        &RaycastConfig { parallel: false },
+    );
     assert_eq!(a, b);
     assert_eq!(a, c);
 }
@@ -70,12 +102,25 @@ fn back_faces_not_selected_are_transparent() {
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
     b.add_mesh(&procedural::uv_sphere(Vec3::ZERO, 1.0, 12, 24), m, false);
-    b.add_mesh(&procedural::uv_sphere(Vec3::new(0.6, 0.2, -2.0), 1.0, 12, 24), m, false);
+    b.add_mesh(
+        &procedural::uv_sphere(Vec3::new(0.6, 0.2, -2.0), 1.0, 12, 24),
+        m,
+        false,
+    );
     let scene = b.build().unwrap();
-    for projection in [Projection::perspective_default(), Projection::parallel_default()] {
-        let camera = Camera::fit(&scene.bounds().unwrap(), projection, FrameSize::new(120, 90).unwrap());
+    for projection in [
+        Projection::perspective_default(),
+        Projection::parallel_default(),
+    ] {
+        let camera = Camera::fit(
+            &scene.bounds().unwrap(),
+            projection,
+            FrameSize::new(120, 90).unwrap(),
+        );
         let tris = geometry::transform(&scene, &camera);
-        let front: Vec<u32> = (0..tris.len() as u32).filter(|&r| tris.signed_area2(r as usize) < 0).collect();
+        let front: Vec<u32> = (0..tris.len() as u32)
+            .filter(|&r| tris.signed_area2(r as usize) < 0)
+            .collect();
         let reference = zbuffer::render(&tris, &front);
         let (vis, _) = raycast::render(&scene, &camera, &tris, &front, &RaycastConfig::default());
         let a = agreement::compare(&tris, &reference, &vis);
@@ -86,14 +131,19 @@ fn back_faces_not_selected_are_transparent() {
 
 #[test]
 fn empty_selection_and_near_plane() {
-    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "near_clipped").unwrap();
+    let case = agreement::cases::all(false)
+        .into_iter()
+        .find(|c| c.name == "near_clipped")
+        .unwrap();
     for camera in &case.cameras {
         let tris = geometry::transform(&case.scene, camera);
-        let (vis, stats) = raycast::render(&case.scene, camera, &tris, &[], &RaycastConfig::default());
+        let (vis, stats) =
+            raycast::render(&case.scene, camera, &tris, &[], &RaycastConfig::default());
         assert_eq!(vis.covered(), 0);
         assert_eq!(stats.hits, 0);
         let sel = all_rows(&tris);
-        let (vis, stats) = raycast::render(&case.scene, camera, &tris, &sel, &RaycastConfig::default());
+        let (vis, stats) =
+            raycast::render(&case.scene, camera, &tris, &sel, &RaycastConfig::default());
         let a = agreement::compare(&tris, &zbuffer::render(&tris, &sel), &vis);
         println!("near: {} {}", a.json(), stats.json());
         agreement::check_contract(ContractKind::Raycast, &a).unwrap();

@@ -5,7 +5,10 @@ use std::time::{Duration, Instant};
 use glam::{IVec2, Vec3};
 use prism_core::procedural::Mesh;
 use prism_core::raster::SUBPIXEL_ONE;
-use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer, geometry};
+use prism_core::{
+    Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer,
+    geometry,
+};
 use prism_hsr::agreement::{self, ContractKind};
 use prism_hsr::warnock::{self, Candidates, Decision, WarnockConfig};
 use prism_hsr::zbuffer;
@@ -15,7 +18,10 @@ fn all_rows(t: &ScreenTriangles) -> Vec<u32> {
 }
 
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
 }
 
 /// Checks both variants against the z-buffer, each other, and themselves on 1 vs 2 threads.
@@ -26,19 +32,43 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> (u64, u64) {
     let mut mismatches = 0;
     let mut decisions = None;
     for candidates in [Candidates::Bvh, Candidates::List] {
-        let config = WarnockConfig { candidates, record_windows: true, task_pixels: 64, ..WarnockConfig::default() };
+        let config = WarnockConfig {
+            candidates,
+            record_windows: true,
+            task_pixels: 64,
+            ..WarnockConfig::default()
+        };
         let (one, s1) = pool(1).install(|| warnock::render(tris, selection, &config));
         let (two, s2) = pool(2).install(|| warnock::render(tris, selection, &config));
         assert_eq!(one, two, "{name} {candidates:?}: 1 vs 2 threads differ");
-        assert_eq!(s1, s2, "{name} {candidates:?}: stats differ by thread count");
-        let seq = warnock::render(tris, selection, &WarnockConfig { parallel: false, task_pixels: 1 << 30, ..config }).0;
+        assert_eq!(
+            s1, s2,
+            "{name} {candidates:?}: stats differ by thread count"
+        );
+        let seq = warnock::render(
+            tris,
+            selection,
+            &WarnockConfig {
+                parallel: false,
+                task_pixels: 1 << 30,
+                ..config
+            },
+        )
+        .0;
         assert_eq!(one, seq, "{name} {candidates:?}: parallel vs sequential");
         let a = agreement::compare(tris, &reference, &one);
-        agreement::check_contract(ContractKind::Exact, &a).unwrap_or_else(|e| panic!("{name} {candidates:?}: {e}"));
+        agreement::check_contract(ContractKind::Exact, &a)
+            .unwrap_or_else(|e| panic!("{name} {candidates:?}: {e}"));
         mismatches += a.mismatches();
         // Aim: exact equality, depths included.
-        assert_eq!(one.id, reference.id, "{name} {candidates:?}: ids differ from the z-buffer");
-        assert_eq!(one.depth, reference.depth, "{name} {candidates:?}: depths differ from the z-buffer");
+        assert_eq!(
+            one.id, reference.id,
+            "{name} {candidates:?}: ids differ from the z-buffer"
+        );
+        assert_eq!(
+            one.depth, reference.depth,
+            "{name} {candidates:?}: depths differ from the z-buffer"
+        );
         // Final windows tile the frame exactly once.
         let mut count = vec![0u8; tris.size.pixels()];
         for w in &s1.windows {
@@ -48,12 +78,26 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> (u64, u64) {
                 }
             }
         }
-        assert!(count.iter().all(|&c| c == 1), "{name}: final windows do not tile the frame");
+        assert!(
+            count.iter().all(|&c| c == 1),
+            "{name}: final windows do not tile the frame"
+        );
         // The split between the two fill kinds depends on what the candidate source still
         // offers a window (the BVH skips hidden nodes unseen); everything else is the same.
-        let mut rects: Vec<_> = s1.windows.iter().map(|w| (w.rect.y0, w.rect.x0, w.rect.y1, w.rect.x1)).collect();
+        let mut rects: Vec<_> = s1
+            .windows
+            .iter()
+            .map(|w| (w.rect.y0, w.rect.x0, w.rect.y1, w.rect.x1))
+            .collect();
         rects.sort_unstable();
-        let d = (s1.background, s1.single, s1.surround_fill + s1.in_front_fill, s1.pixel, s1.subdivided, rects);
+        let d = (
+            s1.background,
+            s1.single,
+            s1.surround_fill + s1.in_front_fill,
+            s1.pixel,
+            s1.subdivided,
+            rects,
+        );
         if let Some(prev) = decisions {
             assert_eq!(prev, d, "{name}: BVH and list variants decide differently");
         }
@@ -78,16 +122,24 @@ fn built_cases_equal_the_zbuffer() {
             frames += 1;
         }
     }
-    println!("warnock: {frames} frames, {total} mismatching pixels against the z-buffer, {singles} single windows");
+    println!(
+        "warnock: {frames} frames, {total} mismatching pixels against the z-buffer, {singles} single windows"
+    );
     assert_eq!(total, 0);
     assert!(singles > 0);
 }
 
 #[test]
 fn near_plane_case_is_clipped() {
-    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "near_clipped").unwrap();
+    let case = agreement::cases::all(false)
+        .into_iter()
+        .find(|c| c.name == "near_clipped")
+        .unwrap();
     let tris = geometry::transform(&case.scene, &case.cameras.last().unwrap().clone());
-    assert!(tris.len() > case.scene.triangles.len(), "the big triangle should be split by the near plane");
+    assert!(
+        tris.len() > case.scene.triangles.len(),
+        "the big triangle should be split by the near plane"
+    );
     let sel = all_rows(&tris);
     assert_eq!(check("near_clipped", &tris, &sel).0, 0);
 }
@@ -105,15 +157,29 @@ fn odd_selection_subsets() {
 
 #[test]
 fn decisions_cover_every_kind_on_a_cloud() {
-    let case = agreement::cases::all(false).into_iter().find(|c| c.name == "sphere_cloud_medium").unwrap();
+    let case = agreement::cases::all(false)
+        .into_iter()
+        .find(|c| c.name == "sphere_cloud_medium")
+        .unwrap();
     let camera = case.cameras[0].with_size(FrameSize::new(200, 150).unwrap());
     let tris = geometry::transform(&case.scene, &camera);
     let sel = all_rows(&tris);
-    let config = WarnockConfig { record_windows: true, ..WarnockConfig::default() };
+    let config = WarnockConfig {
+        record_windows: true,
+        ..WarnockConfig::default()
+    };
     let (vis, stats) = warnock::render(&tris, &sel, &config);
     assert_eq!(vis, zbuffer::render(&tris, &sel));
-    for d in [Decision::Background, Decision::SurroundFill, Decision::InFrontFill] {
-        assert!(stats.windows.iter().any(|w| w.decision == d), "no {d:?} window: {}", stats.json());
+    for d in [
+        Decision::Background,
+        Decision::SurroundFill,
+        Decision::InFrontFill,
+    ] {
+        assert!(
+            stats.windows.iter().any(|w| w.decision == d),
+            "no {d:?} window: {}",
+            stats.json()
+        );
     }
     assert!(stats.hidden > 0 && stats.bvh_nodes_visited > 0);
     let (_, list) = warnock::render(&tris, &sel, &WarnockConfig::list());
@@ -121,7 +187,10 @@ fn decisions_cover_every_kind_on_a_cloud() {
 }
 
 fn screen_of(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangles {
-    let mut t = ScreenTriangles { size, ..ScreenTriangles::default() };
+    let mut t = ScreenTriangles {
+        size,
+        ..ScreenTriangles::default()
+    };
     for (k, (xy, z)) in tris.iter().enumerate() {
         t.source.push(TriangleId(k as u32));
         t.xy.push(*xy);
@@ -133,7 +202,10 @@ fn screen_of(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangle
 }
 
 fn px(x: f32, y: f32) -> IVec2 {
-    IVec2::new((x * SUBPIXEL_ONE as f32) as i32, (y * SUBPIXEL_ONE as f32) as i32)
+    IVec2::new(
+        (x * SUBPIXEL_ONE as f32) as i32,
+        (y * SUBPIXEL_ONE as f32) as i32,
+    )
 }
 
 #[test]
@@ -145,10 +217,22 @@ fn hundred_thousand_triangles_on_one_spot_and_zero_area_rows() {
         let c = (64.0 + rng.range(-3.0, 3.0), 48.0 + rng.range(-3.0, 3.0));
         let r = rng.range(0.5, 6.0);
         let z = rng.range(0.1, 0.9);
-        let xy = [px(c.0 - r, c.1 - r), px(c.0 + r, c.1 - r * 0.3), px(c.0, c.1 + r)];
+        let xy = [
+            px(c.0 - r, c.1 - r),
+            px(c.0 + r, c.1 - r * 0.3),
+            px(c.0, c.1 + r),
+        ];
         // Some exact duplicates (equal depth ties) and some zero-area rows.
-        let z3 = if k % 10 == 0 { [0.5; 3] } else { [z, z + 0.01, z - 0.01] };
-        let xy = if k % 97 == 0 { [xy[0], xy[0], xy[1]] } else { xy };
+        let z3 = if k % 10 == 0 {
+            [0.5; 3]
+        } else {
+            [z, z + 0.01, z - 0.01]
+        };
+        let xy = if k % 97 == 0 {
+            [xy[0], xy[0], xy[1]]
+        } else {
+            xy
+        };
         list.push((xy, z3));
     }
     let tris = screen_of(size, &list);
@@ -177,12 +261,18 @@ fn empty_and_degenerate_inputs() {
         &[
             ([px(1.0, 1.0), px(2.0, 2.0), px(3.0, 3.0)], [0.5; 3]),
             ([px(-9.0, -9.0), px(-5.0, -9.0), px(-7.0, -5.0)], [0.5; 3]),
-            ([px(-1e4, -1e4), px(1e4, -1e4), px(0.0, 1e4)], [0.99, 1.0, 1.0]),
+            (
+                [px(-1e4, -1e4), px(1e4, -1e4), px(0.0, 1e4)],
+                [0.99, 1.0, 1.0],
+            ),
         ],
     );
     let sel = all_rows(&tris);
     for config in [WarnockConfig::default(), WarnockConfig::list()] {
-        assert_eq!(warnock::render(&tris, &sel, &config).0, zbuffer::render(&tris, &sel));
+        assert_eq!(
+            warnock::render(&tris, &sel, &config).0,
+            zbuffer::render(&tris, &sel)
+        );
     }
 }
 
@@ -193,14 +283,26 @@ fn depth_beyond_far_is_background_like_the_zbuffer() {
     let tris = screen_of(
         size,
         &[
-            ([px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)], [1.0, 1.0, 0.9999999]),
-            ([px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)], [1.0, 1.0, 1.0]),
-            ([px(3.0, 2.0), px(30.0, 4.0), px(9.0, 20.0)], [1.0, 0.9999, 1.0]),
+            (
+                [px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)],
+                [1.0, 1.0, 0.9999999],
+            ),
+            (
+                [px(-20.0, -20.0), px(80.0, -10.0), px(10.0, 60.0)],
+                [1.0, 1.0, 1.0],
+            ),
+            (
+                [px(3.0, 2.0), px(30.0, 4.0), px(9.0, 20.0)],
+                [1.0, 0.9999, 1.0],
+            ),
         ],
     );
     let sel = all_rows(&tris);
     for config in [WarnockConfig::default(), WarnockConfig::list()] {
-        assert_eq!(warnock::render(&tris, &sel, &config).0, zbuffer::render(&tris, &sel));
+        assert_eq!(
+            warnock::render(&tris, &sel, &config).0,
+            zbuffer::render(&tris, &sel)
+        );
     }
 }
 
@@ -209,10 +311,17 @@ fn large_perspective_cloud_bvh_vs_list_timing() {
     // Informative: a ~10k-triangle cloud at 320×240 (the release bench uses 100k at 1280×720).
     let mut b = SceneBuilder::new();
     let m = b.material_diffuse(Vec3::ONE);
-    b.add_mesh(&prism_core::procedural::sphere_cloud(60, 4.0, 0.35, 10, 10, 11), m, false);
+    b.add_mesh(
+        &prism_core::procedural::sphere_cloud(60, 4.0, 0.35, 10, 10, 11),
+        m,
+        false,
+    );
     let scene = b.build().unwrap();
-    let camera =
-        Camera::fit(&scene.bounds().unwrap(), Projection::perspective_default(), FrameSize::new(320, 240).unwrap());
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::perspective_default(),
+        FrameSize::new(320, 240).unwrap(),
+    );
     let tris = geometry::transform(&scene, &camera);
     let sel = all_rows(&tris);
     let t = Instant::now();
@@ -221,7 +330,12 @@ fn large_perspective_cloud_bvh_vs_list_timing() {
     for config in [WarnockConfig::default(), WarnockConfig::list()] {
         let t = Instant::now();
         let (vis, _) = warnock::render(&tris, &sel, &config);
-        println!("{} rows: {:?} {:?} (z-buffer {tz:?})", tris.len(), config.candidates, t.elapsed());
+        println!(
+            "{} rows: {:?} {:?} (z-buffer {tz:?})",
+            tris.len(),
+            config.candidates,
+            t.elapsed()
+        );
         assert_eq!(vis, reference);
     }
     let _ = Mesh::default();

@@ -4,11 +4,17 @@
 use glam::{IVec2, Vec3};
 use prism_core::procedural::{self, Mesh, Rng};
 use prism_core::raster::SUBPIXEL_ONE;
-use prism_core::{Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer, geometry};
+use prism_core::{
+    Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer,
+    geometry,
+};
 use prism_hsr::zbuffer::{self, ZBufferConfig, ZBufferStats};
 
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
 }
 
 fn screen(mesh: &Mesh, size: FrameSize, projection: Projection) -> ScreenTriangles {
@@ -46,10 +52,20 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
     outs.push(("sequential".into(), v, s));
     for (what, v, s) in &outs {
         assert_eq!(v.size(), reference.size(), "{name} {what}: size");
-        assert_eq!(v.id, reference.id, "{name} {what}: ids differ from the reference");
-        assert_eq!(depth_bits(v), depth_bits(&reference), "{name} {what}: depth bits differ");
+        assert_eq!(
+            v.id, reference.id,
+            "{name} {what}: ids differ from the reference"
+        );
+        assert_eq!(
+            depth_bits(v),
+            depth_bits(&reference),
+            "{name} {what}: depth bits differ"
+        );
         assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
-        assert_eq!(*s, outs[0].2, "{name} {what}: stats depend on the thread count");
+        assert_eq!(
+            *s, outs[0].2,
+            "{name} {what}: stats depend on the thread count"
+        );
     }
     reference
 }
@@ -65,10 +81,26 @@ fn procedural_scenes_at_odd_sizes() {
         ("field", procedural::wavy_field(40, 4.0, 0.3)),
         ("cloud", procedural::sphere_cloud(30, 4.0, 0.6, 8, 16, 7)),
     ];
-    let sizes = [(1, 1), (1, 97), (97, 1), (63, 65), (64, 64), (129, 67), (301, 211), (640, 480)];
+    let sizes = [
+        (1, 1),
+        (1, 97),
+        (97, 1),
+        (63, 65),
+        (64, 64),
+        (129, 67),
+        (301, 211),
+        (640, 480),
+    ];
     for (name, mesh) in &meshes {
         for &(w, h) in &sizes {
-            for projection in [Projection::perspective_default(), Projection::Parallel { height: 4.0, near: 0.1, far: 100.0 }] {
+            for projection in [
+                Projection::perspective_default(),
+                Projection::Parallel {
+                    height: 4.0,
+                    near: 0.1,
+                    far: 100.0,
+                },
+            ] {
                 let tris = screen(mesh, FrameSize::new(w, h).unwrap(), projection);
                 let sel = all(&tris);
                 let v = check(&format!("{name} {w}x{h}"), &tris, &sel);
@@ -85,7 +117,10 @@ fn procedural_scenes_at_odd_sizes() {
 
 /// Builds screen triangles directly (pixel coordinates × 256 plus a sub-pixel offset).
 fn table(size: FrameSize, tris: &[([IVec2; 3], [f32; 3])]) -> ScreenTriangles {
-    let mut t = ScreenTriangles { size, ..ScreenTriangles::default() };
+    let mut t = ScreenTriangles {
+        size,
+        ..ScreenTriangles::default()
+    };
     for (i, (xy, z)) in tris.iter().enumerate() {
         t.source.push(TriangleId(i as u32));
         t.xy.push(*xy);
@@ -103,7 +138,10 @@ fn px(x: i32, y: i32) -> IVec2 {
 #[test]
 fn ties_lower_row_wins_for_any_order() {
     let size = FrameSize::new(150, 90).unwrap();
-    let quad = [([px(0, 0), px(150, 0), px(0, 90)], [0.5; 3]), ([px(150, 0), px(150, 90), px(0, 90)], [0.5; 3])];
+    let quad = [
+        ([px(0, 0), px(150, 0), px(0, 90)], [0.5; 3]),
+        ([px(150, 0), px(150, 90), px(0, 90)], [0.5; 3]),
+    ];
     // The same quad four times at the same depth, then a sloped copy through it.
     let mut list = Vec::new();
     for _ in 0..4 {
@@ -130,16 +168,38 @@ fn triangles_straddling_tile_borders() {
     // Fans around tile corners (64, 64) and (128, 64), edges exactly through pixel centres.
     for &(cx, cy) in &[(64, 64), (128, 64), (64, 128)] {
         let c = px(cx, cy) + IVec2::splat(h);
-        let ring = [px(cx - 9, cy - 9), px(cx + 9, cy - 9), px(cx + 9, cy + 9), px(cx - 9, cy + 9)];
+        let ring = [
+            px(cx - 9, cy - 9),
+            px(cx + 9, cy - 9),
+            px(cx + 9, cy + 9),
+            px(cx - 9, cy + 9),
+        ];
         for i in 0..4 {
             list.push(([c, ring[(i + 1) % 4], ring[i]], [0.3, 0.4, 0.5]));
         }
     }
     // Slivers along tile borders, a triangle covering many tiles, one larger than the frame.
-    list.push(([px(63, 0) + IVec2::new(h, 0), px(64, 140) + IVec2::new(h, 0), px(63, 140) + IVec2::new(h, 0)], [0.1; 3]));
-    list.push(([px(0, 64), px(200, 64) + IVec2::new(0, 1), px(0, 64) + IVec2::new(0, 3)], [0.05; 3]));
+    list.push((
+        [
+            px(63, 0) + IVec2::new(h, 0),
+            px(64, 140) + IVec2::new(h, 0),
+            px(63, 140) + IVec2::new(h, 0),
+        ],
+        [0.1; 3],
+    ));
+    list.push((
+        [
+            px(0, 64),
+            px(200, 64) + IVec2::new(0, 1),
+            px(0, 64) + IVec2::new(0, 3),
+        ],
+        [0.05; 3],
+    ));
     list.push(([px(-50, -20), px(250, 30), px(20, 170)], [0.9, 0.2, 0.6]));
-    list.push(([px(-4000, -4000), px(6000, -3000), px(100, 9000)], [0.7, 0.7, 0.71]));
+    list.push((
+        [px(-4000, -4000), px(6000, -3000), px(100, 9000)],
+        [0.7, 0.7, 0.71],
+    ));
     let t = table(size, &list);
     check("borders", &t, &all(&t));
 }
@@ -173,7 +233,11 @@ fn random_triangles_tiny_huge_and_degenerate() {
 
 #[test]
 fn empty_selection_clears() {
-    let t = screen(&procedural::uv_sphere(Vec3::ZERO, 1.0, 8, 16), FrameSize::new(70, 70).unwrap(), Projection::perspective_default());
+    let t = screen(
+        &procedural::uv_sphere(Vec3::ZERO, 1.0, 8, 16),
+        FrameSize::new(70, 70).unwrap(),
+        Projection::perspective_default(),
+    );
     let v = check("empty", &t, &[]);
     assert_eq!(v.covered(), 0);
     assert!(v.depth.iter().all(|&d| d == 1.0));

@@ -21,14 +21,21 @@ fn scene(meshes: &[Mesh]) -> Scene {
     let mut b = SceneBuilder::new();
     for (k, m) in meshes.iter().enumerate() {
         let t = k as f32 * 0.37;
-        let mat = b.material_diffuse(Vec3::new(0.3 + 0.5 * t.sin().abs(), 0.5, 0.8 - 0.3 * t.cos().abs()));
+        let mat = b.material_diffuse(Vec3::new(
+            0.3 + 0.5 * t.sin().abs(),
+            0.5,
+            0.8 - 0.3 * t.cos().abs(),
+        ));
         b.add_mesh(m, mat, true);
     }
     b.build().expect("built cases are valid scenes")
 }
 
 fn tri(a: Vec3, b: Vec3, c: Vec3) -> Mesh {
-    Mesh { positions: vec![a, b, c], indices: vec![[0, 1, 2]] }
+    Mesh {
+        positions: vec![a, b, c],
+        indices: vec![[0, 1, 2]],
+    }
 }
 
 fn size(w: u32, h: u32) -> FrameSize {
@@ -38,11 +45,21 @@ fn size(w: u32, h: u32) -> FrameSize {
 /// Fitted perspective and parallel cameras at the given sizes.
 #[must_use]
 pub fn fitted_cameras(scene: &Scene, sizes: &[(u32, u32)]) -> Vec<Camera> {
-    let Some(bounds) = scene.bounds() else { return Vec::new() };
+    let Some(bounds) = scene.bounds() else {
+        return Vec::new();
+    };
     let mut out = Vec::new();
     for &(w, h) in sizes {
-        out.push(Camera::fit(&bounds, Projection::perspective_default(), size(w, h)));
-        out.push(Camera::fit(&bounds, Projection::parallel_default(), size(w, h)));
+        out.push(Camera::fit(
+            &bounds,
+            Projection::perspective_default(),
+            size(w, h),
+        ));
+        out.push(Camera::fit(
+            &bounds,
+            Projection::parallel_default(),
+            size(w, h),
+        ));
     }
     out
 }
@@ -61,15 +78,27 @@ pub fn all(large: bool) -> Vec<Case> {
     let mut push = |name: &'static str, scene: Scene, extra: Vec<Camera>| {
         let mut cameras = fitted_cameras(&scene, &sizes);
         cameras.extend(extra);
-        cases.push(Case { name, scene, cameras });
+        cases.push(Case {
+            name,
+            scene,
+            cameras,
+        });
     };
 
     // Two triangles that pierce each other along a line.
     push(
         "interpenetrating",
         scene(&[
-            tri(Vec3::new(-1.0, -1.0, -0.5), Vec3::new(1.0, -1.0, 0.5), Vec3::new(0.0, 1.0, 0.0)),
-            tri(Vec3::new(-1.0, 0.8, 0.6), Vec3::new(1.0, 0.8, -0.6), Vec3::new(0.0, -0.9, 0.0)),
+            tri(
+                Vec3::new(-1.0, -1.0, -0.5),
+                Vec3::new(1.0, -1.0, 0.5),
+                Vec3::new(0.0, 1.0, 0.0),
+            ),
+            tri(
+                Vec3::new(-1.0, 0.8, 0.6),
+                Vec3::new(1.0, 0.8, -0.6),
+                Vec3::new(0.0, -0.9, 0.0),
+            ),
         ]),
         Vec::new(),
     );
@@ -78,7 +107,10 @@ pub fn all(large: bool) -> Vec<Case> {
     let mut cyc = Vec::new();
     for k in 0..3 {
         let a = std::f32::consts::TAU * k as f32 / 3.0;
-        let (d, n) = (Vec3::new(a.cos(), a.sin(), 0.0), Vec3::new(-a.sin(), a.cos(), 0.0));
+        let (d, n) = (
+            Vec3::new(a.cos(), a.sin(), 0.0),
+            Vec3::new(-a.sin(), a.cos(), 0.0),
+        );
         let z = |s: f32| 0.2 * s;
         cyc.push(tri(
             d * -1.2 + n * 0.25 + Vec3::Z * z(1.0),
@@ -92,9 +124,21 @@ pub fn all(large: bool) -> Vec<Case> {
     push(
         "coplanar",
         scene(&[
-            tri(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)),
-            tri(Vec3::new(-0.5, -0.8, 0.0), Vec3::new(1.2, 0.2, 0.0), Vec3::new(-0.8, 0.9, 0.0)),
-            tri(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)),
+            tri(
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ),
+            tri(
+                Vec3::new(-0.5, -0.8, 0.0),
+                Vec3::new(1.2, 0.2, 0.0),
+                Vec3::new(-0.8, 0.9, 0.0),
+            ),
+            tri(
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ),
         ]),
         Vec::new(),
     );
@@ -112,13 +156,37 @@ pub fn all(large: bool) -> Vec<Case> {
 
     // A big triangle through the eye's plane (clipped at near) in front of a small one.
     let near_scene = scene(&[
-        tri(Vec3::new(-3.0, -1.0, 2.0), Vec3::new(3.0, -1.0, 2.0), Vec3::new(0.0, 0.5, -6.0)),
-        tri(Vec3::new(-0.5, -0.5, -3.0), Vec3::new(0.5, -0.5, -3.0), Vec3::new(0.0, 0.6, -3.0)),
+        tri(
+            Vec3::new(-3.0, -1.0, 2.0),
+            Vec3::new(3.0, -1.0, 2.0),
+            Vec3::new(0.0, 0.5, -6.0),
+        ),
+        tri(
+            Vec3::new(-0.5, -0.5, -3.0),
+            Vec3::new(0.5, -0.5, -3.0),
+            Vec3::new(0.0, 0.6, -3.0),
+        ),
     ]);
-    let persp = Projection::Perspective { fov_y: 1.0, near: 0.5, far: 20.0 };
+    let persp = Projection::Perspective {
+        fov_y: 1.0,
+        near: 0.5,
+        far: 20.0,
+    };
     let near_cams = vec![
-        Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, -3.0), Vec3::Y, persp, size(64, 48)),
-        Camera::look_at(Vec3::new(0.2, 0.1, 1.0), Vec3::new(0.0, -0.2, -3.0), Vec3::Y, persp, size(97, 61)),
+        Camera::look_at(
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, -3.0),
+            Vec3::Y,
+            persp,
+            size(64, 48),
+        ),
+        Camera::look_at(
+            Vec3::new(0.2, 0.1, 1.0),
+            Vec3::new(0.0, -0.2, -3.0),
+            Vec3::Y,
+            persp,
+            size(97, 61),
+        ),
     ];
     push("near_clipped", near_scene, near_cams);
 
@@ -126,35 +194,92 @@ pub fn all(large: bool) -> Vec<Case> {
     push(
         "sliver",
         scene(&[
-            tri(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)),
-            tri(Vec3::new(-1.5, -0.2, 0.1), Vec3::new(1.5, 0.21, 0.1), Vec3::new(1.5, 0.205, -0.2)),
-            tri(Vec3::new(-1.2, 0.9, 0.3), Vec3::new(1.2, -0.9, -0.4), Vec3::new(1.2, -0.899, 0.35)),
+            tri(
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ),
+            tri(
+                Vec3::new(-1.5, -0.2, 0.1),
+                Vec3::new(1.5, 0.21, 0.1),
+                Vec3::new(1.5, 0.205, -0.2),
+            ),
+            tri(
+                Vec3::new(-1.2, 0.9, 0.3),
+                Vec3::new(1.2, -0.9, -0.4),
+                Vec3::new(1.2, -0.899, 0.35),
+            ),
         ]),
         Vec::new(),
     );
 
     // One triangle covering the whole screen, with something in front and something behind.
     let full_scene = scene(&[
-        tri(Vec3::new(-50.0, -50.0, -2.0), Vec3::new(50.0, -50.0, -2.0), Vec3::new(0.0, 60.0, -2.0)),
-        tri(Vec3::new(-0.4, -0.4, -1.0), Vec3::new(0.4, -0.4, -1.0), Vec3::new(0.0, 0.4, -1.0)),
-        tri(Vec3::new(-0.9, -0.4, -3.0), Vec3::new(0.4, -0.9, -3.0), Vec3::new(0.0, 0.9, -3.0)),
+        tri(
+            Vec3::new(-50.0, -50.0, -2.0),
+            Vec3::new(50.0, -50.0, -2.0),
+            Vec3::new(0.0, 60.0, -2.0),
+        ),
+        tri(
+            Vec3::new(-0.4, -0.4, -1.0),
+            Vec3::new(0.4, -0.4, -1.0),
+            Vec3::new(0.0, 0.4, -1.0),
+        ),
+        tri(
+            Vec3::new(-0.9, -0.4, -3.0),
+            Vec3::new(0.4, -0.9, -3.0),
+            Vec3::new(0.0, 0.9, -3.0),
+        ),
     ]);
     let mut full_cams = Vec::new();
     for &(w, h) in &sizes {
-        full_cams.push(Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, -2.0), Vec3::Y, persp, size(w, h)));
-        let par = Projection::Parallel { height: 3.0, near: 0.5, far: 10.0 };
-        full_cams.push(Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, -2.0), Vec3::Y, par, size(w, h)));
+        full_cams.push(Camera::look_at(
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, -2.0),
+            Vec3::Y,
+            persp,
+            size(w, h),
+        ));
+        let par = Projection::Parallel {
+            height: 3.0,
+            near: 0.5,
+            far: 10.0,
+        };
+        full_cams.push(Camera::look_at(
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, -2.0),
+            Vec3::Y,
+            par,
+            size(w, h),
+        ));
     }
-    cases.push(Case { name: "full_screen", scene: full_scene, cameras: full_cams });
+    cases.push(Case {
+        name: "full_screen",
+        scene: full_scene,
+        cameras: full_cams,
+    });
 
     let mut push = |name: &'static str, scene: Scene| {
         let cameras = fitted_cameras(&scene, &sizes);
-        cases.push(Case { name, scene, cameras });
+        cases.push(Case {
+            name,
+            scene,
+            cameras,
+        });
     };
-    push("sphere_cloud_small", scene(&[procedural::sphere_cloud(4, 2.0, 0.6, 6, 8, 1)]));
-    push("sphere_cloud_medium", scene(&[procedural::sphere_cloud(40, 3.0, 0.5, 8, 12, 2)]));
+    push(
+        "sphere_cloud_small",
+        scene(&[procedural::sphere_cloud(4, 2.0, 0.6, 6, 8, 1)]),
+    );
+    push(
+        "sphere_cloud_medium",
+        scene(&[procedural::sphere_cloud(40, 3.0, 0.5, 8, 12, 2)]),
+    );
     if large {
-        push("sphere_cloud_large", scene(&[procedural::sphere_cloud(300, 4.0, 0.4, 10, 16, 3)]));
+        push(
+            "sphere_cloud_large",
+            scene(&[procedural::sphere_cloud(300, 4.0, 0.4, 10, 16, 3)]),
+        );
     }
     cases
 }

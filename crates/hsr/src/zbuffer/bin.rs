@@ -33,7 +33,12 @@ impl TileGrid {
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
         let (w, h) = (size.width() as usize, size.height() as usize);
-        TileGrid { width: w as i32, height: h as i32, cols: w.div_ceil(TILE), rows: h.div_ceil(TILE) }
+        TileGrid {
+            width: w as i32,
+            height: h as i32,
+            cols: w.div_ceil(TILE),
+            rows: h.div_ceil(TILE),
+        }
     }
 
     /// Number of tiles.
@@ -52,7 +57,12 @@ impl TileGrid {
     #[must_use]
     pub fn rect(&self, tx: usize, ty: usize) -> PixelRect {
         let (x0, y0) = ((tx * TILE) as i32, (ty * TILE) as i32);
-        PixelRect { x0, y0, x1: (x0 + TILE as i32).min(self.width), y1: (y0 + TILE as i32).min(self.height) }
+        PixelRect {
+            x0,
+            y0,
+            x1: (x0 + TILE as i32).min(self.width),
+            y1: (y0 + TILE as i32).min(self.height),
+        }
     }
 }
 
@@ -97,7 +107,18 @@ impl BinTri {
         let eb = setup.edge.map(|e| e.b / s);
         let ec = setup.edge.map(|e| (e.c - e.bias).div_euclid(s));
         let d = setup.depth;
-        BinTri { ea, eb, ec, bbox: setup.bbox, zx0: d.x0, zy0: d.y0, z0: d.z0, dzdx: d.dzdx, dzdy: d.dzdy, row }
+        BinTri {
+            ea,
+            eb,
+            ec,
+            bbox: setup.bbox,
+            zx0: d.x0,
+            zy0: d.y0,
+            z0: d.z0,
+            dzdx: d.dzdx,
+            dzdy: d.dzdy,
+            row,
+        }
     }
 
     /// The value of edge `i` at pixel `(x, y)` (exact).
@@ -132,7 +153,9 @@ impl Chunk {
     /// The triangles binned to tile `t`, in selection order.
     #[inline]
     pub fn bin(&self, t: usize) -> impl Iterator<Item = &BinTri> {
-        self.items[self.offsets[t] as usize..self.offsets[t + 1] as usize].iter().map(|&i| &self.tris[i as usize])
+        self.items[self.offsets[t] as usize..self.offsets[t + 1] as usize]
+            .iter()
+            .map(|&i| &self.tris[i as usize])
     }
 }
 
@@ -144,11 +167,16 @@ fn tile_span(grid: &TileGrid, b: &PixelRect) -> (usize, usize, usize, usize) {
 }
 
 fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], grid: &TileGrid) -> Chunk {
-    let mut chunk = Chunk { offsets: vec![0; grid.len() + 1], ..Chunk::default() };
+    let mut chunk = Chunk {
+        offsets: vec![0; grid.len() + 1],
+        ..Chunk::default()
+    };
     chunk.tris.reserve(rows.len());
     // Count: offsets[t + 1] counts tile t's entries.
     for &row in rows {
-        let Some(setup) = TriangleSetup::new(tris, row as usize) else { continue };
+        let Some(setup) = TriangleSetup::new(tris, row as usize) else {
+            continue;
+        };
         chunk.set_up += 1;
         if setup.bbox.is_empty() {
             continue;
@@ -185,10 +213,21 @@ fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], grid: &TileGrid) -> Chunk {
 /// # Panics
 /// If a selected row is out of range.
 #[must_use]
-pub fn bin(tris: &ScreenTriangles, selection: &[u32], grid: &TileGrid, parallel: bool) -> Vec<Chunk> {
+pub fn bin(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    grid: &TileGrid,
+    parallel: bool,
+) -> Vec<Chunk> {
     if parallel {
-        selection.par_chunks(CHUNK).map(|rows| bin_chunk(tris, rows, grid)).collect()
+        selection
+            .par_chunks(CHUNK)
+            .map(|rows| bin_chunk(tris, rows, grid))
+            .collect()
     } else {
-        selection.chunks(CHUNK).map(|rows| bin_chunk(tris, rows, grid)).collect()
+        selection
+            .chunks(CHUNK)
+            .map(|rows| bin_chunk(tris, rows, grid))
+            .collect()
     }
 }

@@ -5,53 +5,40 @@ use prism_core::VisibilityBuffer;
 use prism_core::raster::PixelRect;
 
 use super::bin::{BinTri, Chunk, TileGrid};
-use super::{LANES, TILE, ZBufferStats};
+use super::{LANES, ZBufferStats};
 
-/// Depth and id of one tile, row-major with a stride of [`TILE`].
-#[derive(Clone, Debug)]
-pub struct TileBuffers {
+/// One band of the frame ([`TILE`](super::TILE) rows, or fewer at the bottom): depth and id, row-major with a
+/// stride of the frame width. Tiles draw straight into it; the band stays in cache while a tile
+/// is drawn because a tile touches only `TILE` × `TILE` pixels of it.
+#[derive(Debug)]
+pub struct Band<'a> {
     /// Depth per pixel.
-    pub depth: Vec<f32>,
+    pub depth: &'a mut [f32],
     /// Visible row per pixel.
-    pub id: Vec<u32>,
+    pub id: &'a mut [u32],
+    /// Frame width (the row stride).
+    pub width: usize,
+    /// First frame row of the band.
+    pub y0: i32,
 }
 
-impl Default for TileBuffers {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl TileBuffers {
-    /// Cleared tile buffers.
-    #[must_use]
-    pub fn new() -> Self {
-        TileBuffers { depth: vec![1.0; TILE * TILE], id: vec![VisibilityBuffer::NONE; TILE * TILE] }
-    }
-
-    /// Copies tile `(tx, ty)` into its band of the frame (`depth` and `id` hold the band's rows,
-    /// `width` pixels each).
-    pub fn store(&self, grid: &TileGrid, tx: usize, ty: usize, width: usize, depth: &mut [f32], id: &mut [u32]) {
+/// Clears `band` (one large `fill` per buffer) and draws every tile of tile row `ty` into it.
+pub fn draw_band(
+    grid: &TileGrid,
+    ty: usize,
+    bins: &[Chunk],
+    band: &mut Band<'_>,
+    stats: &mut ZBufferStats,
+) {
+    band.depth.fill(1.0);
+    band.id.fill(VisibilityBuffer::NONE);
+    for tx in 0..grid.cols {
         let r = grid.rect(tx, ty);
-        let w = r.width() as usize;
-        for ly in 0..r.height() as usize {
-            let dst = ly * width + r.x0 as usize;
-            depth[dst..dst + w].copy_from_slice(&self.depth[ly * TILE..ly * TILE + w]);
-            id[dst..dst + w].copy_from_slice(&self.id[ly * TILE..ly * TILE + w]);
-        }
-    }
-}
-
-/// Clears `tile` and draws every triangle binned to tile `(tx, ty)`, chunk by chunk (selection
-/// order).
-pub fn draw_tile(grid: &TileGrid, tx: usize, ty: usize, bins: &[Chunk], tile: &mut TileBuffers, stats: &mut ZBufferStats) {
-    tile.depth.fill(1.0);
-    tile.id.fill(VisibilityBuffer::NONE);
-    let r = grid.rect(tx, ty);
-    let t = ty * grid.cols + tx;
-    for chunk in bins {
-        for tri in chunk.bin(t) {
-            draw(tri, &r, tile, stats);
+        let t = ty * grid.cols + tx;
+        for chunk in bins {
+            for tri in chunk.bin(t) {
+                draw(tri, &r, band, stats);
+            }
         }
     }
 }
@@ -66,7 +53,7 @@ fn edge_range(tri: &BinTri, i: usize, x0: i32, y0: i32, x1: i32, y1: i32) -> (i6
 }
 
 /// Draws one triangle into the tile whose pixels are `r`.
-fn draw(tri: &BinTri, r: &PixelRect, tile: &mut TileBuffers, stats: &mut ZBufferStats) {
+fn draw(tri: &BinTri, r: &PixelRect, band: &mut Band<'_>, stats: &mut ZBufferStats) {
     stats.bin_entries += 1;
     let b = tri.bbox.intersect(r);
     if b.is_empty() {
@@ -99,8 +86,13 @@ fn draw(tri: &BinTri, r: &PixelRect, tile: &mut TileBuffers, stats: &mut ZBuffer
     if !any_active {
         stats.tile_accepts += 1;
     }
-    if !narrow {
-        draw_wide(tri, &b, r, tile, stats);
+    // Blocks of the last row may reach past the band's end when the frame width is not a
+    // multiple of LANES (lanes past the frame edge are masked and rewrite nothing, but they must
+    // stay inside the slice).
+    let width = band.width;
+    let last = (y1 - band.y0) as usize * width + ax1 as usize;
+    if !narrow || last >= band.depth.len() {
+        draw_wide(tri, &b, band, stats);
         return;
     }
 
@@ -125,14 +117,17 @@ fn draw(tri: &BinTri, r: &PixelRect, tile: &mut TileBuffers, stats: &mut ZBuffer
     let mut fragments = 0u32;
     let mut writes = 0u32;
     for y in y0..=y1 {
-        let ly = (y - r.y0) as usize;
-        let line = ly * TILE;
+        let line = (y - band.y0) as usize * width + ax0 as usize;
         let zy = tri.dzdy * (y - tri.zy0) as f32;
-        let depth = &mut tile.depth[line + c0 * LANES..line + c1 * LANES];
-        let id = &mut tile.id[line + c0 * LANES..line + c1 * LANES];
+        let n = (c1 - c0) * LANES;
+        let depth = &mut band.depth[line..line + n];
+        let id = &mut band.id[line..line + n];
         let mut e = erow;
         let mut xs = ax0;
-        for (d, ids) in depth.chunks_exact_mut(LANES).zip(id.chunks_exact_mut(LANES)) {
+        for (d, ids) in depth
+            .chunks_exact_mut(LANES)
+            .zip(id.chunks_exact_mut(LANES))
+        {
             let d: &mut [f32; LANES] = d.try_into().expect("chunks_exact");
             let ids: &mut [u32; LANES] = ids.try_into().expect("chunks_exact");
             let (f, w) = if any_active {
@@ -157,9 +152,14 @@ fn draw(tri: &BinTri, r: &PixelRect, tile: &mut TileBuffers, stats: &mut ZBuffer
 
 /// One block of [`LANES`] pixels starting at column `xs`: coverage (columns in `[lo, hi)` and, when
 /// `EDGES`, the three edge values `e + step ≥ 0`), the exact depth, and the tie-breaking test.
-/// Returns (fragments, writes).
+/// Written as separate lane loops over fixed-size arrays with integer masks and bitwise selects,
+/// the form the compiler turns into SIMD. Returns (fragments, writes).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
 fn block<const EDGES: bool>(
     d: &mut [f32; LANES],
     ids: &mut [u32; LANES],
@@ -173,41 +173,56 @@ fn block<const EDGES: bool>(
 ) -> (u32, u32) {
     let (z0, dzdx, row) = (tri.z0, tri.dzdx, tri.row);
     let rel = xs - tri.zx0;
+    let span = (hi - lo) as u32;
+    let first = xs - lo;
+    // Coverage mask: all ones where covered.
+    let mut inside = [0u32; LANES];
+    for k in 0..LANES {
+        let in_x = ((first + k as i32) as u32) < span;
+        let in_e = if EDGES {
+            ((e[0].wrapping_add(step[0][k]))
+                | (e[1].wrapping_add(step[1][k]))
+                | (e[2].wrapping_add(step[2][k])))
+                >= 0
+        } else {
+            true
+        };
+        inside[k] = u32::from(in_x & in_e).wrapping_neg();
+    }
+    // Exactly DepthPlane::at: (z0 + dzdx·(x − x0)) + dzdy·(y − y0).
+    let mut z = [0f32; LANES];
+    for k in 0..LANES {
+        z[k] = (z0 + dzdx * (rel + k as i32) as f32) + zy;
+    }
+    let mut win = [0u32; LANES];
+    for k in 0..LANES {
+        let closer = (z[k] < d[k]) | ((z[k] == d[k]) & (row < ids[k]));
+        win[k] = u32::from(closer).wrapping_neg() & inside[k];
+    }
     let mut fragments = 0u32;
     let mut writes = 0u32;
     for k in 0..LANES {
-        let x = xs + k as i32;
-        let mut inside = (x >= lo) & (x < hi);
-        if EDGES {
-            inside &= (e[0].wrapping_add(step[0][k]) >= 0)
-                & (e[1].wrapping_add(step[1][k]) >= 0)
-                & (e[2].wrapping_add(step[2][k]) >= 0);
-        }
-        // Exactly DepthPlane::at: (z0 + dzdx·(x − x0)) + dzdy·(y − y0).
-        let z = (z0 + dzdx * (rel + k as i32) as f32) + zy;
-        let (cd, ci) = (d[k], ids[k]);
-        let win = inside & ((z < cd) | ((z == cd) & (row < ci)));
-        d[k] = if win { z } else { cd };
-        ids[k] = if win { row } else { ci };
-        fragments += u32::from(inside);
-        writes += u32::from(win);
+        d[k] = f32::from_bits((z[k].to_bits() & win[k]) | (d[k].to_bits() & !win[k]));
+        ids[k] = (row & win[k]) | (ids[k] & !win[k]);
+        fragments += inside[k] & 1;
+        writes += win[k] & 1;
     }
     (fragments, writes)
 }
 
-/// The exact `i64` path for triangles whose edge values over the tile do not fit `i32` (huge
-/// triangles near the guard band): pixel by pixel.
-fn draw_wide(tri: &BinTri, b: &PixelRect, r: &PixelRect, tile: &mut TileBuffers, stats: &mut ZBufferStats) {
+/// The exact `i64` path, pixel by pixel: for triangles whose edge values over the tile do not fit
+/// `i32` (huge triangles near the guard band) and for blocks that would leave the band.
+fn draw_wide(tri: &BinTri, b: &PixelRect, band: &mut Band<'_>, stats: &mut ZBufferStats) {
     for y in b.y0..b.y1 {
-        let line = (y - r.y0) as usize * TILE;
+        let line = (y - band.y0) as usize * band.width;
         for x in b.x0..b.x1 {
             if tri.edge(0, x, y) >= 0 && tri.edge(1, x, y) >= 0 && tri.edge(2, x, y) >= 0 {
                 stats.fragments += 1;
-                let i = line + (x - r.x0) as usize;
+                let i = line + x as usize;
                 let z = tri.depth_at(x, y);
-                if VisibilityBuffer::closer(z, tri.row, tile.depth[i], tile.id[i]) {
-                    tile.depth[i] = z;
-                    tile.id[i] = tri.row;
+                if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
+                    band.depth[i] = z;
+                    band.id[i] = tri.row;
                     stats.writes += 1;
                 }
             }

@@ -1,0 +1,487 @@
+//! `prism bench`: a fixed matrix of every hidden-surface algorithm ([`HsrAlgorithm::ALL`]) and
+//! shading mode over procedural scenes of growing triangle count and depth complexity. Writes a
+//! Markdown report (`report.md`) with tables and two PNG plots drawn here into an RGB8 buffer
+//! (time against triangle count, time against depth complexity; one line per algorithm).
+//!
+//! Timings are medians of a few frames in this one process, so the ratios between rows are
+//! meaningful even on a busy machine; absolute numbers are not comparable across runs.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use glam::Vec3;
+use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
+use prism::shade::{Lighting, ShadeConfig, Shading};
+use prism::{Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, procedural};
+
+/// Arguments of `prism bench`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// A smaller matrix and fewer repetitions (seconds instead of minutes).
+    #[arg(long)]
+    pub quick: bool,
+    /// Also print the results as one JSON object on stdout (and write report.json).
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for report.md and the plots.
+    #[arg(short = 'o', long = "out", default_value = "prism-bench")]
+    pub out: PathBuf,
+}
+
+/// One measured cell of the matrix.
+#[derive(Clone, Debug)]
+struct Row {
+    series: &'static str,
+    scene: String,
+    triangles: usize,
+    depth_complexity: f64,
+    algorithm: &'static str,
+    shading: &'static str,
+    hsr_ms: f64,
+    frame_ms: f64,
+}
+
+struct BenchScene {
+    series: &'static str,
+    name: String,
+    scene: Scene,
+}
+
+fn build(mesh: &procedural::Mesh) -> Scene {
+    let mut b = SceneBuilder::new();
+    let m = b.material(
+        Vec3::new(0.1, 0.1, 0.12),
+        Vec3::new(0.7, 0.5, 0.3),
+        Vec3::splat(0.5),
+        32.0,
+    );
+    b.add_mesh(mesh, m, false);
+    let lights = b.lights();
+    lights.ambient = Vec3::splat(0.1);
+    lights.push_point(
+        Vec3::new(-4.0, 6.0, 8.0),
+        Vec3::splat(1.0),
+        Attenuation::None,
+    );
+    b.build().expect("procedural scenes are valid")
+}
+
+fn scenes(quick: bool) -> Vec<BenchScene> {
+    let mut v = Vec::new();
+    // Growing triangle count at depth complexity about 1 (a sphere, back faces culled).
+    let stacks: &[u32] = if quick {
+        &[8, 24, 64]
+    } else {
+        &[8, 24, 64, 160, 400]
+    };
+    for &s in stacks {
+        let mesh = procedural::uv_sphere(Vec3::ZERO, 1.0, s + 1, 2 * s);
+        v.push(BenchScene {
+            series: "triangles",
+            name: format!("sphere-{}", mesh.triangle_count()),
+            scene: build(&mesh),
+        });
+    }
+    // Growing depth complexity: more spheres of 512 triangles in the same cube.
+    let counts: &[u32] = if quick {
+        &[4, 32, 128]
+    } else {
+        &[4, 16, 64, 256, 1024]
+    };
+    for &c in counts {
+        let mesh = procedural::sphere_cloud(c, 4.0, 0.7, 9, 32, 0x5eed);
+        v.push(BenchScene {
+            series: "depth",
+            name: format!("cloud-{c}"),
+            scene: build(&mesh),
+        });
+    }
+    v
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Fragments per covered pixel of the z-buffer: the scene's depth complexity in this view.
+fn depth_complexity(frame: &Frame) -> f64 {
+    let mut vis = prism::VisibilityBuffer::new(frame.vis.size());
+    let s = prism::hsr::zbuffer::render_reference(&frame.screen, &frame.selection.rows, &mut vis);
+    s.fragments as f64 / vis.covered().max(1) as f64
+}
+
+/// Runs `prism bench`.
+///
+/// # Errors
+/// When the output folder or a report file cannot be written.
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let size = if args.quick {
+        FrameSize::new(640, 480)
+    } else {
+        FrameSize::new(1920, 1080)
+    }
+    .context("frame size")?;
+    let reps = if args.quick { 3 } else { 7 };
+    let shadings: [(Shading, &'static str); 3] = [
+        (Shading::Flat, "flat"),
+        (Shading::Gouraud, "gouraud"),
+        (Shading::Phong, "phong"),
+    ];
+    let scenes = scenes(args.quick);
+    let total = scenes.len() * HsrAlgorithm::ALL.len() * shadings.len();
+    let mut rows = Vec::with_capacity(total);
+    let started = Instant::now();
+    for bs in &scenes {
+        let bounds = bs.scene.bounds().context("empty bench scene")?;
+        let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
+        let mut frame = Frame::new(&camera);
+        let mut dc = None;
+        for &algorithm in &HsrAlgorithm::ALL {
+            for &(shading, shading_name) in &shadings {
+                eprint!(
+                    "\r[{:>3}/{total}] {:<14} {:<10} {:<8} {:>6.1}s ",
+                    rows.len() + 1,
+                    bs.name,
+                    algorithm.name(),
+                    shading_name,
+                    started.elapsed().as_secs_f64()
+                );
+                let config = FrameConfig {
+                    hsr: algorithm,
+                    shade: ShadeConfig {
+                        shading,
+                        lighting: Lighting::Blinn,
+                        ..ShadeConfig::default()
+                    },
+                    ..FrameConfig::new()
+                };
+                // One warm-up frame, then the median of `reps`.
+                let first = pipeline::render(&bs.scene, &camera, &config, &mut frame);
+                let mut hsr = Vec::with_capacity(reps);
+                let mut all = Vec::with_capacity(reps);
+                for _ in 0..reps {
+                    let s = pipeline::render(&bs.scene, &camera, &config, &mut frame);
+                    hsr.push(s.ms.hsr);
+                    all.push(s.ms.frame);
+                }
+                let d = *dc.get_or_insert_with(|| depth_complexity(&frame));
+                rows.push(Row {
+                    series: bs.series,
+                    scene: bs.name.clone(),
+                    triangles: first.triangles,
+                    depth_complexity: d,
+                    algorithm: algorithm.name(),
+                    shading: shading_name,
+                    hsr_ms: median(hsr),
+                    frame_ms: median(all),
+                });
+            }
+        }
+    }
+    eprintln!(
+        "\rdone: {} runs in {:.1}s{:40}",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        ""
+    );
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let plot_tris = args.out.join("time_vs_triangles.png");
+    let plot_depth = args.out.join("time_vs_depth.png");
+    plot::write(
+        &plot_tris,
+        &series_points(&rows, "triangles", |r| r.triangles as f64),
+    )?;
+    plot::write(
+        &plot_depth,
+        &series_points(&rows, "depth", |r| r.depth_complexity),
+    )?;
+    let report = markdown(&rows, size, reps);
+    let path = args.out.join("report.md");
+    std::fs::write(&path, report).with_context(|| format!("writing {}", path.display()))?;
+    if args.json {
+        let json = json(&rows, size);
+        std::fs::write(args.out.join("report.json"), &json).context("writing report.json")?;
+        println!("{json}");
+    }
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
+
+/// Per algorithm: (x, hidden-surface ms) of a series, with Phong shading (the visibility pass
+/// does not depend on the shading).
+fn series_points(
+    rows: &[Row],
+    series: &str,
+    x: impl Fn(&Row) -> f64,
+) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+    HsrAlgorithm::ALL
+        .iter()
+        .map(|a| {
+            let pts = rows
+                .iter()
+                .filter(|r| r.series == series && r.algorithm == a.name() && r.shading == "phong")
+                .map(|r| (x(r), r.hsr_ms))
+                .collect();
+            (a.name(), pts)
+        })
+        .collect()
+}
+
+fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# prism bench\n");
+    let _ = writeln!(
+        s,
+        "Frame {}×{}, median of {reps} frames after one warm-up, back faces culled, Blinn-Phong \
+         lighting; `hsr` is the visibility pass, `frame` the whole pipeline. Ratios between rows of \
+         this one run are meaningful; absolute times depend on the machine's load.\n",
+        size.width(),
+        size.height()
+    );
+    let _ = writeln!(s, "## Plots\n");
+    let _ = writeln!(
+        s,
+        "Visibility-pass time (log–log), one line per algorithm. Colours:\n"
+    );
+    for (i, a) in HsrAlgorithm::ALL.iter().enumerate() {
+        let [r, g, b] = plot::color(i);
+        let _ = writeln!(
+            s,
+            "- `{}`: rgb({r}, {g}, {b}) ({})",
+            a.name(),
+            plot::color_name(i)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n![time against triangle count](time_vs_triangles.png)\n"
+    );
+    let _ = writeln!(s, "![time against depth complexity](time_vs_depth.png)\n");
+    for (series, title) in [
+        ("triangles", "Growing triangle count (one sphere)"),
+        ("depth", "Growing depth complexity (sphere clouds)"),
+    ] {
+        let _ = writeln!(s, "## {title}\n");
+        let _ = writeln!(
+            s,
+            "| scene | triangles | depth complexity | algorithm | shading | hsr ms | frame ms | hsr / zbuffer |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---|---|---:|---:|---:|");
+        for r in rows.iter().filter(|r| r.series == series) {
+            let base = rows
+                .iter()
+                .find(|b| {
+                    b.scene == r.scene
+                        && b.shading == r.shading
+                        && b.algorithm == HsrAlgorithm::ALL[0].name()
+                })
+                .map_or(f64::NAN, |b| b.hsr_ms);
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.2} |",
+                r.scene,
+                r.triangles,
+                r.depth_complexity,
+                r.algorithm,
+                r.shading,
+                r.hsr_ms,
+                r.frame_ms,
+                r.hsr_ms / base
+            );
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
+fn json(rows: &[Row], size: FrameSize) -> String {
+    let mut s = format!(
+        "{{\"width\":{},\"height\":{},\"rows\":[",
+        size.width(),
+        size.height()
+    );
+    for (i, r) in rows.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{}{{\"series\":\"{}\",\"scene\":\"{}\",\"triangles\":{},\"depth_complexity\":{:.4},\"algorithm\":\"{}\",\"shading\":\"{}\",\"hsr_ms\":{:.4},\"frame_ms\":{:.4}}}",
+            if i == 0 { "" } else { "," },
+            r.series,
+            r.scene,
+            r.triangles,
+            finite(r.depth_complexity),
+            r.algorithm,
+            r.shading,
+            finite(r.hsr_ms),
+            finite(r.frame_ms)
+        );
+    }
+    s.push_str("]}");
+    s
+}
+
+fn finite(v: f64) -> f64 {
+    if v.is_finite() { v } else { 0.0 }
+}
+
+mod plot {
+    //! Line plots drawn into an RGB8 buffer: white background, axes with tick marks at powers of
+    //! ten (log–log), one coloured polyline with square markers per series. No text: the report
+    //! names the colours.
+
+    use super::{Path, Result};
+    use anyhow::Context;
+
+    const W: usize = 720;
+    const H: usize = 450;
+    const MARGIN: usize = 50;
+    const PALETTE: [[u8; 3]; 8] = [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [23, 190, 207],
+    ];
+    const NAMES: [&str; 8] = [
+        "blue", "orange", "green", "red", "purple", "brown", "pink", "cyan",
+    ];
+
+    pub(super) fn color(i: usize) -> [u8; 3] {
+        PALETTE[i % PALETTE.len()]
+    }
+
+    pub(super) fn color_name(i: usize) -> &'static str {
+        NAMES[i % NAMES.len()]
+    }
+
+    struct Canvas {
+        data: Vec<u8>,
+    }
+
+    impl Canvas {
+        fn put(&mut self, x: i64, y: i64, c: [u8; 3]) {
+            if (0..W as i64).contains(&x) && (0..H as i64).contains(&y) {
+                let i = (y as usize * W + x as usize) * 3;
+                self.data[i..i + 3].copy_from_slice(&c);
+            }
+        }
+
+        /// Bresenham, `thick` pixels wide.
+        fn line(&mut self, (x0, y0): (i64, i64), (x1, y1): (i64, i64), c: [u8; 3], thick: i64) {
+            let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
+            let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
+            let (mut x, mut y, mut err) = (x0, y0, dx + dy);
+            for _ in 0..=(dx - dy) {
+                for t in 0..thick {
+                    self.put(x + t / 2, y + t - thick / 2, c);
+                }
+                if x == x1 && y == y1 {
+                    break;
+                }
+                let e2 = 2 * err;
+                if e2 >= dy {
+                    err += dy;
+                    x += sx;
+                }
+                if e2 <= dx {
+                    err += dx;
+                    y += sy;
+                }
+            }
+        }
+
+        fn square(&mut self, (x, y): (i64, i64), r: i64, c: [u8; 3]) {
+            for yy in y - r..=y + r {
+                for xx in x - r..=x + r {
+                    self.put(xx, yy, c);
+                }
+            }
+        }
+    }
+
+    /// Writes a log–log plot of the series to `path`.
+    pub(super) fn write(path: &Path, series: &[(&'static str, Vec<(f64, f64)>)]) -> Result<()> {
+        let mut cv = Canvas {
+            data: vec![255; W * H * 3],
+        };
+        let pts: Vec<(f64, f64)> = series
+            .iter()
+            .flat_map(|(_, p)| p.iter().copied())
+            .filter(|&(x, y)| x > 0.0 && y > 0.0)
+            .collect();
+        let range = |f: fn(&(f64, f64)) -> f64| {
+            let lo = pts
+                .iter()
+                .map(f)
+                .fold(f64::INFINITY, f64::min)
+                .log10()
+                .floor();
+            let hi = pts
+                .iter()
+                .map(f)
+                .fold(f64::NEG_INFINITY, f64::max)
+                .log10()
+                .ceil();
+            if lo.is_finite() && hi.is_finite() {
+                (lo, hi.max(lo + 1.0))
+            } else {
+                (0.0, 1.0)
+            }
+        };
+        let (xlo, xhi) = range(|p| p.0);
+        let (ylo, yhi) = range(|p| p.1);
+        let (pw, ph) = ((W - 2 * MARGIN) as f64, (H - 2 * MARGIN) as f64);
+        let map = |(x, y): (f64, f64)| {
+            let px = MARGIN as f64 + (x.log10() - xlo) / (xhi - xlo) * pw;
+            let py = (H - MARGIN) as f64 - (y.log10() - ylo) / (yhi - ylo) * ph;
+            (px.round() as i64, py.round() as i64)
+        };
+        let (left, bottom, right, top) = (
+            MARGIN as i64,
+            (H - MARGIN) as i64,
+            (W - MARGIN) as i64,
+            MARGIN as i64,
+        );
+        let grey = [200, 200, 200];
+        let black = [0, 0, 0];
+        // Decade grid lines and ticks.
+        for d in xlo as i64..=xhi as i64 {
+            let (x, _) = map((10f64.powi(d as i32), 10f64.powf(ylo)));
+            cv.line((x, top), (x, bottom), grey, 1);
+            cv.line((x, bottom), (x, bottom + 6), black, 1);
+        }
+        for d in ylo as i64..=yhi as i64 {
+            let (_, y) = map((10f64.powf(xlo), 10f64.powi(d as i32)));
+            cv.line((left, y), (right, y), grey, 1);
+            cv.line((left - 6, y), (left, y), black, 1);
+        }
+        cv.line((left, bottom), (right, bottom), black, 2);
+        cv.line((left, bottom), (left, top), black, 2);
+        for (i, (_, p)) in series.iter().enumerate() {
+            let c = color(i);
+            let p: Vec<(i64, i64)> = p
+                .iter()
+                .copied()
+                .filter(|&(x, y)| x > 0.0 && y > 0.0)
+                .map(map)
+                .collect();
+            for w in p.windows(2) {
+                cv.line(w[0], w[1], c, 3);
+            }
+            for &q in &p {
+                cv.square(q, 4, c);
+            }
+            // Legend square per series, top left, in series order.
+            cv.square((left + 16 + 22 * i as i64, top + 14), 7, c);
+        }
+        prism::io::png::write_rgb8(path, W as u32, H as u32, &cv.data)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+}
