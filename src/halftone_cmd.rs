@@ -24,6 +24,7 @@ pub enum MethodArg {
     /// Bayer ordered dither (`--cell` = matrix side, a power of two).
     Bayer,
     /// Floyd–Steinberg error diffusion, serpentine.
+    #[value(name = "floyd-steinberg", alias = "floyd")]
     Floyd,
     /// Jarvis–Judice–Ninke error diffusion, serpentine.
     Jjn,
