@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use prism::hsr::agreement;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
-use prism::{Camera, FrameSize, Projection};
+use prism::{Camera, FrameSize, Projection, Scene};
 
 fn shared() -> Option<PathBuf> {
     let found = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -35,20 +35,23 @@ const MODELS: [&str; 12] = [
     "FlightHelmet/glTF/FlightHelmet.gltf",
 ];
 
+/// Geometry, back faces and visibility with one algorithm (no shading).
+fn visible(scene: &Scene, camera: &Camera, hsr: HsrAlgorithm) -> Frame {
+    let config = FrameConfig::with_hsr(hsr);
+    let mut frame = Frame::new(camera);
+    pipeline::prepare(scene, camera, &config, &mut frame);
+    pipeline::visibility(scene, camera, &config, &mut frame);
+    frame
+}
+
 fn check_model(path: &std::path::Path, projection: Projection) {
     let loaded = prism::io::load(path).unwrap_or_else(|e| panic!("{e}"));
     let scene = loaded.scene;
     let Some(bounds) = scene.bounds() else { return };
     let camera = Camera::fit(&bounds, projection, FrameSize::new(200, 150).unwrap());
-    let mut reference = Frame::new(&camera);
-    let zconfig = FrameConfig::new();
-    pipeline::prepare(&scene, &camera, &zconfig, &mut reference);
-    pipeline::visibility(&scene, &camera, &zconfig, &mut reference);
+    let reference = visible(&scene, &camera, HsrAlgorithm::ZBuffer);
     for hsr in HsrAlgorithm::ALL {
-        let config = FrameConfig::with_hsr(hsr);
-        let mut frame = Frame::new(&camera);
-        pipeline::prepare(&scene, &camera, &config, &mut frame);
-        pipeline::visibility(&scene, &camera, &config, &mut frame);
+        let frame = visible(&scene, &camera, hsr);
         let a = agreement::compare(&frame.screen, &reference.vis, &frame.vis);
         eprintln!(
             "{} {:?} {}: {:.4} % equal, near-tie {}, intersection {}, edge {}, unexplained {}",
@@ -97,15 +100,9 @@ fn every_algorithm_keeps_the_contract_under_parallel_projection() {
 fn every_algorithm_keeps_the_contract_on_the_builtin_scene() {
     let scene = prism::builtin::scene();
     let camera = prism::builtin::camera(FrameSize::new(320, 180).unwrap());
-    let mut reference = Frame::new(&camera);
-    let zconfig = FrameConfig::new();
-    pipeline::prepare(&scene, &camera, &zconfig, &mut reference);
-    pipeline::visibility(&scene, &camera, &zconfig, &mut reference);
+    let reference = visible(&scene, &camera, HsrAlgorithm::ZBuffer);
     for hsr in HsrAlgorithm::ALL {
-        let config = FrameConfig::with_hsr(hsr);
-        let mut frame = Frame::new(&camera);
-        pipeline::prepare(&scene, &camera, &config, &mut frame);
-        pipeline::visibility(&scene, &camera, &config, &mut frame);
+        let frame = visible(&scene, &camera, hsr);
         let a = agreement::compare(&frame.screen, &reference.vis, &frame.vis);
         agreement::check_contract(hsr.contract(), &a)
             .unwrap_or_else(|e| panic!("{}: {e}", hsr.name()));
