@@ -1,6 +1,6 @@
 //! Bad input: each case is a clear error naming the file (or a documented repair), never a panic.
 
-mod common;
+use super::common;
 
 use std::path::{Path, PathBuf};
 

@@ -2,9 +2,9 @@
 //! cover each pixel centre of their union exactly once.
 
 use glam::{IVec2, Vec2};
-use prism_core::FrameSize;
-use prism_core::procedural::Rng;
-use prism_core::raster::{SUBPIXEL_ONE, TriangleSetup};
+use prism::FrameSize;
+use prism::procedural::Rng;
+use prism::raster::{SUBPIXEL_ONE, TriangleSetup};
 
 const W: u32 = 64;
 const H: u32 = 48;

@@ -1,7 +1,7 @@
 //! Loader features on small documents built in the test: transforms, winding, normals, colours,
 //! index types, strips, lights and cameras.
 
-mod common;
+use super::common;
 
 use common::{TRIANGLE, f32_bytes, gltf_with_buffer, one_triangle, u16_bytes};
 use glam::Vec3;

@@ -1,7 +1,7 @@
 //! Every shared model loads with the triangle count its README gives, and the features each one
 //! exists to test come through.
 
-mod common;
+use super::common;
 
 use std::path::Path;
 

@@ -4,7 +4,7 @@
 //! raw bytes. The loader must never panic, must return within a time bound, and every scene it
 //! returns must pass `Scene::validate`.
 
-mod common;
+use super::common;
 
 use std::time::{Duration, Instant};
 
