@@ -14,8 +14,15 @@ if ! cargo fuzz --version >/dev/null 2>&1; then
 fi
 
 toolchain=()
+sanitizer=()
 if rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
     toolchain=(+nightly)
+else
+    # No nightly here: let the stable compiler take cargo-fuzz's -Z flags, and build without a
+    # sanitizer (the stable toolchain ships no sanitizer runtimes). Coverage-guided fuzzing still
+    # finds panics, which is what the target asserts on.
+    export RUSTC_BOOTSTRAP=1
+    sanitizer=(-s none)
 fi
 
 corpus="fuzz/corpus/gltf_load"
@@ -28,5 +35,5 @@ for shared in "$root/shared/models" "$root/../shared/models"; do
     fi
 done
 
-cargo "${toolchain[@]}" fuzz run --fuzz-dir fuzz gltf_load "$corpus" -- \
+cargo "${toolchain[@]}" fuzz run "${sanitizer[@]}" --fuzz-dir fuzz gltf_load "$corpus" -- \
     -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10
