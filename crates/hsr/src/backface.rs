@@ -28,6 +28,7 @@
 
 use glam::Vec3;
 use prism_core::{Camera, Scene, ScreenTriangles};
+use rayon::prelude::*;
 
 /// `|N̂ · P̂|` below which a face counts as edge-on.
 pub const EDGE_ON: f32 = 1e-4;
@@ -114,39 +115,125 @@ pub struct Selection {
 const FRONT: u8 = 1;
 const EDGE: u8 = 2;
 
+/// Triangles per block of the object-space pass: positions are gathered into lanes, then the
+/// arithmetic runs over the lanes (vectorised).
+const LANES: usize = 8;
+
+/// Triangles per rayon task of [`classify_scene_par_into`].
+const PAR_CHUNK: usize = 1 << 15;
+
+/// `P` for every face: the same vector under parallel projection, else the eye.
+#[derive(Clone, Copy)]
+enum Viewer {
+    Parallel { p: Vec3, pp: f32 },
+    Eye(Vec3),
+}
+
+impl Viewer {
+    fn new(camera: &Camera) -> Self {
+        if camera.projection.is_parallel() {
+            // P is the same for every face: the reverse view direction.
+            let p = camera.to_viewer(Vec3::ZERO);
+            Viewer::Parallel {
+                p,
+                pp: p.length_squared(),
+            }
+        } else {
+            Viewer::Eye(camera.eye())
+        }
+    }
+}
+
+/// The flag of one face from its vertices' coordinates `v[k] = [x1, y1, z1, x2, …, z3]`: the
+/// exact operations of `(V2 − V1) × (V3 − V2) · P` in `glam`'s order, so the lane and scalar
+/// paths agree bit for bit.
+#[inline(always)]
+fn face_flag<const PARALLEL: bool>(v: [f32; 9], viewer: Viewer) -> u8 {
+    let (e1x, e1y, e1z) = (v[3] - v[0], v[4] - v[1], v[5] - v[2]);
+    let (e2x, e2y, e2z) = (v[6] - v[3], v[7] - v[4], v[8] - v[5]);
+    let nx = e1y * e2z - e2y * e1z;
+    let ny = e1z * e2x - e2z * e1x;
+    let nz = e1x * e2y - e2x * e1y;
+    let (px, py, pz, pp) = match viewer {
+        Viewer::Parallel { p, pp } if PARALLEL => (p.x, p.y, p.z, pp),
+        Viewer::Eye(e) if !PARALLEL => {
+            let (px, py, pz) = (e.x - v[0], e.y - v[1], e.z - v[2]);
+            (px, py, pz, (px * px) + (py * py) + (pz * pz))
+        }
+        _ => unreachable!("the block pass is instantiated for its viewer"),
+    };
+    let d = (nx * px) + (ny * py) + (nz * pz);
+    let nn = (nx * nx) + (ny * ny) + (nz * nz);
+    let edge = d * d < EDGE_ON * EDGE_ON * nn * pp;
+    u8::from(d >= 0.0) | (u8::from(edge) << 1)
+}
+
+#[inline(always)]
+fn gather(pos: &[Vec3], [a, b, c]: [u32; 3]) -> [f32; 9] {
+    let (v1, v2, v3) = (pos[a as usize], pos[b as usize], pos[c as usize]);
+    [v1.x, v1.y, v1.z, v2.x, v2.y, v2.z, v3.x, v3.y, v3.z]
+}
+
+/// The object-space pass over `tris` into `out` (same length): blocks of [`LANES`] faces are
+/// gathered into lanes (`[coordinate][lane]`) and classified lane by lane without branches.
+fn classify_block(tris: &[[u32; 3]], pos: &[Vec3], viewer: Viewer, out: &mut [u8]) {
+    // One loop per viewer kind, so neither has a branch on it.
+    match viewer {
+        Viewer::Parallel { .. } => classify_lanes::<true>(tris, pos, viewer, out),
+        Viewer::Eye(_) => classify_lanes::<false>(tris, pos, viewer, out),
+    }
+}
+
+fn classify_lanes<const PARALLEL: bool>(
+    tris: &[[u32; 3]],
+    pos: &[Vec3],
+    viewer: Viewer,
+    out: &mut [u8],
+) {
+    let mut blocks = tris.chunks_exact(LANES);
+    let mut outs = out.chunks_exact_mut(LANES);
+    for (block, flags) in (&mut blocks).zip(&mut outs) {
+        let mut lanes = [[0f32; LANES]; 9];
+        for (l, &t) in block.iter().enumerate() {
+            for (k, c) in gather(pos, t).into_iter().enumerate() {
+                lanes[k][l] = c;
+            }
+        }
+        for (l, flag) in flags.iter_mut().enumerate() {
+            *flag = face_flag::<PARALLEL>(std::array::from_fn(|k| lanes[k][l]), viewer);
+        }
+    }
+    for (&t, flag) in blocks.remainder().iter().zip(outs.into_remainder()) {
+        *flag = face_flag::<PARALLEL>(gather(pos, t), viewer);
+    }
+}
+
 /// Classifies every scene triangle in object space: bit 0 = front facing (`N · P ≥ 0`), bit 1 =
-/// edge-on. One column-wise loop; `out` is resized to the triangle count.
+/// edge-on. One column-wise pass on one thread; `out` is resized to the triangle count.
 ///
 /// # Panics
 /// If the scene's vertex indices are out of range (a scene that passed `Scene::validate` never is).
 pub fn classify_scene_into(scene: &Scene, camera: &Camera, out: &mut Vec<u8>) {
     let tris = &scene.triangles.vertices;
+    out.clear();
+    out.resize(tris.len(), 0);
+    classify_block(tris, &scene.vertices.position, Viewer::new(camera), out);
+}
+
+/// [`classify_scene_into`] split into chunks over rayon's thread pool; the flags are the same
+/// bit for bit (every face is classified by the same operations, wherever it runs).
+///
+/// # Panics
+/// If the scene's vertex indices are out of range.
+pub fn classify_scene_par_into(scene: &Scene, camera: &Camera, out: &mut Vec<u8>) {
+    let tris = &scene.triangles.vertices;
     let pos = &scene.vertices.position;
     out.clear();
     out.resize(tris.len(), 0);
-    let eps2 = EDGE_ON * EDGE_ON;
-    if camera.projection.is_parallel() {
-        // P is the same for every face: the reverse view direction.
-        let p = camera.to_viewer(Vec3::ZERO);
-        let pp = p.length_squared();
-        for (flag, &[a, b, c]) in out.iter_mut().zip(tris) {
-            let (v1, v2, v3) = (pos[a as usize], pos[b as usize], pos[c as usize]);
-            let n = (v2 - v1).cross(v3 - v2);
-            let d = n.dot(p);
-            let edge = d * d < eps2 * n.length_squared() * pp;
-            *flag = u8::from(d >= 0.0) | (u8::from(edge) << 1);
-        }
-    } else {
-        let eye = camera.eye();
-        for (flag, &[a, b, c]) in out.iter_mut().zip(tris) {
-            let (v1, v2, v3) = (pos[a as usize], pos[b as usize], pos[c as usize]);
-            let n = (v2 - v1).cross(v3 - v2);
-            let p = eye - v1;
-            let d = n.dot(p);
-            let edge = d * d < eps2 * n.length_squared() * p.length_squared();
-            *flag = u8::from(d >= 0.0) | (u8::from(edge) << 1);
-        }
-    }
+    let viewer = Viewer::new(camera);
+    out.par_chunks_mut(PAR_CHUNK)
+        .zip(tris.par_chunks(PAR_CHUNK))
+        .for_each(|(flags, tris)| classify_block(tris, pos, viewer, flags));
 }
 
 /// Object-space facing of every scene triangle (`true` = front facing), without a screen table:
@@ -227,7 +314,7 @@ pub fn select_into(
     match config.method {
         BackfaceMethod::ObjectSpace => {
             let mut flags = Vec::new();
-            classify_scene_into(scene, camera, &mut flags);
+            classify_scene_par_into(scene, camera, &mut flags);
             for (row, source) in tris.source.iter().enumerate() {
                 let s = source.index();
                 let f = flags[s];

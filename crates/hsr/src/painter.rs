@@ -12,11 +12,13 @@
 //!
 //! # Order
 //! Polygons (initially the selected rows) are sorted by their farthest depth, farthest first (ties:
-//! higher row first). The list is a stack of polygons moved to the front on top of a heap of the
-//! rest, both ordered as Newell's list. For the head `P` and every other remaining polygon `Q`
-//! that can touch it (candidates from a grid of screen tiles: each tile lists the polygons whose
-//! pixel box meets it, sorted by farthest depth so a scan stops at the first `Q` whose farthest
-//! point is nearer than `P`'s nearest), the tests run cheapest first:
+//! higher row first). The list is a stack of polygons moved to the front on top of the rest: the
+//! initial polygons in one sorted array (consumed from a cursor) merged with a heap of the split
+//! pieces, all ordered by one integer key (`zmax`'s total order, row, age). For the head `P`
+//! and every other remaining polygon `Q` that can touch it (candidates from a grid of screen
+//! tiles: each tile lists the polygons whose pixel box meets it, sorted by farthest depth so a
+//! scan stops at the first `Q` whose farthest point is nearer than `P`'s nearest), the tests run
+//! cheapest first:
 //!
 //! 1. depth extents disjoint (`P.zmin > Q.zmax`); 2. pixel x extents disjoint; 3. pixel y extents
 //!    disjoint; 4. `P` wholly behind `Q`'s plane; 5. `Q` wholly in front of `P`'s plane;
@@ -66,12 +68,39 @@
 //!
 //! Painting otherwise overwrites (no depth test); the depth column still receives each painted
 //! piece's depth so the buffer can be compared with the z-buffer's.
+//!
+//! # Layout for speed
+//! Profiling FlightHelmet (53k front faces at 1920×1080) showed the time in three places: the
+//! candidate scan, the plane tests and painting. Hence:
+//!
+//! - **Tile entries carry what tests 1–3 need** (`TileList`: 16 bytes, `zmax` rounded up to
+//!   `f32`, the pixel box as `i16`, the id): the scan reads each tile's list in order, finds the end
+//!   of the depth-overlapping prefix by binary search (the list is sorted by `zmax`) and runs tests
+//!   2 and 3 branch-free 32 entries at a time into a bit mask; only entries that pass touch the
+//!   polygon table (done? exact `zmax`? same row?). The rounded `zmax` only widens the prefix and
+//!   the exact value decides, so the candidates are those of exact bounds.
+//! - **No stamps for duplicates**: a polygon in several of `P`'s tiles is taken only in the first
+//!   tile both share (its box starts in that tile's column and row, or the tile is in `P`'s first
+//!   column and row), decided from the inline box.
+//! - **Split pieces go into the same sorted lists** (inserted by their bound after the list's
+//!   cursor, before which everything is painted) instead of unsorted side lists that every scan
+//!   read in full (a third of the scanned entries on FlightHelmet).
+//! - Painted polygons among the live entries of a list are compacted away once they are many.
+//! - Default tiles of 16 pixels (FlightHelmet scans about two thirds of the entries of 32-pixel
+//!   tiles).
+//! - `P`'s plane and vertices are hoisted out of the pair loop.
+//! - **Painting is deferred**: the sort only records the paint order; afterwards bands of rows are
+//!   painted in parallel (rayon), each band painting the pieces that touch it *in paint order*, so
+//!   every pixel sees the same writes in the same order whatever the thread count. A row of a piece
+//!   is the exact run of covered centres found by stepping the integer edge functions, and only the
+//!   piece's pixel box is visited; what a piece needs is copied, in paint order, when it is retired
+//!   (one record instead of five scattered columns).
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use prism_core::raster::{SUBPIXEL_ONE, TriangleSetup};
 use prism_core::{ScreenTriangles, VisibilityBuffer};
+use rayon::prelude::*;
 
 /// Options of the depth sort.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,7 +112,8 @@ pub struct PainterConfig {
     pub work_budget: Option<u64>,
     /// Depth distance within which a vertex counts as on a plane.
     pub plane_epsilon: f64,
-    /// Side of the candidate tiles in pixels (at least 4).
+    /// Side of the candidate tiles in pixels (clamped to `4..=FrameSize::MAX_SIDE`; default 16).
+    /// Also the height of the bands painted in parallel (at least 8 rows).
     pub tile_size: u32,
 }
 
@@ -93,7 +123,7 @@ impl Default for PainterConfig {
             split_budget: None,
             work_budget: None,
             plane_epsilon: 1e-7,
-            tile_size: 32,
+            tile_size: 16,
         }
     }
 }
@@ -121,11 +151,12 @@ impl TestCount {
 pub struct PainterStats {
     /// Selected rows that cover some pixel centre (the initial polygons).
     pub triangles: usize,
-    /// Test 1, depth extents disjoint (counted for every scanned candidate).
+    /// Test 1, depth extents disjoint (counted per scanned tile entry of another polygon, on the
+    /// entry's `f32` bound, plus once per tile list ended by it).
     pub depth: TestCount,
-    /// Test 2, x extents disjoint.
+    /// Test 2, x extents disjoint (per tile entry that overlaps `P` in depth).
     pub x: TestCount,
-    /// Test 3, y extents disjoint.
+    /// Test 3, y extents disjoint (per tile entry that overlaps `P` in depth and x).
     pub y: TestCount,
     /// Test 4, `P` wholly behind `Q`'s plane.
     pub behind_plane: TestCount,
@@ -301,31 +332,106 @@ const DONE: u8 = 2;
 const PIECE: u8 = 4;
 const IN_FRONT: u8 = 8;
 
-/// Heap key: farthest first, then higher row first, then older polygon first.
-#[derive(Clone, Copy, Debug)]
-struct Key {
-    zmax: f64,
-    row: u32,
-    id: u32,
+/// List key as one integer, larger first: farthest `zmax` first (its `f64` total order), then
+/// higher row first, then older polygon (lower id) first.
+fn key_of(zmax: f64, row: u32, id: u32) -> u128 {
+    let bits = zmax.to_bits();
+    let z = if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | 1 << 63
+    };
+    (u128::from(z) << 64) | (u128::from(row) << 32) | u128::from(u32::MAX - id)
 }
 
-impl PartialEq for Key {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
+/// The polygon of a [`key_of`] key.
+fn key_id(key: u128) -> u32 {
+    u32::MAX - key as u32
+}
+
+/// What the paint pass needs of one painted polygon.
+#[derive(Clone, Copy, Debug)]
+struct PaintRecord {
+    local: u32,
+    row: u32,
+    bbox: [i32; 4],
+    hrange: (u32, u32),
+}
+
+/// One polygon in a tile's list (16 bytes), with what the candidate scan tests inline: no
+/// scattered reads until a polygon overlaps `P` in depth and in both pixel extents.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    /// The farthest depth rounded up to `f32`: a conservative bound for test 1 that keeps the
+    /// list order (rounding is monotone).
+    zmax: f32,
+    id: u32,
+    /// The pixel box (within the frame, whose sides are at most `FrameSize::MAX_SIDE`).
+    bbox: [i16; 4],
+}
+
+/// One tile's list of polygons (16-byte entries read in order by the candidate scan: tests 1–3
+/// run on them without scattered reads).
+#[derive(Clone, Debug, Default)]
+struct TileList {
+    e: Vec<Entry>,
+}
+
+impl TileList {
+    fn len(&self) -> usize {
+        self.e.len()
+    }
+
+    fn push(&mut self, e: Entry) {
+        self.e.push(e);
+    }
+
+    /// Inserts `e` into the sorted part of the list from `cursor` on (farthest first, after
+    /// entries of equal bound); entries before `cursor` are all painted.
+    fn insert_sorted(&mut self, cursor: usize, e: Entry) {
+        let at = cursor + self.e[cursor..].partition_point(|x| x.zmax >= e.zmax);
+        self.e.insert(at, e);
+    }
+
+    /// Keeps the entries whose polygon `keep` accepts, in order.
+    fn retain(&mut self, keep: impl Fn(u32) -> bool) {
+        self.e.retain(|e| keep(e.id));
+    }
+
+    /// Tests 2 and 3 of the (at most 32) entries `start..end` against `P`'s pixel box `pb`
+    /// without branches, and the rule that takes a polygon only in the first tile it shares with
+    /// `P` (`first`: the least box corner of a polygon first met in this tile, 0 in `P`'s first
+    /// tile column or row). Returns the mask of entries that pass (`P` itself included, in its
+    /// first tile), and the counts of entries disjoint in x and of those overlapping in x but
+    /// disjoint in y.
+    #[inline]
+    fn scan(&self, start: usize, end: usize, pb: [i16; 4], first: [i16; 2]) -> (u32, [u64; 2]) {
+        debug_assert!(end - start <= 32);
+        let (mut mask, mut xd, mut yd) = (0u32, 0u32, 0u32);
+        for (i, e) in self.e[start..end].iter().enumerate() {
+            let [x0, y0, x1, y1] = e.bbox;
+            let x_apart = (pb[2] <= x0) | (x1 <= pb[0]);
+            let y_apart = (pb[3] <= y0) | (y1 <= pb[1]);
+            xd += u32::from(x_apart);
+            yd += u32::from(!x_apart & y_apart);
+            let hit = !x_apart & !y_apart & (x0 >= first[0]) & (y0 >= first[1]);
+            mask |= u32::from(hit) << i;
+        }
+        (mask, [u64::from(xd), u64::from(yd)])
     }
 }
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.zmax
-            .total_cmp(&other.zmax)
-            .then(self.row.cmp(&other.row))
-            .then(other.id.cmp(&self.id))
+
+/// `z` rounded up to an `f32` (`f32::MAX` or infinity for huge values, NaN stays NaN).
+fn f32_up(z: f64) -> f32 {
+    let f = z as f32;
+    if f64::from(f) >= z || !f.is_finite() {
+        f
+    } else if f == 0.0 {
+        f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
     }
 }
 
@@ -359,23 +465,26 @@ struct Sorter<'a> {
     bbox: Vec<[i32; 4]>,
     vrange: Vec<(u32, u32)>,
     hrange: Vec<(u32, u32)>,
-    stamp: Vec<u32>,
     verts: Vec<[f64; 3]>,
     halves: Vec<HalfPlane>,
     // Tiles.
     tile: i32,
     tiles_x: i32,
     tiles_y: i32,
-    tile_main: Vec<Vec<u32>>,
+    tile_main: Vec<TileList>,
     tile_cursor: Vec<usize>,
-    tile_extra: Vec<Vec<u32>>,
-    // List.
+    // List: the front stack, the initial polygons sorted (consumed from `cursor`) and a heap of
+    // the split pieces.
     front: Vec<u32>,
-    heap: BinaryHeap<Key>,
+    order: Vec<u128>,
+    cursor: usize,
+    heap: BinaryHeap<u128>,
     cands: Vec<u32>,
     scratch: Vec<[f64; 3]>,
-    visit: u32,
     painted: Vec<u32>,
+    /// What painting needs of each painted polygon, in paint order (read in order by the paint
+    /// pass instead of from five scattered columns).
+    records: Vec<PaintRecord>,
     stats: PainterStats,
 }
 
@@ -387,7 +496,7 @@ fn to_uv(p: glam::IVec2) -> (f64, f64) {
 impl<'a> Sorter<'a> {
     fn new(tris: &'a ScreenTriangles, selection: &[u32], config: &PainterConfig) -> Self {
         let n = selection.len() as u64;
-        let tile = config.tile_size.max(4) as i32;
+        let tile = config.tile_size.clamp(4, prism_core::FrameSize::MAX_SIDE) as i32;
         let (w, h) = (tris.size.width() as i32, tris.size.height() as i32);
         let tiles_x = (w + tile - 1) / tile;
         let tiles_y = (h + tile - 1) / tile;
@@ -411,21 +520,21 @@ impl<'a> Sorter<'a> {
             bbox: Vec::new(),
             vrange: Vec::new(),
             hrange: Vec::new(),
-            stamp: Vec::new(),
             verts: Vec::new(),
             halves: Vec::new(),
             tile,
             tiles_x,
             tiles_y,
-            tile_main: vec![Vec::new(); ntiles],
+            tile_main: vec![TileList::default(); ntiles],
             tile_cursor: vec![0; ntiles],
-            tile_extra: vec![Vec::new(); ntiles],
             front: Vec::new(),
+            order: Vec::new(),
+            cursor: 0,
             heap: BinaryHeap::new(),
             cands: Vec::new(),
             scratch: Vec::new(),
-            visit: 0,
             painted: Vec::new(),
+            records: Vec::new(),
             stats: PainterStats::default(),
         };
         for &row in selection {
@@ -463,19 +572,24 @@ impl<'a> Sorter<'a> {
         }
         s.stats.triangles = s.setups.len();
         // Initial list and tiles in list order, so every tile's main list is sorted farthest first.
-        let mut order: Vec<Key> = (0..s.local.len() as u32).map(|id| s.key(id)).collect();
+        let mut order: Vec<u128> = (0..s.local.len() as u32).map(|id| s.key(id)).collect();
         order.sort_unstable_by(|a, b| b.cmp(a));
-        for k in &order {
-            s.for_tiles(k.id, |t, list, _| list[t].push(k.id));
+        for &k in &order {
+            let e = s.entry(key_id(k));
+            s.for_tiles(e.id, |list, _| list.push(e));
         }
-        s.heap = BinaryHeap::from(order);
+        s.order = order;
         s
     }
 
-    fn key(&self, id: u32) -> Key {
-        Key {
-            zmax: self.zmax[id as usize],
-            row: self.rows[self.local[id as usize] as usize],
+    fn key(&self, id: u32) -> u128 {
+        key_of(self.zmax[id as usize], self.row_of(id), id)
+    }
+
+    fn entry(&self, id: u32) -> Entry {
+        Entry {
+            zmax: f32_up(self.zmax[id as usize]),
+            bbox: self.bbox[id as usize].map(|v| v.clamp(0, i32::from(i16::MAX)) as i16),
             id,
         }
     }
@@ -508,7 +622,6 @@ impl<'a> Sorter<'a> {
         self.bbox.push(bbox);
         self.vrange.push((vstart, poly.len() as u32));
         self.hrange.push(hrange);
-        self.stamp.push(0);
         id
     }
 
@@ -523,19 +636,13 @@ impl<'a> Sorter<'a> {
         ]
     }
 
-    fn for_tiles(
-        &mut self,
-        id: u32,
-        mut f: impl FnMut(usize, &mut Vec<Vec<u32>>, &mut Vec<Vec<u32>>),
-    ) {
+    /// Calls `f` with the list and cursor of every tile `id`'s pixel box meets.
+    fn for_tiles(&mut self, id: u32, mut f: impl FnMut(&mut TileList, usize)) {
         let [tx0, ty0, tx1, ty1] = self.tile_range(id);
         for ty in ty0..=ty1 {
             for tx in tx0..=tx1 {
-                f(
-                    (ty * self.tiles_x + tx) as usize,
-                    &mut self.tile_main,
-                    &mut self.tile_extra,
-                );
+                let t = (ty * self.tiles_x + tx) as usize;
+                f(&mut self.tile_main[t], self.tile_cursor[t]);
             }
         }
     }
@@ -545,12 +652,19 @@ impl<'a> Sorter<'a> {
         &self.verts[s as usize..(s + n) as usize]
     }
 
+    /// Sorts, then paints.
     fn run(&mut self, vis: &mut VisibilityBuffer, out: &mut PainterOutput) {
+        self.sort();
+        self.paint_all(vis, out);
+    }
+
+    /// Newell's loop: fills `painted` in paint order.
+    fn sort(&mut self) {
         loop {
             if self.stats.work > self.work_budget || self.stats.splits >= self.split_budget {
                 if self.head().is_some() {
                     self.stats.budget_exhausted = true;
-                    self.fallback(vis, out);
+                    self.fallback();
                 }
                 return;
             }
@@ -560,7 +674,7 @@ impl<'a> Sorter<'a> {
             match action {
                 Action::Paint => {
                     self.front.pop();
-                    self.paint(p, vis, out, false);
+                    self.paint(p);
                 }
                 Action::Move(q) => {
                     self.stats.swaps += 1;
@@ -609,151 +723,158 @@ impl<'a> Sorter<'a> {
         if let Some(&p) = self.front.last() {
             return Some(p);
         }
-        while let Some(k) = self.heap.pop() {
-            let st = &mut self.state[k.id as usize];
+        loop {
+            let sorted = self.order.get(self.cursor).copied();
+            let id = match (sorted, self.heap.peek().copied()) {
+                (None, None) => return None,
+                (Some(a), Some(b)) if b > a => {
+                    self.heap.pop();
+                    key_id(b)
+                }
+                (Some(a), _) => {
+                    self.cursor += 1;
+                    key_id(a)
+                }
+                (None, Some(b)) => {
+                    self.heap.pop();
+                    key_id(b)
+                }
+            };
+            let st = &mut self.state[id as usize];
             if *st & (DONE | IN_FRONT) == 0 {
                 *st |= IN_FRONT;
-                self.front.push(k.id);
-                return Some(k.id);
+                self.front.push(id);
+                return Some(id);
             }
         }
-        None
     }
 
     /// Candidates `Q` for `P`: remaining polygons of other rows in `P`'s tiles whose farthest point
-    /// is not nearer than `P`'s nearest.
+    /// is not nearer than `P`'s nearest (test 1 fails) and whose pixel box meets `P`'s in x and y
+    /// (tests 2 and 3 fail), in tile order and list order. Tests 1–3 run here on the inline tile
+    /// entries (counted per tile entry); a polygon listed in several of `P`'s tiles is taken only
+    /// in the first tile the two share, so no polygon is taken twice and no stamps are needed.
     fn collect(&mut self, p: u32) {
-        self.visit = self.visit.wrapping_add(1);
-        if self.visit == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.visit = 1;
-        }
-        let visit = self.visit;
         self.cands.clear();
         let pz = self.zmin[p as usize];
         let prow = self.row_of(p);
+        let pb = self.bbox[p as usize].map(|v| v.clamp(0, i32::from(i16::MAX)) as i16);
         let [tx0, ty0, tx1, ty1] = self.tile_range(p);
-        let mut work = 0u64;
-        let mut depth = TestCount::default();
+        let tile = self.tile;
+        let state = &self.state;
+        let cands = &mut self.cands;
+        let (zmax, rows, local) = (&self.zmax, &self.rows, &self.local);
+        // An entry that passed the inline tests: a candidate unless done (false), nearer than `P`
+        // by its exact `zmax`, or of `P`'s row (pieces of one triangle never overlap).
+        let mut take = |q: u32| {
+            if q == p {
+                return true;
+            }
+            let qi = q as usize;
+            if state[qi] & DONE != 0 {
+                return false;
+            }
+            if zmax[qi] >= pz && rows[local[qi] as usize] != prow {
+                cands.push(q);
+            }
+            true
+        };
+        // Counts over the scanned entries other than `P`: `other` overlap `P` in depth (by the
+        // entry's bound), `xd` of them are disjoint in x, `yd` overlap in x but not in y;
+        // `breaks`: lists ended by test 1.
+        let (mut other, mut xd, mut yd, mut breaks, mut work) = (0u64, 0, 0, 0, 0);
+        let mut own = 0u64;
         for ty in ty0..=ty1 {
+            let fy = if ty == ty0 { 0 } else { (ty * tile) as i16 };
             for tx in tx0..=tx1 {
+                let first = [if tx == tx0 { 0 } else { (tx * tile) as i16 }, fy];
+                // `P` itself is in each of its tiles' lists (not counted as another entry).
+                own += 1;
                 let t = (ty * self.tiles_x + tx) as usize;
-                let main = &self.tile_main[t];
+                let main = &mut self.tile_main[t];
                 let mut c = self.tile_cursor[t];
-                while c < main.len() && self.state[main[c] as usize] & DONE != 0 {
+                while c < main.len() && state[main.e[c].id as usize] & DONE != 0 {
                     c += 1;
                 }
+                // The sorted list ends (for `P`) at the first entry nearer than `P`'s nearest point:
+                // test 1 holds for it and every later entry.
+                let end = c + main.e[c..].partition_point(|e| f64::from(e.zmax) >= pz);
+                breaks += u64::from(end < main.len());
+                work += (end - c) as u64 + 1;
+                other += (end - c) as u64;
+                let mut dead = 0usize;
+                // Thirty-two entries at a time: the tests as a bit mask, then the few that pass,
+                // in order.
+                for start in (c..end).step_by(32) {
+                    let (mut mask, counts) = main.scan(start, end.min(start + 32), pb, first);
+                    xd += counts[0];
+                    yd += counts[1];
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        if !take(main.e[start + i].id) {
+                            dead += 1;
+                        }
+                    }
+                }
+                if dead > 32 && dead * 4 > end - c {
+                    // Many painted polygons among the live ones: drop them (order is kept).
+                    main.retain(|q| state[q as usize] & DONE == 0);
+                    c = 0;
+                }
                 self.tile_cursor[t] = c;
-                for &q in &main[c..] {
-                    work += 1;
-                    let qi = q as usize;
-                    if self.zmax[qi] < pz {
-                        // Test 1 holds for this and every later entry of the sorted list.
-                        depth.record(true);
-                        break;
-                    }
-                    if q == p || self.state[qi] & DONE != 0 || self.stamp[qi] == visit {
-                        continue;
-                    }
-                    self.stamp[qi] = visit;
-                    if self.rows[self.local[qi] as usize] == prow {
-                        continue;
-                    }
-                    depth.record(false);
-                    self.cands.push(q);
-                }
-                let extra = &mut self.tile_extra[t];
-                let mut dead = 0;
-                for &q in extra.iter() {
-                    work += 1;
-                    let qi = q as usize;
-                    if self.state[qi] & DONE != 0 {
-                        dead += 1;
-                        continue;
-                    }
-                    if q == p || self.stamp[qi] == visit {
-                        continue;
-                    }
-                    self.stamp[qi] = visit;
-                    if self.rows[self.local[qi] as usize] == prow {
-                        continue;
-                    }
-                    if depth.record(self.zmax[qi] < pz) {
-                        continue;
-                    }
-                    self.cands.push(q);
-                }
-                if dead > 16 && dead * 2 > extra.len() {
-                    let state = &self.state;
-                    extra.retain(|&q| state[q as usize] & DONE == 0);
-                }
             }
         }
         self.stats.work += work;
-        self.stats.depth.run += depth.run;
-        self.stats.depth.passed += depth.passed;
-    }
-
-    /// Side of polygon `x`'s vertices relative to polygon `y`'s plane.
-    fn side(&self, x: u32, y: u32) -> Side {
-        let plane = self.planes[self.local[y as usize] as usize];
-        let (mut front, mut behind) = (false, false);
-        for v in self.verts_of(x) {
-            let d = v[2] - plane.at(v[0], v[1]);
-            front |= d < -self.eps;
-            behind |= d > self.eps;
-        }
-        match (front, behind) {
-            (true, true) => Side::Straddle,
-            (true, false) => Side::Front,
-            (false, true) => Side::Behind,
-            (false, false) => Side::Coplanar,
+        let other = other.saturating_sub(own);
+        for (total, run, passed) in [
+            (&mut self.stats.depth, other + breaks, breaks),
+            (&mut self.stats.x, other, xd),
+            (&mut self.stats.y, other - xd, yd),
+        ] {
+            total.run += run;
+            total.passed += passed;
         }
     }
 
     fn decide(&mut self, p: u32) -> Action {
         let prow = self.row_of(p);
-        let pb = self.bbox[p as usize];
-        let cands = std::mem::take(&mut self.cands);
+        let pplane = self.planes[self.local[p as usize] as usize];
+        let pverts = self.verts_of(p);
+        let eps = self.eps;
+        let mut st = self.stats;
         let mut action = Action::Paint;
-        for &q in &cands {
-            self.stats.work += 1;
-            let qb = self.bbox[q as usize];
-            if self.stats.x.record(pb[2] <= qb[0] || qb[2] <= pb[0]) {
-                continue;
-            }
-            if self.stats.y.record(pb[3] <= qb[1] || qb[3] <= pb[1]) {
-                continue;
-            }
-            let qrow = self.row_of(q);
-            let side_p = self.side(p, q);
+        for &q in &self.cands {
+            st.work += 1;
+            let qi = q as usize;
+            let qlocal = self.local[qi] as usize;
+            let qrow = self.rows[qlocal];
+            let side_p = side(pverts, &self.planes[qlocal], eps);
             let coplanar_p = side_p == Side::Coplanar;
-            if self
-                .stats
+            if st
                 .behind_plane
                 .record(side_p == Side::Behind || (coplanar_p && prow > qrow))
             {
                 continue;
             }
-            let side_q = self.side(q, p);
+            let side_q = side(self.verts_of(q), &pplane, eps);
             let coplanar_q = side_q == Side::Coplanar;
-            if self
-                .stats
+            if st
                 .front_plane
                 .record(side_q == Side::Front || (coplanar_q && prow > qrow))
             {
                 continue;
             }
-            if self.stats.projection.record(!self.overlap(p, q)) {
+            if st.projection.record(!self.overlap(p, q)) {
                 continue;
             }
             let swapped = side_q == Side::Behind
                 || (coplanar_q && qrow > prow)
                 || side_p == Side::Front
                 || (coplanar_p && qrow > prow);
-            self.stats.swapped.record(swapped);
+            st.swapped.record(swapped);
             action = if swapped {
-                if self.state[q as usize] & MOVED != 0 {
+                if self.state[qi] & MOVED != 0 {
                     Action::Split {
                         p,
                         q,
@@ -775,7 +896,7 @@ impl<'a> Sorter<'a> {
             };
             break;
         }
-        self.cands = cands;
+        self.stats = st;
         action
     }
 
@@ -876,67 +997,172 @@ impl<'a> Sorter<'a> {
                     .extend_from_within(hs as usize..(hs + hn) as usize);
                 self.halves.push(half);
                 let id = self.push_polygon(local, &piece, (hstart, hn + 1), bbox, PIECE);
-                self.for_tiles(id, |t, _, extra| extra[t].push(id));
+                let e = self.entry(id);
+                self.for_tiles(id, |list, cursor| list.insert_sorted(cursor, e));
                 self.heap.push(self.key(id));
             }
             self.scratch = piece;
         }
     }
 
-    fn paint(
-        &mut self,
-        id: u32,
-        vis: &mut VisibilityBuffer,
-        out: &mut PainterOutput,
-        depth_test: bool,
-    ) {
+    /// Retires `id` as painted next (its pixels are painted after the sort, [`Self::paint_all`]).
+    fn paint(&mut self, id: u32) {
         let i = id as usize;
         self.state[i] |= DONE;
         self.painted.push(id);
-        let local = self.local[i] as usize;
-        let setup = &self.setups[local];
-        let row = self.rows[local];
+        let local = self.local[i];
+        self.records.push(PaintRecord {
+            local,
+            row: self.rows[local as usize],
+            bbox: self.bbox[i],
+            hrange: self.hrange[i],
+        });
         let [x0, y0, x1, y1] = self.bbox[i];
-        let (hs, hn) = self.hrange[i];
-        let halves = &self.halves[hs as usize..(hs + hn) as usize];
+        self.stats.work += (i64::from(x1 - x0) * i64::from(y1 - y0)) as u64 / 64 + 1;
+        self.stats.pieces_painted += 1;
+    }
+
+    /// Paints everything left, in list order, with a depth test.
+    fn fallback(&mut self) {
+        while let Some(p) = self.head() {
+            self.front.pop();
+            self.paint(p);
+            self.stats.fallback_pieces += 1;
+        }
+    }
+
+    /// Paints the pieces in paint order, the last `fallback_pieces` with a depth test. Bands of
+    /// rows are painted in parallel, each with the pieces that touch it in paint order, so every
+    /// pixel sees the same writes in the same order as a serial pass (any thread count).
+    fn paint_all(&mut self, vis: &mut VisibilityBuffer, out: &mut PainterOutput) {
         let width = vis.width() as usize;
-        let mut written = 0u64;
-        let mut covered = 0u64;
+        let band = (self.tile.max(1) as usize).max(8);
+        let height = vis.height() as usize;
+        let bands = height.div_ceil(band).max(1);
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bands];
+        for (k, rec) in self.records.iter().enumerate() {
+            let [_, y0, _, y1] = rec.bbox;
+            let (b0, b1) = (y0.max(0) as usize / band, (y1.max(1) as usize - 1) / band);
+            for list in &mut lists[b0.min(bands - 1)..=b1.min(bands - 1)] {
+                list.push(k as u32);
+            }
+        }
+        let tested_from = self.painted.len() - self.stats.fallback_pieces as usize;
+        let s = &*self;
+        // Per band: (piece index, pixels covered, pixels written) of each piece it painted.
+        let counts: Vec<Vec<(u32, u64, u64)>> = vis
+            .id
+            .par_chunks_mut(band * width)
+            .zip(vis.depth.par_chunks_mut(band * width))
+            .zip(lists.par_iter())
+            .enumerate()
+            .map(|(b, ((ids, depths), list))| {
+                let top = (b * band) as i32;
+                list.iter()
+                    .map(|&k| {
+                        let (c, w) = s.paint_piece(
+                            &s.records[k as usize],
+                            k as usize >= tested_from,
+                            top,
+                            ids,
+                            depths,
+                            width,
+                        );
+                        (k, c, w)
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut covered = vec![0u64; self.painted.len()];
+        for (k, c, w) in counts.into_iter().flatten() {
+            covered[k as usize] += c;
+            self.stats.pixels_written += w;
+        }
+        out.order.reserve(self.painted.len());
+        for (k, &id) in self.painted.iter().enumerate() {
+            let i = id as usize;
+            out.order.push(PaintedPiece {
+                row: self.rows[self.local[i] as usize],
+                split: self.state[i] & PIECE != 0,
+                depth_tested: k >= tested_from,
+                pixels: covered[k],
+            });
+        }
+    }
+
+    /// Paints the pixels of piece `rec` in the band of rows starting at `top` (`ids`, `depths`: the
+    /// band's rows of the buffer); returns the pixel centres covered and written.
+    fn paint_piece(
+        &self,
+        rec: &PaintRecord,
+        depth_test: bool,
+        top: i32,
+        ids: &mut [u32],
+        depths: &mut [f32],
+        width: usize,
+    ) -> (u64, u64) {
+        let setup = &self.setups[rec.local as usize];
+        let row = rec.row;
+        let rows_in_band = (ids.len() / width.max(1)) as i32;
+        let [x0, y0, x1, y1] = rec.bbox;
+        let (y0, y1) = (y0.max(top), y1.min(top + rows_in_band));
+        let (hs, hn) = rec.hrange;
+        let halves = &self.halves[hs as usize..(hs + hn) as usize];
+        let (mut covered, mut written) = (0u64, 0u64);
         for y in y0..y1 {
-            let line = y as usize * width;
-            for x in x0..x1 {
-                if setup.covers(x, y) && halves.iter().all(|h| h.inside(x, y)) {
+            let (xs, xe) = span(setup, y, x0, x1);
+            let line = (y - top) as usize * width;
+            for x in xs..xe {
+                if halves.iter().all(|h| h.inside(x, y)) {
                     covered += 1;
                     let k = line + x as usize;
                     let d = setup.depth_at(x, y);
-                    if depth_test {
-                        written += u64::from(vis.test_and_set(k, row, d));
-                    } else {
-                        vis.id[k] = row;
-                        vis.depth[k] = d;
+                    if !depth_test || VisibilityBuffer::closer(d, row, depths[k], ids[k]) {
+                        ids[k] = row;
+                        depths[k] = d;
                         written += 1;
                     }
                 }
             }
         }
-        self.stats.work += (i64::from(x1 - x0) * i64::from(y1 - y0)) as u64 / 64 + 1;
-        self.stats.pixels_written += written;
-        self.stats.pieces_painted += 1;
-        out.order.push(PaintedPiece {
-            row,
-            split: self.state[i] & PIECE != 0,
-            depth_tested: depth_test,
-            pixels: covered,
-        });
+        (covered, written)
     }
+}
 
-    /// Paints everything left, in list order, with a depth test.
-    fn fallback(&mut self, vis: &mut VisibilityBuffer, out: &mut PainterOutput) {
-        while let Some(p) = self.head() {
-            self.front.pop();
-            self.paint(p, vis, out, true);
-            self.stats.fallback_pieces += 1;
-        }
+/// The pixels `[xs, xe)` of row `y` within `[x0, x1)` whose centres `setup` covers (a row of a
+/// triangle is one run), found by stepping the exact integer edge functions across the row; empty
+/// as `xs ≥ xe`.
+#[inline]
+fn span(setup: &TriangleSetup, y: i32, x0: i32, x1: i32) -> (i32, i32) {
+    let [e0, e1, e2] = &setup.edge;
+    let mut w = [e0.eval(x0, y), e1.eval(x0, y), e2.eval(x0, y)];
+    let inside = |w: &[i64; 3]| (w[0] >= e0.bias) & (w[1] >= e1.bias) & (w[2] >= e2.bias);
+    let mut x = x0;
+    while x < x1 && !inside(&w) {
+        w = [w[0] + e0.a, w[1] + e1.a, w[2] + e2.a];
+        x += 1;
+    }
+    let xs = x;
+    while x < x1 && inside(&w) {
+        w = [w[0] + e0.a, w[1] + e1.a, w[2] + e2.a];
+        x += 1;
+    }
+    (xs, x)
+}
+
+/// Side of a polygon's vertices relative to a depth plane.
+fn side(verts: &[[f64; 3]], plane: &Plane, eps: f64) -> Side {
+    let (mut front, mut behind) = (false, false);
+    for v in verts {
+        let d = v[2] - plane.at(v[0], v[1]);
+        front |= d < -eps;
+        behind |= d > eps;
+    }
+    match (front, behind) {
+        (true, true) => Side::Straddle,
+        (true, false) => Side::Front,
+        (false, true) => Side::Behind,
+        (false, false) => Side::Coplanar,
     }
 }
 
@@ -1043,6 +1269,37 @@ mod tests {
     use super::*;
     use glam::{IVec2, Vec3};
     use prism_core::{FrameSize, TriangleId};
+
+    /// The row runs of `span` are exactly the covered pixel centres, also for triangles that reach
+    /// outside the frame, slivers and edges on pixel centres.
+    #[test]
+    fn span_is_exactly_the_covered_run() {
+        let mut rng = prism_core::procedural::Rng::new(17);
+        let size = FrameSize::new(40, 30).unwrap();
+        for i in 0..2000 {
+            // Every other triangle on the half-pixel grid: edges through pixel centres.
+            let snap = |v: f32| {
+                let v = (v * 256.0).round() as i32;
+                if i % 2 == 0 {
+                    v
+                } else {
+                    v.div_euclid(128) * 128
+                }
+            };
+            let xy = [0; 3]
+                .map(|_| IVec2::new(snap(rng.range(-10.0, 50.0)), snap(rng.range(-10.0, 40.0))));
+            let Some(setup) = TriangleSetup::from_vertices(xy, [0.5; 3], [1.0; 3], size) else {
+                continue;
+            };
+            let b = setup.bbox;
+            for y in b.y0..b.y1 {
+                let (xs, xe) = span(&setup, y, b.x0, b.x1);
+                for x in b.x0..b.x1 {
+                    assert_eq!(setup.covers(x, y), x >= xs && x < xe, "{xy:?} ({x}, {y})");
+                }
+            }
+        }
+    }
 
     /// Every covered pixel centre of every row is claimed by exactly one painted piece of that row
     /// (checked pixel by pixel, not by counts).

@@ -237,3 +237,53 @@ fn object_space_throughput_for_information() {
         flags.len() as f64 / s / 1e6
     );
 }
+
+/// The textbook formula, one face at a time with `glam`: the blocked lane pass must give the same
+/// flags bit for bit.
+fn reference_flags(scene: &Scene, camera: &Camera) -> Vec<u8> {
+    let eps2 = EDGE_ON * EDGE_ON;
+    (0..scene.triangles.vertices.len())
+        .map(|t| {
+            let [v1, v2, v3] = scene.triangle_positions(t);
+            let n = (v2 - v1).cross(v3 - v2);
+            let p = if camera.projection.is_parallel() {
+                camera.to_viewer(Vec3::ZERO)
+            } else {
+                camera.eye() - v1
+            };
+            let d = n.dot(p);
+            let edge = d * d < eps2 * n.length_squared() * p.length_squared();
+            u8::from(d >= 0.0) | (u8::from(edge) << 1)
+        })
+        .collect()
+}
+
+#[test]
+fn lane_and_parallel_passes_equal_the_per_face_formula() {
+    for seed in [3, 4] {
+        // 6 meshes: the triangle count is not a multiple of the lane width, so the tail is run.
+        let scene = random_closed_scene(seed);
+        for projection in [
+            Projection::perspective_default(),
+            Projection::parallel_default(),
+        ] {
+            let camera = Camera::fit(&scene.bounds().unwrap(), projection, size());
+            let expected = reference_flags(&scene, &camera);
+            let mut flags = Vec::new();
+            backface::classify_scene_into(&scene, &camera, &mut flags);
+            assert_eq!(flags, expected);
+            let mut par = Vec::new();
+            backface::classify_scene_par_into(&scene, &camera, &mut par);
+            assert_eq!(par, expected);
+        }
+    }
+    // More than one rayon chunk.
+    let scene = sphere_scene(200, 256, false);
+    let camera = perspective_at(3.0);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    backface::classify_scene_into(&scene, &camera, &mut a);
+    backface::classify_scene_par_into(&scene, &camera, &mut b);
+    assert!(a.len() > 1 << 16);
+    assert_eq!(a, b);
+    assert_eq!(a, reference_flags(&scene, &camera));
+}

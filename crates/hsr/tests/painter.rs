@@ -530,3 +530,93 @@ fn tiny_budget_falls_back_to_depth_test() {
         stats.fallback_pieces
     );
 }
+
+/// The shared data folder (`../shared`), if present.
+fn shared() -> Option<std::path::PathBuf> {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared"))
+        .find(|s| s.join("models").is_dir())
+}
+
+#[test]
+fn flight_helmet_agrees_with_the_z_buffer_under_the_contract() {
+    use prism_hsr::agreement::{ContractKind, check_contract, compare};
+    let Some(shared) = shared() else {
+        println!("skipping: ../shared not found");
+        return;
+    };
+    let path = shared.join("models/FlightHelmet/glTF/FlightHelmet.gltf");
+    if !path.is_file() {
+        println!("skipping: {} not found", path.display());
+        return;
+    }
+    let scene = prism_io::load(&path).expect("FlightHelmet loads").scene;
+    let size = FrameSize::new(480, 270).unwrap();
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::perspective_default(),
+        size,
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let sel = backface::select(&scene, &camera, &tris, &BackfaceConfig::default());
+    let reference = zbuffer::render(&tris, &sel.rows);
+    let start = Instant::now();
+    let (vis, stats) = painter::render(&tris, &sel.rows, &PainterConfig::default());
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let agreement = compare(&tris, &reference, &vis);
+    println!(
+        "FlightHelmet 480x270: {} rows selected, painter {ms:.1} ms (test profile); {}; agreement {}",
+        sel.rows.len(),
+        stats.json(),
+        agreement.json()
+    );
+    assert!(!stats.budget_exhausted, "{}", stats.json());
+    check_contract(ContractKind::Painter, &agreement).unwrap();
+}
+
+#[test]
+fn paint_order_and_buffer_do_not_depend_on_the_thread_count() {
+    let mesh = procedural::sphere_cloud(40, 3.0, 0.6, 8, 16, 13);
+    let (tris, sel) = scene_table(
+        std::slice::from_ref(&mesh),
+        Projection::perspective_default(),
+        FrameSize::new(200, 150).unwrap(),
+        false,
+    );
+    let run = |threads: usize, config: &PainterConfig| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut vis = VisibilityBuffer::new(tris.size);
+            let mut out = PainterOutput::default();
+            let stats = painter::render_ordered_into(&tris, &sel, &mut vis, config, &mut out);
+            (vis, out, stats)
+        })
+    };
+    for config in [
+        PainterConfig::default(),
+        PainterConfig {
+            split_budget: Some(5),
+            work_budget: Some(5000),
+            tile_size: 8,
+            ..PainterConfig::default()
+        },
+        PainterConfig {
+            tile_size: u32::MAX,
+            ..PainterConfig::default()
+        },
+    ] {
+        let one = run(1, &config);
+        let four = run(4, &config);
+        assert_eq!(one.0.id, four.0.id);
+        assert_eq!(
+            one.0.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            four.0.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(one.1, four.1);
+        assert_eq!(one.2, four.2);
+    }
+}
