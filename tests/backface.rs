@@ -218,25 +218,6 @@ fn double_sided_back_faces_are_kept() {
     assert!(sel.stats.json().starts_with("{\"triangles\":"));
 }
 
-#[test]
-fn object_space_throughput_for_information() {
-    let scene = sphere_scene(1024, 1024, false);
-    let camera = perspective_at(3.0);
-    let mut flags = Vec::new();
-    backface::classify_scene_into(&scene, &camera, &mut flags);
-    let runs = 5;
-    let start = std::time::Instant::now();
-    for _ in 0..runs {
-        backface::classify_scene_into(&scene, &camera, &mut flags);
-    }
-    let s = start.elapsed().as_secs_f64() / runs as f64;
-    println!(
-        "object-space test: {} triangles in {:.2} ms = {:.0} M triangles/s (this build profile)",
-        flags.len(),
-        s * 1e3,
-        flags.len() as f64 / s / 1e6
-    );
-}
 
 /// The textbook formula, one face at a time with `glam`: the blocked lane pass must give the same
 /// flags bit for bit.
