@@ -1,5 +1,5 @@
 //! Warnock's area subdivision: the viewport is a quadtree of windows; each window is decided when
-//! its picture is simple, otherwise split in four, down to single pixels.
+//! its picture is simple, otherwise split in four, down to pixel-level windows.
 //!
 //! # Classification
 //! Every candidate triangle is classified against a window *exactly*, with the shared integer edge
@@ -28,42 +28,61 @@
 //!   alone, "in-front fill" if it hid others);
 //! - nothing remains → background; exactly one non-surrounding candidate remains → rasterise it
 //!   clipped to the window ("single");
-//! - a one-pixel window takes the nearest candidate at the pixel centre with
-//!   [`VisibilityBuffer::closer`] against the cleared background, exactly as the z-buffer does.
+//! - otherwise a window of at most `PIXEL_WINDOW` (64) pixels is a *pixel-level* window
+//!   ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of its pixels — the nearest
+//!   candidate at the pixel centre with [`VisibilityBuffer::closer`] against the cleared
+//!   background, exactly as the z-buffer does. Recursing further would produce the same pixels
+//!   (every decision yields the z-buffer's picture) at the price of up to 85 windows per 8×8
+//!   block, each classifying its parent's survivors again; here the candidates are scanned once,
+//!   nearest depth bound first, with stepped edge functions, and the scan ends when the next
+//!   bound lies behind every pixel already resolved (such a candidate cannot be the nearest
+//!   anywhere; `pixel_skipped` counts them);
+//! - larger windows are split.
 //!
 //! Every written depth is `setup.depth_at(x, y)` and every written pixel passes the same
 //! `closer(depth, row, 1.0, NONE)` test that a cleared z-buffer applies, so the result equals the
 //! z-buffer's bit for bit — ids and depths — not only up to the 1e-5 near-tie allowance.
 //!
 //! # Candidates: BVH or list
-//! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors.
-//! [`Candidates::Bvh`] builds one obvhs BVH2 per frame over the screen-space boxes of the triangles
-//! (x, y = pixel bbox; z = conservative depth range, refitted after a build over the xy boxes)
-//! and answers each window with an overlap query, nearer child first: a node is skipped when it is
-//! disjoint from the window or when the nearest surrounding polygon found so far (or inherited from
-//! the parent window) lies entirely in front of the node's minimum depth — whole hidden subtrees
-//! are never touched. A window hands its children its *frontier* (the first node on each path no
-//! larger than the window, or a leaf), so a child's query does not walk the upper tree again; once
-//! a window has at most `BVH_TO_LIST` survivors its children filter that list instead, since a
-//! frontier's leaves would bring back triangles already known to be outside. Both variants produce
-//! the same picture and the same windows; they differ in the work done (and in how fills split
-//! between "surround" and "in front", which depends on what the source still offers a window).
+//! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors,
+//! all classified, since the children need the whole list.
+//!
+//! [`Candidates::Bvh`] builds a linear BVH per frame over the triangles' pixel bboxes (Morton
+//! order of the vertex-box centres, split at the highest differing Morton bit, leaves of up to
+//! four triangles; nodes are flat integer rects with the smallest depth bound below them). Its
+//! advantage is that a window need not look at everything:
+//! - *phase A*: only a triangle whose bbox contains the window can surround it, and then every
+//!   ancestor's box contains the window too, so walking the few nodes that contain the window
+//!   finds every surrounding triangle and the exact nearest surrounding depth first;
+//! - *phase B*: the nodes overlapping the window are walked nearer child first, subtrees whose
+//!   smallest depth bound lies behind the nearest surrounding polygon (the window's or the
+//!   parent's) are skipped whole, and — in windows larger than `BVH_FULL_PIXELS` (1024), which
+//!   will be split whatever else they hold — the walk stops at the second survivor. Profiling
+//!   showed the list variant's time going into classifying every candidate at every level; this
+//!   early stop removes most of that work from the upper levels;
+//! - a window hands its children its *frontier*: the first node on each explored path no larger
+//!   than the window (or a leaf) plus the nodes left unexplored, so a child's query does not walk
+//!   the upper tree again; after a complete query (windows up to `BVH_FULL_PIXELS`, or few
+//!   survivors) the children filter the survivors as lists instead, since a frontier's leaves
+//!   would bring back triangles already known to be outside.
+//!
+//! Both variants produce the same picture and the same windows; they differ in the work done
+//! (and in how fills split between "surround" and "in front", which depends on what the source
+//! still offers a window).
 //!
 //! # Parallelism and bounds
-//! Windows with more than [`WarnockConfig::task_pixels`] pixels are processed sequentially from
-//! the viewport down; smaller windows become tasks that rayon runs into private buffers, copied
-//! back in task order. The quadtree and every decision are the same for any thread count, so the
+//! Triangle setup (and the BVH's sort) run on rayon. Windows with more than
+//! [`WarnockConfig::task_pixels`] pixels are processed sequentially from the viewport down; smaller
+//! windows become tasks that rayon runs into private buffers, copied back row by row (tasks are
+//! disjoint). The quadtree and every decision are the same for any thread count, so the
 //! result is bit-identical. Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
 //! for the largest frame); each window does work linear in its candidate count.
 
 use std::ops::Range;
 
-use obvhs::aabb::Aabb;
-use obvhs::bvh2::Bvh2;
 use rayon::prelude::*;
 
-use glam::Vec3A;
-use prism_core::raster::{PixelRect, TriangleSetup};
+use prism_core::raster::{DepthPlane, EdgeFn, PixelRect, SUBPIXEL_BITS, TriangleSetup};
 use prism_core::{ScreenTriangles, VisibilityBuffer};
 
 /// The most quadtree levels the statistics distinguish (a 16384-pixel side needs 15).
@@ -72,7 +91,7 @@ pub const MAX_LEVELS: usize = 16;
 /// Where a window's candidate triangles come from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Candidates {
-    /// An overlap query of the window against a screen-space BVH (obvhs BVH2).
+    /// An overlap query of the window against a screen-space BVH (a linear BVH built per frame).
     #[default]
     Bvh,
     /// The parent window's surviving candidates (the classic algorithm).
@@ -126,7 +145,8 @@ pub enum Decision {
     SurroundFill,
     /// A surrounding triangle in front of every other candidate: filled with it.
     InFrontFill,
-    /// A one-pixel window: nearest candidate at the pixel centre.
+    /// A pixel-level window (at most 64 pixels, two or more survivors): at each pixel, the
+    /// nearest candidate at the pixel centre.
     Pixel,
 }
 
@@ -164,12 +184,15 @@ pub struct WarnockStats {
     pub surround_fill: u64,
     /// Decisions: filled with a surrounding triangle in front of all others.
     pub in_front_fill: u64,
-    /// Decisions: one-pixel windows resolved by depth at the centre.
+    /// Decisions: pixel-level windows resolved by depth at each pixel centre.
     pub pixel: u64,
     /// Windows subdivided.
     pub subdivided: u64,
-    /// Depth evaluations at one-pixel windows.
+    /// Depth evaluations in pixel-level windows.
     pub pixel_depth_tests: u64,
+    /// Candidates of pixel-level windows skipped because they lie behind every pixel already
+    /// resolved there.
+    pub pixel_skipped: u64,
     /// BVH nodes in the tree (0 for the list variant).
     pub bvh_nodes: u64,
     /// BVH nodes visited by window queries.
@@ -198,6 +221,7 @@ impl WarnockStats {
         self.pixel += o.pixel;
         self.subdivided += o.subdivided;
         self.pixel_depth_tests += o.pixel_depth_tests;
+        self.pixel_skipped += o.pixel_skipped;
         self.bvh_nodes += o.bvh_nodes;
         self.bvh_nodes_visited += o.bvh_nodes_visited;
         self.bvh_nodes_hidden += o.bvh_nodes_hidden;
@@ -229,7 +253,7 @@ impl WarnockStats {
                 "\"hidden\":{},",
                 "\"decisions\":{{\"background\":{},\"single\":{},\"surround_fill\":{},\"in_front_fill\":{},",
                 "\"pixel\":{},\"subdivided\":{}}},",
-                "\"pixel_depth_tests\":{},\"bvh_nodes\":{},\"bvh_nodes_visited\":{},\"bvh_nodes_hidden\":{}}}"
+                "\"pixel_depth_tests\":{},\"pixel_skipped\":{},\"bvh_nodes\":{},\"bvh_nodes_visited\":{},\"bvh_nodes_hidden\":{}}}"
             ),
             self.triangles,
             self.windows_visited(),
@@ -246,6 +270,7 @@ impl WarnockStats {
             self.pixel,
             self.subdivided,
             self.pixel_depth_tests,
+            self.pixel_skipped,
             self.bvh_nodes,
             self.bvh_nodes_visited,
             self.bvh_nodes_hidden,
@@ -300,41 +325,51 @@ pub fn render_into(
     config: &WarnockConfig,
 ) -> WarnockStats {
     vis.clear(tris.size);
-    let mut prims: Vec<Prim> = selection
-        .iter()
-        .filter_map(|&row| Prim::new(tris, row))
-        .collect();
-    let bvh = match config.candidates {
+    let (prims, bvh) = match config.candidates {
         Candidates::Bvh => {
-            let bvh = build_bvh(&prims);
-            // Lay the triangles out in leaf order, so a leaf's triangles are contiguous in memory
-            // and `primitive_indices` need not be followed during queries.
-            prims = bvh
-                .primitive_indices
-                .iter()
-                .map(|&i| prims[i as usize])
-                .collect();
-            Some(bvh)
+            // The triangles are set up straight in the BVH's leaf order (Morton order of their
+            // vertex boxes), so a leaf's triangles are contiguous in memory.
+            let key = |(i, &row): (usize, &u32)| {
+                (u64::from(morton_of(&tris.xy[row as usize])) << 32) | i as u64
+            };
+            let mut keys: Vec<u64> = if config.parallel {
+                selection.par_iter().enumerate().map(key).collect()
+            } else {
+                selection.iter().enumerate().map(key).collect()
+            };
+            if config.parallel {
+                keys.par_sort_unstable();
+            } else {
+                keys.sort_unstable();
+            }
+            let rows: Vec<u32> = keys.iter().map(|&k| selection[k as u32 as usize]).collect();
+            let codes: Vec<u32> = keys.iter().map(|&k| (k >> 32) as u32).collect();
+            let prims = setup_prims(tris, &rows, config.parallel);
+            let nodes = build_bvh(&prims, &codes);
+            (prims, Some(nodes))
         }
-        Candidates::List => None,
+        Candidates::List => (setup_prims(tris, selection, config.parallel), None),
     };
+    let boxes: Vec<PixelRect> = prims.iter().map(|p| p.setup.bbox).collect();
     let ctx = Ctx {
         prims: &prims,
-        bvh: bvh.as_ref(),
+        boxes: &boxes,
+        bvh: bvh.as_deref(),
         config,
     };
     let frame = PixelRect::frame(tris.size);
     let mut stats = WarnockStats {
-        triangles: prims.len() as u64,
+        triangles: prims.iter().filter(|p| !p.setup.bbox.is_empty()).count() as u64,
         ..WarnockStats::default()
     };
-    stats.bvh_nodes = bvh.as_ref().map_or(0, |b| b.nodes.len() as u64);
+    stats.bvh_nodes = bvh.as_ref().map_or(0, |b| b.len() as u64);
 
     let root_start = match &bvh {
-        Some(b) if !b.nodes.is_empty() => Start::Bvh(vec![0]),
+        Some(b) if !b.is_empty() => Start::Bvh(vec![0]),
         Some(_) => Start::Bvh(Vec::new()),
         None => Start::List(
             (0..prims.len() as u32)
+                .filter(|&p| !prims[p as usize].setup.bbox.is_empty())
                 .map(|prim| Entry {
                     prim,
                     surround: false,
@@ -388,16 +423,36 @@ pub fn render_into(
         tasks.into_iter().map(run).collect()
     };
 
-    // Phase 3: copy back in task order.
+    // Phase 3: copy back (tasks are disjoint, so rows can be filled in parallel) and add up the
+    // statistics in task order.
     let width = tris.size.width() as usize;
-    for out in &outs {
-        let r = out.rect;
-        let w = r.width() as usize;
-        for (k, y) in (r.y0..r.y1).enumerate() {
-            let dst = y as usize * width + r.x0 as usize;
-            vis.id[dst..dst + w].copy_from_slice(&out.id[k * w..(k + 1) * w]);
-            vis.depth[dst..dst + w].copy_from_slice(&out.depth[k * w..(k + 1) * w]);
+    let copy_row = |y: usize, id: &mut [u32], depth: &mut [f32]| {
+        let y = y as i32;
+        for out in outs.iter().filter(|o| o.rect.y0 <= y && y < o.rect.y1) {
+            let r = out.rect;
+            let (w, k) = (r.width() as usize, (y - r.y0) as usize);
+            let x0 = r.x0 as usize;
+            id[x0..x0 + w].copy_from_slice(&out.id[k * w..(k + 1) * w]);
+            depth[x0..x0 + w].copy_from_slice(&out.depth[k * w..(k + 1) * w]);
         }
+    };
+    if config.parallel {
+        vis.id
+            .par_chunks_mut(width)
+            .zip(vis.depth.par_chunks_mut(width))
+            .enumerate()
+            .for_each(|(y, (id, depth))| copy_row(y, id, depth));
+    } else {
+        for (y, (id, depth)) in vis
+            .id
+            .chunks_mut(width)
+            .zip(vis.depth.chunks_mut(width))
+            .enumerate()
+        {
+            copy_row(y, id, depth);
+        }
+    }
+    for out in &outs {
         stats.add(&out.stats);
     }
     stats
@@ -428,7 +483,6 @@ struct Prim {
     /// coefficients and of its evaluation. The true plane at a covered centre is a convex
     /// combination of the vertex depths (the edge values are non-negative and sum to `area2`).
     zlo: f32,
-    zhi: f32,
 }
 
 impl Prim {
@@ -438,7 +492,7 @@ impl Prim {
             return None;
         }
         let z = tris.z[row as usize];
-        let (zmin, zmax) = tris.depth_range(row as usize);
+        let (zmin, _) = tris.depth_range(row as usize);
         let d = setup.depth;
         let (bw, bh) = (
             f64::from(setup.bbox.width()),
@@ -473,8 +527,35 @@ impl Prim {
             setup,
             row,
             zlo: zlo.max(-f32::MAX),
-            zhi: zmax.max(zlo),
         })
+    }
+
+    /// An entry for a row that covers no pixel centre: empty bbox, outside every window.
+    fn dead(row: u32) -> Prim {
+        let edge = EdgeFn {
+            a: 0,
+            b: 0,
+            c: 0,
+            bias: 1,
+        };
+        Prim {
+            setup: TriangleSetup {
+                edge: [edge; 3],
+                area2: 0,
+                bbox: PixelRect::default(),
+                depth: DepthPlane {
+                    x0: 0,
+                    y0: 0,
+                    z0: 1.0,
+                    dzdx: 0.0,
+                    dzdy: 0.0,
+                },
+                inv_w: [1.0; 3],
+                ccw: false,
+            },
+            row,
+            zlo: f32::INFINITY,
+        }
     }
 
     /// Exact class against window `w` (non-empty).
@@ -557,48 +638,153 @@ enum Class {
     Intersecting,
 }
 
-/// The screen-space BVH: x, y = the pixel bbox (inclusive pixel indices), z = [zlo, zhi].
+/// The screen-space BVH over the triangles' pixel bboxes, with each node's smallest `zlo`.
 ///
-/// The tree is built over the xy boxes alone (flat in z): the queries are 2D window overlaps, and
-/// a Morton order that weighed depth like x and y would cluster far-apart triangles. The depth
-/// ranges are then filled in at the leaves and refitted up the tree for the hidden-node test.
-fn build_bvh(prims: &[Prim]) -> Bvh2 {
-    let boxes: Vec<Aabb> = prims
-        .iter()
-        .map(|p| {
-            let b = p.setup.bbox;
-            Aabb::new(
-                Vec3A::new(b.x0 as f32, b.y0 as f32, 0.0),
-                Vec3A::new((b.x1 - 1) as f32, (b.y1 - 1) as f32, 0.0),
-            )
-        })
-        .collect();
-    let mut bvh = obvhs::bvh2::builder::build_bvh2(
-        &boxes,
-        obvhs::BvhBuildParams::fast_build(),
-        &mut std::time::Duration::default(),
-    );
-    for node in &mut bvh.nodes {
-        if node.is_leaf() {
-            let first = node.first_index as usize;
-            let mut a = *node.aabb();
-            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-            for &i in &bvh.primitive_indices[first..first + node.prim_count as usize] {
-                lo = lo.min(prims[i as usize].zlo);
-                hi = hi.max(prims[i as usize].zhi);
-            }
-            a.min.z = lo;
-            a.max.z = hi;
-            node.set_aabb(a);
-        }
+/// A linear BVH: the triangles are sorted by the Morton code of their bbox centre (ties by
+/// index, so the order is unique and the same for any thread count), and each range of the sorted
+/// array is split where the highest differing Morton bit changes (at the middle when all codes are
+/// equal), down to leaves of at most [`LEAF_SIZE`] triangles. Building is a sort plus a linear
+/// pass — a small fraction of the frame's Warnock time, where a SAH/PLOC build over 50k boxes
+/// cost as much as the whole list variant. The tree is built over the xy boxes alone: the queries
+/// are 2D window overlaps, and depth only prunes hidden nodes.
+///
+/// Returns the nodes (root first; the children of an inner node are adjacent) and the triangles'
+/// order (leaf `first..first + count` indexes this order).
+fn build_bvh(prims: &[Prim], codes: &[u32]) -> Vec<Node> {
+    let mut nodes = Vec::with_capacity(2 * prims.len() / LEAF_SIZE + 2);
+    if !prims.is_empty() {
+        nodes.push(Node::EMPTY);
+        build_node(prims, codes, &mut nodes, 0, 0..prims.len());
     }
-    bvh.refit_all();
-    bvh
+    nodes
+}
+
+/// The Morton code of the centre of a triangle's vertex box, in whole pixels clamped to
+/// `0..2^16` (any order is correct; this one keeps leaves compact).
+fn morton_of(xy: &[glam::IVec2; 3]) -> u32 {
+    let (mut lo, mut hi) = (xy[0], xy[0]);
+    for v in &xy[1..] {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let centre = |a: i32, b: i32| {
+        ((i64::from(a) + i64::from(b)) >> (SUBPIXEL_BITS + 1)).clamp(0, 0xffff) as u32
+    };
+    morton2(centre(lo.x, hi.x), centre(lo.y, hi.y))
+}
+
+/// Sets up `rows` of `tris`, in order (in parallel when allowed; `collect` keeps the order). A
+/// row that covers no pixel centre becomes a dead entry with an empty bbox — outside every
+/// window, in no list and in no BVH box — so the table is written in place, without filtering.
+fn setup_prims(tris: &ScreenTriangles, rows: &[u32], parallel: bool) -> Vec<Prim> {
+    let make = |&row: &u32| Prim::new(tris, row).unwrap_or(Prim::dead(row));
+    if parallel {
+        rows.par_iter().with_min_len(1024).map(make).collect()
+    } else {
+        rows.iter().map(make).collect()
+    }
+}
+
+/// Triangles per BVH leaf, at most.
+const LEAF_SIZE: usize = 4;
+
+/// Fills `nodes[at]` with the subtree over `prims[range]` (recursion depth ≤ 32 + log2 of the
+/// range: each split either removes a Morton bit or halves a range of equal codes).
+fn build_node(
+    prims: &[Prim],
+    codes: &[u32],
+    nodes: &mut Vec<Node>,
+    at: usize,
+    range: Range<usize>,
+) {
+    if range.len() <= LEAF_SIZE {
+        let mut n = Node::EMPTY;
+        for p in &prims[range.clone()] {
+            let b = p.setup.bbox;
+            if b.is_empty() {
+                continue;
+            }
+            n.x0 = n.x0.min(b.x0);
+            n.y0 = n.y0.min(b.y0);
+            n.x1 = n.x1.max(b.x1 - 1);
+            n.y1 = n.y1.max(b.y1 - 1);
+            n.zmin = n.zmin.min(p.zlo);
+        }
+        n.first = range.start as u32;
+        n.count = range.len() as u32;
+        nodes[at] = n;
+        return;
+    }
+    let (lo, hi) = (codes[range.start], codes[range.end - 1]);
+    let mid = if lo == hi {
+        range.start + range.len() / 2
+    } else {
+        // The first code with the highest differing bit set (codes are sorted).
+        let bit = 31 - (lo ^ hi).leading_zeros();
+        let prefix = hi >> bit;
+        range.start + codes[range.clone()].partition_point(|&c| c >> bit < prefix)
+    };
+    let left = nodes.len();
+    nodes.push(Node::EMPTY);
+    nodes.push(Node::EMPTY);
+    build_node(prims, codes, nodes, left, range.start..mid);
+    build_node(prims, codes, nodes, left + 1, mid..range.end);
+    let (l, r) = (nodes[left], nodes[left + 1]);
+    nodes[at] = Node {
+        x0: l.x0.min(r.x0),
+        y0: l.y0.min(r.y0),
+        x1: l.x1.max(r.x1),
+        y1: l.y1.max(r.y1),
+        zmin: l.zmin.min(r.zmin),
+        first: left as u32,
+        count: 0,
+    };
+}
+
+/// Interleaves the low 16 bits of `x` (even bits) and `y` (odd bits).
+fn morton2(x: u32, y: u32) -> u32 {
+    fn spread(v: u32) -> u32 {
+        let mut v = v & 0xffff;
+        v = (v | (v << 8)) & 0x00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333;
+        (v | (v << 1)) & 0x5555_5555
+    }
+    spread(x) | (spread(y) << 1)
+}
+
+/// A flat binary BVH node: inclusive pixel rect, smallest `zlo` below it; a leaf holds `count > 0`
+/// triangles from `first` (in leaf order), an inner node has children `first` and `first + 1`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+    zmin: f32,
+    first: u32,
+    count: u32,
+}
+
+impl Node {
+    /// An empty box (min > max) with no triangles.
+    const EMPTY: Node = Node {
+        x0: i32::MAX,
+        y0: i32::MAX,
+        x1: i32::MIN,
+        y1: i32::MIN,
+        zmin: f32::INFINITY,
+        first: 0,
+        count: 0,
+    };
 }
 
 struct Ctx<'a> {
     prims: &'a [Prim],
-    bvh: Option<&'a Bvh2>,
+    /// `prims[i].setup.bbox`, packed: most candidates of a window are rejected by their bbox
+    /// alone, and 16 bytes a triangle stay in cache where the whole setup would not.
+    boxes: &'a [PixelRect],
+    bvh: Option<&'a [Node]>,
     config: &'a WarnockConfig,
 }
 
@@ -616,8 +802,18 @@ enum From {
     Frontier(Range<usize>),
 }
 
-/// The BVH variant hands its survivors down as a list once a window has at most this many.
+/// The BVH variant hands its survivors down as a list after a complete query that leaves at most
+/// this many (and after every complete query of a window up to [`BVH_FULL_PIXELS`]).
 const BVH_TO_LIST: usize = 48;
+
+/// Windows of at most this many pixels run complete BVH queries (and their children filter the
+/// survivors); larger ones stop at two survivors. At least [`PIXEL_WINDOW`], since a pixel
+/// window needs all its survivors.
+const BVH_FULL_PIXELS: u64 = 1024;
+const _: () = assert!(BVH_FULL_PIXELS >= PIXEL_WINDOW);
+
+/// Windows of at most this many pixels with two or more survivors are resolved pixel by pixel.
+const PIXEL_WINDOW: u64 = 64;
 
 /// What a worker starts from: the parent's survivors (list) or BVH frontier.
 enum Start {
@@ -669,6 +865,8 @@ struct Worker<'a> {
     /// BVH frontiers of the windows on the current path, one after another.
     frontier: Vec<u32>,
     stack: Vec<(u32, bool)>,
+    /// Scratch: a pixel-level window's candidates sorted by depth bound.
+    order: Vec<(f32, Entry)>,
 }
 
 impl<'a> Worker<'a> {
@@ -691,6 +889,7 @@ impl<'a> Worker<'a> {
                 arena,
                 frontier,
                 stack: Vec::new(),
+                order: Vec::new(),
             },
             from,
         )
@@ -712,6 +911,10 @@ impl<'a> Worker<'a> {
     /// Classifies prim `p` against `w`; keeps it unless outside; tracks the nearest surrounding.
     #[inline]
     fn consider(&mut self, p: u32, w: &PixelRect, best: &mut f32) {
+        if intersect(&self.ctx.boxes[p as usize], w).is_empty() {
+            self.stats.outside += 1;
+            return;
+        }
         let prim = &self.ctx.prims[p as usize];
         match prim.classify(w) {
             Class::Outside => self.stats.outside += 1,
@@ -738,55 +941,150 @@ impl<'a> Worker<'a> {
     }
 
     /// Overlap query of the BVH against `w`, starting from the parent's frontier nodes
-    /// (`self.frontier[parent]`), nearer child first. Appends `w`'s own frontier — the first node
-    /// on each path whose box is no larger than `w` (all its descendants are no larger either), or
-    /// a leaf — so the children need not walk the upper tree again. Every triangle overlapping a
-    /// child overlaps `w`, so it lies under one of these nodes unless hidden or disjoint.
+    /// (`self.frontier[parent]`); pushes the survivors (not outside, not hidden) to the arena and
+    /// returns how many triangles were found before the hidden test and whether the query ran to
+    /// completion.
+    ///
+    /// Phase A finds every surrounding triangle, so the nearest surrounding depth `best` is exact
+    /// before anything else is decided: a triangle can only surround `w` if its bbox contains `w`,
+    /// and then so do the boxes of all its ancestors, so phase A walks only nodes containing `w`.
+    /// Phase B walks the nodes overlapping `w`, nearer child first, skipping subtrees the nearest
+    /// surrounding polygon hides, and classifies the other triangles (bbox not containing `w`).
+    ///
+    /// Unless `full`, phase B stops as soon as two survivors are known: the window is then
+    /// subdivided whatever the rest holds (it is larger than a pixel window), so classifying the
+    /// rest would be wasted — the list variant cannot stop, since its children need the whole
+    /// list. The nodes left on the stack join the frontier handed to the children, so every
+    /// triangle that may reach a child still lies under a frontier node: the frontier is the
+    /// first node on each explored path no larger than `w` (or a leaf) plus the unexplored ones.
+    #[allow(clippy::too_many_arguments)]
     fn gather_bvh(
         &mut self,
-        bvh: &Bvh2,
+        nodes: &[Node],
         w: &PixelRect,
         parent: Range<usize>,
         cull_in: f32,
         best: &mut f32,
-    ) {
-        let (fx0, fx1, fy0, fy1) = (
-            w.x0 as f32,
-            (w.x1 - 1) as f32,
-            w.y0 as f32,
-            (w.y1 - 1) as f32,
-        );
-        let (ww, wh) = (w.width() as f32, w.height() as f32);
+        full: bool,
+    ) -> (usize, bool) {
+        let (wx0, wx1, wy0, wy1) = (w.x0, w.x1 - 1, w.y0, w.y1 - 1);
+        let (ww, wh) = (w.width(), w.height());
+        let (prims, boxes) = (self.ctx.prims, self.ctx.boxes);
+        let bbox_contains =
+            |b: &PixelRect| b.x0 <= w.x0 && b.y0 <= w.y0 && b.x1 >= w.x1 && b.y1 >= w.y1;
+        let start = self.arena.len();
+        let mut visited = 0u64;
         let mut stack = std::mem::take(&mut self.stack);
+
+        // Phase A: the triangles whose bbox contains the window (all surrounding ones among them).
+        stack.clear();
+        stack.extend(self.frontier[parent.clone()].iter().map(|&n| (n, false)));
+        while let Some((n, _)) = stack.pop() {
+            visited += 1;
+            let node = nodes[n as usize];
+            if node.x0 > wx0 || node.x1 < wx1 || node.y0 > wy0 || node.y1 < wy1 {
+                continue;
+            }
+            if cull_in < node.zmin {
+                self.stats.bvh_nodes_hidden += 1;
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                let leaf = &boxes[first..first + node.count as usize];
+                for (k, b) in (first..).zip(leaf) {
+                    if bbox_contains(b) {
+                        self.consider(k as u32, w, best);
+                    }
+                }
+            } else {
+                stack.push((node.first, false));
+                stack.push((node.first + 1, false));
+            }
+        }
+        let mut found = self.arena.len() - start;
+        let mut keep = start;
+        for j in start..self.arena.len() {
+            let e = self.arena[j];
+            if *best < f32::INFINITY && *best < prims[e.prim as usize].min_depth(w) {
+                self.stats.hidden += 1;
+                continue;
+            }
+            self.arena[keep] = e;
+            keep += 1;
+        }
+        self.arena.truncate(keep);
+        let mut survivors = keep - start;
+
+        // Phase B: the other overlapping triangles, and the children's frontier.
+        let best = *best;
+        let cull = best.min(cull_in);
+        let mut complete = true;
         stack.clear();
         // (node, whether an ancestor on its path is already in the new frontier)
         stack.extend(self.frontier[parent].iter().rev().map(|&n| (n, false)));
         while let Some((n, recorded)) = stack.pop() {
-            self.stats.bvh_nodes_visited += 1;
-            let node = &bvh.nodes[n as usize];
-            let a = node.aabb();
-            if a.max.x < fx0 || a.min.x > fx1 || a.max.y < fy0 || a.min.y > fy1 {
+            if !full && survivors >= 2 {
+                complete = false;
+                if !recorded {
+                    self.frontier.push(n);
+                }
                 continue;
             }
-            if best.min(cull_in) < a.min.z {
+            visited += 1;
+            let node = nodes[n as usize];
+            if node.x1 < wx0 || node.x0 > wx1 || node.y1 < wy0 || node.y0 > wy1 {
+                continue;
+            }
+            if cull < node.zmin {
                 self.stats.bvh_nodes_hidden += 1;
                 continue;
             }
-            let small = a.max.x - a.min.x < ww && a.max.y - a.min.y < wh;
-            let record = !recorded && (small || node.is_leaf());
+            let small = node.x1 - node.x0 < ww && node.y1 - node.y0 < wh;
+            let leaf = node.count > 0;
+            let record = !recorded && (small || leaf);
             if record {
                 self.frontier.push(n);
             }
-            if node.is_leaf() {
-                let first = node.first_index as usize;
-                for k in first..first + node.prim_count as usize {
-                    self.consider(k as u32, w, best);
+            if leaf {
+                let first = node.first as usize;
+                for k in first..first + node.count as usize {
+                    let b = &boxes[k];
+                    if bbox_contains(b) {
+                        continue; // phase A's
+                    }
+                    if intersect(b, w).is_empty() {
+                        self.stats.outside += 1;
+                        continue;
+                    }
+                    let prim = &prims[k];
+                    let class = prim.classify(w);
+                    // Only a triangle whose bbox contains the window can surround it.
+                    debug_assert_ne!(class, Class::Surrounding);
+                    match class {
+                        Class::Outside => {
+                            self.stats.outside += 1;
+                            continue;
+                        }
+                        Class::Contained => self.stats.contained += 1,
+                        _ => self.stats.intersecting += 1,
+                    }
+                    found += 1;
+                    if best < f32::INFINITY && best < prim.min_depth(w) {
+                        self.stats.hidden += 1;
+                        continue;
+                    }
+                    self.arena.push(Entry {
+                        prim: k as u32,
+                        surround: class == Class::Surrounding,
+                    });
+                    survivors += 1;
                 }
             } else {
-                let (l, r) = (node.first_index, node.first_index + 1);
+                let (l, r) = (node.first, node.first + 1);
                 let below = recorded || record;
-                // Pop the nearer child first so surrounding polygons are found early.
-                if bvh.nodes[l as usize].aabb().min.z <= bvh.nodes[r as usize].aabb().min.z {
+                // Pop the nearer child first: its triangles are the likelier survivors.
+                if nodes[l as usize].zmin <= nodes[r as usize].zmin {
                     stack.push((r, below));
                     stack.push((l, below));
                 } else {
@@ -795,7 +1093,81 @@ impl<'a> Worker<'a> {
                 }
             }
         }
+        self.stats.bvh_nodes_visited += visited;
         self.stack = stack;
+        (found, complete)
+    }
+
+    /// The pixel-level rule at every pixel of a small window: each pixel takes the nearest
+    /// survivor covering its centre ([`VisibilityBuffer::closer`], against the cleared
+    /// background), exactly as a one-pixel window would. The survivors are scanned one after
+    /// another into the (still cleared) window of the canvas; `closer` is a strict total order on
+    /// the candidates that can win, so the order of the scan does not matter.
+    fn resolve_pixels(&mut self, canvas: &mut Canvas<'_>, w: &PixelRect, survivors: Range<usize>) {
+        let stride = canvas.rect.width() as usize;
+        let mut tests = 0u64;
+        // The largest depth now in the window (background counts as 1.0): a candidate whose
+        // depth lower bound exceeds it cannot be the nearest at any pixel, so it is skipped.
+        // Refreshed every four scanned candidates; the scan goes in increasing bound order, so
+        // the first candidate behind it ends the scan. A skipped candidate's depth at any pixel
+        // it covers is at least its bound, strictly more than the depth there, so it would lose
+        // `closer` (no tie on equal depths) — the result is the same as scanning everything.
+        let (mut far, mut dirty) = (f32::INFINITY, 0u32);
+        let (cx0, cy0) = (
+            (w.x0 - canvas.rect.x0) as usize,
+            (w.y0 - canvas.rect.y0) as usize,
+        );
+        let (ww, wh) = (w.width() as usize, w.height() as usize);
+        // Nearest lower bound first, so the far test can end the scan.
+        let mut order = std::mem::take(&mut self.order);
+        order.clear();
+        order.extend(
+            self.arena[survivors]
+                .iter()
+                .map(|e| (self.ctx.prims[e.prim as usize].zlo, *e)),
+        );
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.prim.cmp(&b.1.prim)));
+        for (k, &(zlo, e)) in order.iter().enumerate() {
+            if dirty >= 4 {
+                far = (cy0..cy0 + wh)
+                    .flat_map(|y| &canvas.depth[y * stride + cx0..y * stride + cx0 + ww])
+                    .fold(f32::NEG_INFINITY, |m, &d| m.max(d));
+                dirty = 0;
+            }
+            if zlo > far {
+                // This and every later candidate (larger bounds) lie behind the whole window.
+                self.stats.pixel_skipped += (order.len() - k) as u64;
+                break;
+            }
+            dirty += 1;
+            let prim = &self.ctx.prims[e.prim as usize];
+            let s = &prim.setup;
+            let r = intersect(&s.bbox, w);
+            let [e0, e1, e2] = s.edge;
+            for y in r.y0..r.y1 {
+                let base = (y - canvas.rect.y0) as usize * stride;
+                // The exact edge values, stepped along the row (`EdgeFn::eval` is `a·x + b·y + c`).
+                let (mut v0, mut v1, mut v2) =
+                    (e0.eval(r.x0, y), e1.eval(r.x0, y), e2.eval(r.x0, y));
+                for x in r.x0..r.x1 {
+                    let inside = e.surround || (v0 >= e0.bias && v1 >= e1.bias && v2 >= e2.bias);
+                    v0 += e0.a;
+                    v1 += e1.a;
+                    v2 += e2.a;
+                    if inside {
+                        let d = s.depth_at(x, y);
+                        tests += 1;
+                        let i = base + (x - canvas.rect.x0) as usize;
+                        if VisibilityBuffer::closer(d, prim.row, canvas.depth[i], canvas.id[i]) {
+                            canvas.depth[i] = d;
+                            canvas.id[i] = prim.row;
+                        }
+                    }
+                }
+            }
+        }
+        self.stats.pixel_depth_tests += tests;
+        self.order = order;
     }
 
     /// Processes window `w`: `from` is where its candidates come from (the parent's survivors in
@@ -815,9 +1187,13 @@ impl<'a> Worker<'a> {
         let fstart = self.frontier.len();
         let mut best = f32::INFINITY;
         let bvh_mode = matches!(from, From::Frontier(_));
+        // Windows this small get a complete BVH query and hand lists to their children.
+        let full = pixels(&w) <= BVH_FULL_PIXELS;
+        let (mut complete, mut found, mut filtered) = (true, 0, false);
         match (from, self.ctx.bvh) {
             (From::Frontier(range), Some(bvh)) => {
-                self.gather_bvh(bvh, &w, range, cull_in, &mut best)
+                (found, complete) = self.gather_bvh(bvh, &w, range, cull_in, &mut best, full);
+                filtered = true;
             }
             (From::Frontier(_), None) => {}
             (From::List(range), _) => {
@@ -825,24 +1201,25 @@ impl<'a> Worker<'a> {
                     let p = self.arena[i].prim;
                     self.consider(p, &w, &mut best);
                 }
+                found = self.arena.len() - start;
             }
         }
         let end = self.arena.len();
-        let found = end - start;
         // Drop what the nearest surrounding polygon hides (strictly behind it everywhere).
-        let mut keep = start;
-        let mut surround = 0usize;
-        for j in start..end {
-            let e = self.arena[j];
-            if best < self.ctx.prims[e.prim as usize].min_depth(&w) {
-                self.stats.hidden += 1;
-                continue;
+        let mut keep = end;
+        if best < f32::INFINITY && !filtered {
+            keep = start;
+            for j in start..end {
+                let e = self.arena[j];
+                if best < self.ctx.prims[e.prim as usize].min_depth(&w) {
+                    self.stats.hidden += 1;
+                    continue;
+                }
+                self.arena[keep] = e;
+                keep += 1;
             }
-            surround += usize::from(e.surround);
-            self.arena[keep] = e;
-            keep += 1;
+            self.arena.truncate(keep);
         }
-        self.arena.truncate(keep);
         let n = keep - start;
 
         if n == 0 {
@@ -875,30 +1252,16 @@ impl<'a> Worker<'a> {
                 }
                 self.record(w, Decision::Single);
             }
-        } else if w.width() == 1 && w.height() == 1 {
-            // Every survivor covers the centre (a one-pixel window is surrounded or outside).
-            debug_assert_eq!(surround, n);
-            let (x, y) = (w.x0, w.y0);
-            let (mut bd, mut bid) = (1.0f32, VisibilityBuffer::NONE);
-            for e in &self.arena[start..keep] {
-                let prim = &self.ctx.prims[e.prim as usize];
-                let d = prim.setup.depth_at(x, y);
-                if VisibilityBuffer::closer(d, prim.row, bd, bid) {
-                    bd = d;
-                    bid = prim.row;
-                }
-            }
-            self.stats.pixel_depth_tests += n as u64;
-            if bid != VisibilityBuffer::NONE {
-                canvas.put(x, y, bid, bd);
-            }
+        } else if pixels(&w) <= PIXEL_WINDOW {
+            self.resolve_pixels(canvas, &w, start..keep);
             self.record(w, Decision::Pixel);
         } else {
             self.stats.subdivided += 1;
             let limit = u64::from(self.ctx.config.task_pixels);
-            // Once few candidates are left, filtering them beats walking the BVH frontier (whose
-            // leaves hold triangles that are already outside); the decisions are the same.
-            let frontier = bvh_mode && n > BVH_TO_LIST;
+            // After a complete query, filtering the survivors beats walking the BVH frontier
+            // again (its leaves hold triangles already known to be outside); an incomplete one
+            // hands its frontier down. The decisions are the same either way.
+            let frontier = bvh_mode && !(complete && (full || n <= BVH_TO_LIST));
             let fend = self.frontier.len();
             for child in split(&w) {
                 let from = if frontier {

@@ -161,9 +161,14 @@ fn decisions_cover_every_kind_on_a_cloud() {
         .into_iter()
         .find(|c| c.name == "sphere_cloud_medium")
         .unwrap();
-    let camera = case.cameras[0].with_size(FrameSize::new(200, 150).unwrap());
+    // Large enough that surrounding triangles outgrow the pixel-level windows.
+    // Front faces only, so a window inside one triangle can have it alone ("surround fill").
+    let camera = case.cameras[0].with_size(FrameSize::new(800, 600).unwrap());
     let tris = geometry::transform(&case.scene, &camera);
-    let sel = all_rows(&tris);
+    let sel: Vec<u32> = all_rows(&tris)
+        .into_iter()
+        .filter(|&r| tris.signed_area2(r as usize) < 0)
+        .collect();
     let config = WarnockConfig {
         record_windows: true,
         ..WarnockConfig::default()
@@ -174,6 +179,7 @@ fn decisions_cover_every_kind_on_a_cloud() {
         Decision::Background,
         Decision::SurroundFill,
         Decision::InFrontFill,
+        Decision::Pixel,
     ] {
         assert!(
             stats.windows.iter().any(|w| w.decision == d),
@@ -339,4 +345,89 @@ fn large_perspective_cloud_bvh_vs_list_timing() {
         assert_eq!(vis, reference);
     }
     let _ = Mesh::default();
+}
+
+/// Shared data (../shared), if present.
+fn shared() -> Option<std::path::PathBuf> {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared"))
+        .find(|s| s.join("models").is_dir())
+}
+
+/// BVH and list variants (and the z-buffer) on one scene: identical buffers, the same windows,
+/// identical on 1 and 2 threads.
+fn bvh_equals_list(name: &str, scene: &prism_core::Scene, size: FrameSize) {
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::perspective_default(),
+        size,
+    );
+    let tris = geometry::transform(scene, &camera);
+    let sel = prism_hsr::backface::select(
+        scene,
+        &camera,
+        &tris,
+        &prism_hsr::backface::BackfaceConfig::default(),
+    )
+    .rows;
+    assert!(sel.len() >= 3_000, "{name}: {} rows selected", sel.len());
+    let reference = zbuffer::render(&tris, &sel);
+    let config = WarnockConfig {
+        record_windows: true,
+        ..WarnockConfig::default()
+    };
+    let (bvh, bs) = pool(2).install(|| warnock::render(&tris, &sel, &config));
+    let (bvh1, bs1) = pool(1).install(|| warnock::render(&tris, &sel, &config));
+    let (list, ls) = pool(2).install(|| warnock::render(&tris, &sel, &WarnockConfig::list()));
+    assert_eq!(bvh, bvh1, "{name}: BVH differs by thread count");
+    assert_eq!(bs, bs1, "{name}: BVH stats differ by thread count");
+    assert!(bvh == list, "{name}: BVH and list buffers differ");
+    assert!(bvh == reference, "{name}: BVH differs from the z-buffer");
+    for s in [&bs, &ls] {
+        assert!(s.json().starts_with('{') && !s.json().contains("NaN"));
+    }
+    let key = |s: &warnock::WarnockStats| {
+        (
+            s.windows_per_level,
+            s.background,
+            s.single,
+            s.surround_fill + s.in_front_fill,
+            s.pixel,
+            s.subdivided,
+        )
+    };
+    assert_eq!(
+        key(&bs),
+        key(&ls),
+        "{name}: the variants decide differently"
+    );
+    println!("{name}:\n  bvh:  {}\n  list: {}", bs.json(), ls.json());
+}
+
+#[test]
+fn bvh_and_list_identical_on_large_scenes() {
+    let build = |mesh: &Mesh| {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        b.add_mesh(mesh, m, false);
+        b.build().unwrap()
+    };
+    let size = FrameSize::new(480, 270).unwrap();
+    let cloud = prism_core::procedural::sphere_cloud(40, 4.0, 0.7, 9, 32, 0x5eed);
+    assert!(cloud.triangle_count() >= 10_000);
+    bvh_equals_list("cloud40", &build(&cloud), size);
+    let field = prism_core::procedural::wavy_field(80, 4.0, 0.25);
+    assert!(field.triangle_count() >= 10_000);
+    bvh_equals_list("field", &build(&field), size);
+    match shared() {
+        Some(s) => {
+            let path = s.join("models/FlightHelmet/glTF/FlightHelmet.gltf");
+            match prism_io::load(&path) {
+                Ok(l) => bvh_equals_list("FlightHelmet", &l.scene, size),
+                Err(e) => println!("skipping FlightHelmet: {e}"),
+            }
+        }
+        None => println!("skipping: ../shared not found"),
+    }
 }

@@ -1,0 +1,123 @@
+//! Warnock timing: BVH vs list vs z-buffer, measured alternately in one process (medians).
+//!
+//! Scenes: a 10k-triangle sphere, the 100k wavy field, sphere clouds of 32k and 100k triangles
+//! and FlightHelmet (when ../shared exists), each with a fitted perspective camera and back faces
+//! culled. Every repetition runs the z-buffer, Warnock (BVH) and Warnock (list) one after
+//! another and checks both Warnock buffers against the z-buffer's.
+//!
+//! Run: `cargo run --release -p prism-hsr --example warnock_timing -- [filter] [reps]`.
+//! `WARNOCK_STATS=1` also prints each variant's statistics; `WARNOCK_ONLY=bvh|list` runs one
+//! variant `reps` times without timing (for `perf record` / `perf stat`).
+
+use std::path::Path;
+use std::time::Instant;
+
+use glam::Vec3;
+use prism_core::procedural::{self, Mesh};
+use prism_core::{Camera, FrameSize, Projection, Scene, SceneBuilder, VisibilityBuffer, geometry};
+use prism_hsr::backface::{self, BackfaceConfig};
+use prism_hsr::warnock::{self, WarnockConfig};
+use prism_hsr::zbuffer;
+
+fn build(mesh: &Mesh) -> Scene {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(mesh, m, false);
+    b.build().expect("procedural scenes are valid")
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let filter = args.first().cloned().unwrap_or_default();
+    let reps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(7);
+    let mut cases: Vec<(String, Scene, (u32, u32))> = vec![
+        (
+            "sphere-10k".into(),
+            build(&procedural::uv_sphere(Vec3::ZERO, 1.0, 51, 100)),
+            (1920, 1080),
+        ),
+        (
+            "field-100k".into(),
+            build(&procedural::wavy_field(223, 4.0, 0.25)),
+            (1920, 1080),
+        ),
+        (
+            "cloud64".into(),
+            build(&procedural::sphere_cloud(64, 4.0, 0.7, 9, 32, 0x5eed)),
+            (1920, 1080),
+        ),
+        (
+            "cloud196-100k".into(),
+            build(&procedural::sphere_cloud(196, 4.0, 0.7, 9, 32, 0x5eed)),
+            (1280, 720),
+        ),
+    ];
+    let helmet = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared"))
+        .find(|s| s.join("models").is_dir())
+        .map(|s| s.join("models/FlightHelmet/glTF/FlightHelmet.gltf"));
+    match helmet.map(|p| prism_io::load(&p)) {
+        Some(Ok(l)) => cases.push(("FlightHelmet".into(), l.scene, (1920, 1080))),
+        Some(Err(e)) => eprintln!("skipping FlightHelmet: {e}"),
+        None => eprintln!("skipping FlightHelmet: ../shared not found"),
+    }
+    for (name, scene, (w, h)) in &cases {
+        if !name.contains(filter.as_str()) {
+            continue;
+        }
+        let size = FrameSize::new(*w, *h).expect("valid size");
+        let camera = Camera::fit(
+            &scene.bounds().expect("not empty"),
+            Projection::perspective_default(),
+            size,
+        );
+        let tris = geometry::transform(scene, &camera);
+        let sel = backface::select(scene, &camera, &tris, &BackfaceConfig::default()).rows;
+        let mut vis = VisibilityBuffer::new(size);
+        let (bvh, list) = (WarnockConfig::default(), WarnockConfig::list());
+        let (mut tz, mut tb, mut tl) = (Vec::new(), Vec::new(), Vec::new());
+        let reference = zbuffer::render(&tris, &sel);
+        let mut sb = String::new();
+        let mut sl = String::new();
+        if let Ok(only) = std::env::var("WARNOCK_ONLY") {
+            // Profiling aid: one variant only, no timing.
+            let config = if only == "list" { list } else { bvh };
+            for _ in 0..reps {
+                let _ = warnock::render_into(&tris, &sel, &mut vis, &config);
+            }
+            continue;
+        }
+        for _ in 0..reps {
+            let t = Instant::now();
+            let _ = zbuffer::render_into(&tris, &sel, &mut vis);
+            tz.push(t.elapsed().as_secs_f64() * 1e3);
+            let t = Instant::now();
+            let s = warnock::render_into(&tris, &sel, &mut vis, &bvh);
+            tb.push(t.elapsed().as_secs_f64() * 1e3);
+            assert!(vis == reference, "{name}: BVH differs from the z-buffer");
+            sb = s.json();
+            let t = Instant::now();
+            let s = warnock::render_into(&tris, &sel, &mut vis, &list);
+            tl.push(t.elapsed().as_secs_f64() * 1e3);
+            assert!(vis == reference, "{name}: list differs from the z-buffer");
+            sl = s.json();
+        }
+        let (z, b, l) = (median(&mut tz), median(&mut tb), median(&mut tl));
+        println!(
+            "{name} {w}x{h} ({} selected): zbuffer {z:.2} ms, warnock {b:.2} ms, warnock-list {l:.2} ms; BVH/list {:.2}, BVH/zbuffer {:.2}, list/zbuffer {:.2}",
+            sel.len(),
+            b / l,
+            b / z,
+            l / z
+        );
+        if std::env::var("WARNOCK_STATS").is_ok() {
+            println!("  bvh:  {sb}\n  list: {sl}");
+        }
+    }
+}
