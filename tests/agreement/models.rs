@@ -1,4 +1,4 @@
-//! The visibility contract on real models: every hidden-surface algorithm against the z-buffer,
+//! The contract on real models: every hidden-surface algorithm against the z-buffer,
 //! with mismatches sorted by cause (DESIGN.md, "The visibility contract").
 //!
 //! Needs `../shared/models`; skips with a message when it is absent.
