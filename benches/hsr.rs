@@ -1,9 +1,13 @@
-//! Hidden-surface removal benches: the z-buffer's visibility pass alone.
+//! Hidden-surface removal benches: the z-buffer's visibility pass alone, and the geometry stage
+//! that feeds it.
 //!
 //! Group `zbuffer/<scene>/<width>x<height>`, one id per variant, side by side in one run:
-//! `reference` (the straightforward scan), `tiled-seq` (tiled, no rayon), `tiled-1t` and
-//! `tiled-2t` (tiled on rayon pools of 1 and 2 threads). Throughput is the selected triangles, so
-//! reports read in triangles per second. Scenes: procedural 1k–100k (1M and 4K with
+//! `reference` (the straightforward scan), `banded-seq` (`parallel: false`: the direct pass),
+//! `banded-1t` (the default on a 1-thread pool: also the direct pass) and `banded-2t` (the banded
+//! pass on a 2-thread pool). Group `geometry/<scene>/<width>x<height>`: `seq`
+//! (`geometry::transform_into`), `par-1t` and `par-2t` (the pipeline's `transform_parallel` on
+//! pools of 1 and 2 threads). Throughput is the selected (scene) triangles, so reports read in
+//! triangles per second. Scenes: procedural 1k–100k (1M and 4K with
 //! `PRISM_BENCH_FULL=1`), depth-complex sphere clouds, and FlightHelmet when ../shared exists.
 //!
 //! Run: `cargo bench --bench hsr` (a few minutes), `PRISM_BENCH_FULL=1 cargo bench --bench hsr`,
@@ -18,6 +22,8 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, black_box, criterion_group, criterion_main};
 use prism::VisibilityBuffer;
 use prism::hsr::zbuffer::{self, ZBufferConfig};
+use prism::pipeline::{self, GeometryScratch};
+use prism::{ScreenTriangles, geometry};
 
 fn zbuffer_benches(c: &mut Criterion) {
     let mut cases = common::procedural_cases();
@@ -41,13 +47,41 @@ fn zbuffer_benches(c: &mut Criterion) {
                 });
             }
             let seq = ZBufferConfig { parallel: false };
-            group.bench_function(BenchmarkId::from_parameter("tiled-seq"), |b| {
+            group.bench_function(BenchmarkId::from_parameter("banded-seq"), |b| {
                 b.iter(|| black_box(zbuffer::render_with(&tris, &selection, &mut vis, &seq)));
             });
-            for (name, pool) in [("tiled-1t", &one), ("tiled-2t", &two)] {
+            for (name, pool) in [("banded-1t", &one), ("banded-2t", &two)] {
                 group.bench_function(BenchmarkId::from_parameter(name), |b| {
                     pool.install(|| {
                         b.iter(|| black_box(zbuffer::render_into(&tris, &selection, &mut vis)))
+                    });
+                });
+            }
+            group.finish();
+
+            let mut group =
+                c.benchmark_group(format!("geometry/{}/{}x{}", case.name, res.0, res.1));
+            group
+                .sample_size(10)
+                .warm_up_time(Duration::from_millis(300))
+                .measurement_time(Duration::from_secs(1));
+            group.throughput(Throughput::Elements(case.scene.triangles.len() as u64));
+            let mut out = ScreenTriangles::default();
+            group.bench_function(BenchmarkId::from_parameter("seq"), |b| {
+                b.iter(|| black_box(geometry::transform_into(&case.scene, &camera, &mut out)));
+            });
+            let mut scratch = GeometryScratch::default();
+            for (name, pool) in [("par-1t", &one), ("par-2t", &two)] {
+                group.bench_function(BenchmarkId::from_parameter(name), |b| {
+                    pool.install(|| {
+                        b.iter(|| {
+                            black_box(pipeline::transform_parallel(
+                                &case.scene,
+                                &camera,
+                                &mut scratch,
+                                &mut out,
+                            ))
+                        })
                     });
                 });
             }

@@ -6,10 +6,17 @@
 //!
 //! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once. The
 //! hidden-surface algorithm is picked with an enum matched once per frame, outside every loop.
+//!
+//! The geometry stage runs in parallel here ([`transform_parallel`]), since prism-core stays free
+//! of rayon: the vertices are projected in chunks ([`geometry::project_vertices`]), the triangle
+//! table is cut into one range per thread (at least [`GEOMETRY_CHUNK`] triangles each) run as
+//! rayon tasks ([`geometry::transform_projected_into`]), and the ranges' tables are concatenated
+//! in order (the first range is written in place) — so the screen table is identical, row for
+//! row, to the sequential [`geometry::transform_into`] for any thread count.
 
 use std::time::Instant;
 
-use prism_core::geometry::{self, GeometryStats};
+use prism_core::geometry::{self, GeometryStats, ProjectedVertex};
 use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
 use prism_hsr::backface::{self, BackfaceConfig, BackfaceStats, Selection};
 use prism_hsr::painter::{self, PainterConfig, PainterOutput};
@@ -17,6 +24,105 @@ use prism_hsr::raycast::{self, RaycastConfig};
 use prism_hsr::warnock::{self, FinalWindow, WarnockConfig};
 use prism_hsr::zbuffer;
 use prism_shade::ShadeConfig;
+use rayon::prelude::*;
+
+/// The least scene triangles per task of the parallel geometry stage.
+pub const GEOMETRY_CHUNK: usize = 8192;
+/// Scene vertices per task of the parallel vertex projection.
+const VERTEX_CHUNK: usize = 16384;
+
+/// Buffers of the parallel geometry stage, reused across frames.
+#[derive(Clone, Debug, Default)]
+pub struct GeometryScratch {
+    projected: Vec<ProjectedVertex>,
+    parts: Vec<ScreenTriangles>,
+}
+
+/// The geometry stage on rayon's current pool into `out` (cleared first): exactly the table and
+/// statistics of [`geometry::transform_into`], whatever the thread count.
+///
+/// # Panics
+/// If the scene is not valid.
+pub fn transform_parallel(
+    scene: &Scene,
+    camera: &Camera,
+    scratch: &mut GeometryScratch,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
+    let positions = &scene.vertices.position;
+    let projected = &mut scratch.projected;
+    projected.resize(positions.len(), ProjectedVertex::default());
+    projected
+        .par_chunks_mut(VERTEX_CHUNK)
+        .zip(positions.par_chunks(VERTEX_CHUNK))
+        .for_each(|(o, p)| geometry::project_vertices(p, camera, o));
+    let projected = &scratch.projected;
+    // One range per thread (the table does not depend on the split: ranges concatenate to the
+    // whole), the first written straight into `out` so only the others are copied.
+    let count = scene.triangles.len();
+    let n = rayon::current_num_threads()
+        .min(count.div_ceil(GEOMETRY_CHUNK))
+        .max(1);
+    let len = count.div_ceil(n);
+    if scratch.parts.len() < n - 1 {
+        scratch.parts.resize_with(n - 1, ScreenTriangles::default);
+    }
+    let parts = &mut scratch.parts[..n - 1];
+    let first =
+        || geometry::transform_projected_into(scene, camera, projected, 0..len.min(count), out);
+    let rest = || {
+        let mut v = Vec::with_capacity(n - 1);
+        parts
+            .par_iter_mut()
+            .enumerate()
+            .map(|(k, part)| {
+                let range = (k + 1) * len..((k + 2) * len).min(count);
+                geometry::transform_projected_into(scene, camera, projected, range, part)
+            })
+            .collect_into_vec(&mut v);
+        v
+    };
+    let (mut stats, others) = rayon::join(first, rest);
+    for s in &others {
+        stats.add(s);
+    }
+    // Append the other ranges, the columns copied in parallel (the copy is memory-bound).
+    let parts = &*parts;
+    let ScreenTriangles {
+        source,
+        xy,
+        z,
+        inv_w,
+        bary,
+        ..
+    } = out;
+    rayon::join(
+        || append(bary, parts, |p| &p.bary),
+        || {
+            rayon::join(
+                || append(xy, parts, |p| &p.xy),
+                || {
+                    append(z, parts, |p| &p.z);
+                    append(inv_w, parts, |p| &p.inv_w);
+                    append(source, parts, |p| &p.source);
+                },
+            )
+        },
+    );
+    stats
+}
+
+/// Appends column `col` of every part to `dst`, in order.
+fn append<T: Copy>(
+    dst: &mut Vec<T>,
+    parts: &[ScreenTriangles],
+    col: impl Fn(&ScreenTriangles) -> &Vec<T>,
+) {
+    dst.reserve(parts.iter().map(|p| col(p).len()).sum());
+    for p in parts {
+        dst.extend_from_slice(col(p));
+    }
+}
 
 /// The hidden-surface algorithm a frame uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -171,6 +277,8 @@ pub struct Frame {
     pub image: Image,
     /// Overlay data (empty unless recorded).
     pub overlay: OverlayData,
+    /// Buffers of the parallel geometry stage.
+    geometry: GeometryScratch,
 }
 
 impl Frame {
@@ -183,6 +291,7 @@ impl Frame {
             vis: VisibilityBuffer::new(camera.size),
             image: Image::new(camera.size, glam::Vec3::ZERO),
             overlay: OverlayData::default(),
+            geometry: GeometryScratch::default(),
         }
     }
 }
@@ -199,7 +308,7 @@ pub fn prepare(
     frame: &mut Frame,
 ) -> (GeometryStats, f64, f64) {
     let t = Instant::now();
-    let geometry = geometry::transform_into(scene, camera, &mut frame.screen);
+    let geometry = transform_parallel(scene, camera, &mut frame.geometry, &mut frame.screen);
     let geometry_ms = ms_since(t);
     let t = Instant::now();
     backface::select_into(
@@ -304,5 +413,87 @@ pub fn render(
         pixels_covered: frame.vis.covered(),
         ms,
         hsr_json,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+    use prism_core::procedural;
+    use prism_core::{FrameSize, Projection, SceneBuilder};
+
+    fn scene() -> Scene {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        // 2·120² = 28 800 triangles: several geometry chunks.
+        b.add_mesh(&procedural::wavy_field(120, 4.0, 0.3), m, false);
+        b.add_mesh(&procedural::sphere_cloud(20, 2.0, 0.5, 8, 16, 3), m, false);
+        b.build().unwrap()
+    }
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    }
+
+    /// The parallel geometry stage and range concatenation give the sequential table exactly,
+    /// with cameras that clip against the near plane and the guard band.
+    #[test]
+    fn parallel_geometry_is_the_sequential_table() {
+        let scene = scene();
+        let size = FrameSize::new(301, 199).unwrap();
+        let cameras = [
+            Camera::fit(
+                &scene.bounds().unwrap(),
+                Projection::perspective_default(),
+                size,
+            ),
+            // Inside the field, looking across it: near-plane and guard-band clipping.
+            Camera::look_at(
+                Vec3::new(0.3, 0.2, 0.4),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::Y,
+                Projection::perspective_default(),
+                size,
+            ),
+        ];
+        for camera in &cameras {
+            let mut reference = ScreenTriangles::default();
+            let rs = geometry::transform_into(&scene, camera, &mut reference);
+            assert!(rs.clipped > 0 || camera == &cameras[0]);
+            for threads in [1, 2] {
+                let mut scratch = GeometryScratch::default();
+                let mut out = ScreenTriangles::default();
+                for _ in 0..2 {
+                    let s = pool(threads)
+                        .install(|| transform_parallel(&scene, camera, &mut scratch, &mut out));
+                    assert_eq!(s, rs, "{threads} threads: stats");
+                    assert_eq!(out, reference, "{threads} threads: table");
+                }
+            }
+            // Uneven ranges, concatenated in order.
+            let mut whole = ScreenTriangles::default();
+            whole.clear(camera.size);
+            let mut stats = GeometryStats::default();
+            let n = scene.triangles.len();
+            let mut start = 0;
+            for len in [1, 999, 7000, 13, n] {
+                let end = (start + len).min(n);
+                let mut part = ScreenTriangles::default();
+                stats.add(&geometry::transform_range_into(
+                    &scene,
+                    camera,
+                    start..end,
+                    &mut part,
+                ));
+                whole.extend_from(&part);
+                start = end;
+            }
+            assert_eq!(stats, rs);
+            assert_eq!(whole, reference);
+        }
     }
 }

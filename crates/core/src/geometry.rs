@@ -11,6 +11,19 @@
 //! ("clip barycentrics"), so attributes interpolated over a clipped piece equal those of the
 //! whole triangle. Clip-plane intersections are computed from the endpoints in a canonical order,
 //! so two triangles that share an edge get bit-identical new vertices on it (no cracks).
+//!
+//! # Speed
+//! Every vertex is projected once ([`project_vertices`]: clip position, out-codes and, for
+//! vertices inside every plane, the snapped position, depth and `1 / w`), so the common
+//! all-inside triangle only gathers three 20-byte records and checks its area; only triangles
+//! that need clipping recompute (bit for bit) their clip-space positions. Snapping rounds without
+//! the libm `roundf` call baseline x86-64 would make, and the out-code and rounding tests are
+//! branch-free. The stage is sequential (prism-core has no thread pool), but any range of the
+//! triangle table can be run on its own ([`transform_range_into`],
+//! [`transform_projected_into`]): the tables of consecutive ranges, concatenated in order, are
+//! exactly the whole table, so callers parallelise over ranges.
+
+use std::ops::Range;
 
 use glam::{IVec2, Vec3, Vec4};
 
@@ -118,6 +131,56 @@ struct ClipVertex {
     bary: Vec3,
 }
 
+/// A scene vertex after the view-projection transform, with what the all-inside fast path needs
+/// precomputed once per vertex (rather than once per triangle corner). 20 bytes, so the
+/// triangles' gathers stay in cache; the clip-space position is recomputed (bit for bit) for the
+/// few triangles that need clipping.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProjectedVertex {
+    /// Snapped screen position (valid when `outcode` is 0).
+    pub xy: IVec2,
+    /// Screen depth `z / w` clamped to `[0, 1]` (valid when `outcode` is 0).
+    pub z: f32,
+    /// `1 / w` (valid when `outcode` is 0).
+    pub inv_w: f32,
+    /// Bit `p` set when the vertex is outside clip plane `p`; bit 6 when it is not finite.
+    pub outcode: u8,
+}
+
+const NOT_FINITE: u8 = 1 << 6;
+const IDENTITY: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
+
+/// Projects `positions` (scene vertices `first..first + out.len()`) with the camera's
+/// view-projection matrix into `out`. Callers may split the vertex array into chunks (and run them
+/// in parallel): every vertex is computed on its own, so the result does not depend on the split.
+///
+/// # Panics
+/// If `out` is longer than `positions`.
+pub fn project_vertices(positions: &[Vec3], camera: &Camera, out: &mut [ProjectedVertex]) {
+    let vp = camera.view_projection();
+    let size = camera.size;
+    for (o, &p) in out.iter_mut().zip(positions) {
+        let clip = vp * p.extend(1.0);
+        let mut code = outcode(clip);
+        if !clip.is_finite() {
+            code |= NOT_FINITE;
+        }
+        *o = if code == 0 {
+            ProjectedVertex {
+                xy: snap(clip, size),
+                z: (clip.z / clip.w).clamp(0.0, 1.0),
+                inv_w: 1.0 / clip.w,
+                outcode: 0,
+            }
+        } else {
+            ProjectedVertex {
+                outcode: code,
+                ..ProjectedVertex::default()
+            }
+        };
+    }
+}
+
 /// Runs the geometry stage into a new table.
 #[must_use]
 pub fn transform(scene: &Scene, camera: &Camera) -> ScreenTriangles {
@@ -131,41 +194,87 @@ pub fn transform(scene: &Scene, camera: &Camera) -> ScreenTriangles {
 /// # Panics
 /// If the scene is not valid ([`Scene::validate`]).
 pub fn transform_into(scene: &Scene, camera: &Camera, out: &mut ScreenTriangles) -> GeometryStats {
+    let mut projected = vec![ProjectedVertex::default(); scene.vertices.position.len()];
+    project_vertices(&scene.vertices.position, camera, &mut projected);
+    transform_projected_into(scene, camera, &projected, 0..scene.triangles.len(), out)
+}
+
+/// The geometry stage for scene triangles `triangles` only, into `out` (cleared first): its
+/// rows are exactly the rows [`transform_into`] writes for those triangles, in the same order,
+/// so tables of consecutive ranges concatenated in order equal the whole table (with the
+/// statistics added up). Sequential; callers parallelise over ranges.
+///
+/// # Panics
+/// If the scene is not valid or the range is out of bounds.
+pub fn transform_range_into(
+    scene: &Scene,
+    camera: &Camera,
+    triangles: Range<usize>,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
+    let mut projected = vec![ProjectedVertex::default(); scene.vertices.position.len()];
+    project_vertices(&scene.vertices.position, camera, &mut projected);
+    transform_projected_into(scene, camera, &projected, triangles, out)
+}
+
+/// [`transform_range_into`] with the vertices already projected by [`project_vertices`] with the
+/// same camera (all of them, in order).
+///
+/// # Panics
+/// If the scene is not valid, `projected` is shorter than the vertex array or the range is out
+/// of bounds.
+pub fn transform_projected_into(
+    scene: &Scene,
+    camera: &Camera,
+    projected: &[ProjectedVertex],
+    triangles: Range<usize>,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
     let size = camera.size;
-    out.clear(size);
     let vp = camera.view_projection();
-    let clip: Vec<Vec4> = scene
-        .vertices
-        .position
-        .iter()
-        .map(|&p| vp * p.extend(1.0))
-        .collect();
+    let positions = &scene.vertices.position;
+    out.clear(size);
+    let first = triangles.start;
+    let tris = &scene.triangles.vertices[triangles];
     let mut stats = GeometryStats {
-        input: scene.triangles.len(),
+        input: tris.len(),
         ..GeometryStats::default()
     };
+    out.reserve(tris.len());
     let mut poly = Vec::with_capacity(12);
     let mut scratch = Vec::with_capacity(12);
-    for (row, tri) in scene.triangles.vertices.iter().enumerate() {
-        let source = TriangleId(row as u32);
-        let v = [0, 1, 2].map(|k| ClipVertex {
-            pos: clip[tri[k] as usize],
-            bary: Vec3::AXES[k],
-        });
-        let out_codes = v.map(|c| outcode(c.pos));
-        if out_codes[0] & out_codes[1] & out_codes[2] != 0 || !v.iter().all(|c| c.pos.is_finite()) {
+    for (k, tri) in tris.iter().enumerate() {
+        let source = TriangleId((first + k) as u32);
+        let p = [0, 1, 2].map(|c| &projected[tri[c] as usize]);
+        let (all, any) = (
+            p[0].outcode & p[1].outcode & p[2].outcode,
+            p[0].outcode | p[1].outcode | p[2].outcode,
+        );
+        if all & !NOT_FINITE != 0 || any & NOT_FINITE != 0 {
             stats.outside += 1;
             continue;
         }
-        if out_codes[0] | out_codes[1] | out_codes[2] == 0 {
-            if out.push(source, [&v[0], &v[1], &v[2]], size) {
-                stats.output += 1;
-            } else {
+        if any == 0 {
+            // The fast path: every vertex inside every plane, its screen data precomputed.
+            let xy = [p[0].xy, p[1].xy, p[2].xy];
+            if crate::raster::orient2d(xy[0], xy[1], xy[2]) == 0 {
                 stats.degenerate += 1;
+            } else {
+                out.source.push(source);
+                out.xy.push(xy);
+                out.z.push([p[0].z, p[1].z, p[2].z]);
+                out.inv_w.push([p[0].inv_w, p[1].inv_w, p[2].inv_w]);
+                out.bary.push(IDENTITY);
+                stats.output += 1;
             }
             continue;
         }
         stats.clipped += 1;
+        // Exactly the projection of `project_vertices`.
+        let v = [0, 1, 2].map(|c| ClipVertex {
+            pos: vp * positions[tri[c] as usize].extend(1.0),
+            bary: Vec3::AXES[c],
+        });
         poly.clear();
         poly.extend_from_slice(&v);
         for plane in 0..PLANES {
@@ -190,6 +299,37 @@ pub fn transform_into(scene: &Scene, camera: &Camera, out: &mut ScreenTriangles)
     stats
 }
 
+impl GeometryStats {
+    /// Adds the counters of another range's run.
+    pub fn add(&mut self, o: &GeometryStats) {
+        self.input += o.input;
+        self.outside += o.outside;
+        self.clipped += o.clipped;
+        self.degenerate += o.degenerate;
+        self.output += o.output;
+    }
+}
+
+impl ScreenTriangles {
+    /// Reserves room for `n` more rows in every column.
+    pub fn reserve(&mut self, n: usize) {
+        self.source.reserve(n);
+        self.xy.reserve(n);
+        self.z.reserve(n);
+        self.inv_w.reserve(n);
+        self.bary.reserve(n);
+    }
+
+    /// Appends every row of `other` (same frame size assumed), in order.
+    pub fn extend_from(&mut self, other: &ScreenTriangles) {
+        self.source.extend_from_slice(&other.source);
+        self.xy.extend_from_slice(&other.xy);
+        self.z.extend_from_slice(&other.z);
+        self.inv_w.extend_from_slice(&other.inv_w);
+        self.bary.extend_from_slice(&other.bary);
+    }
+}
+
 const PLANES: usize = 6;
 
 /// Signed distance of a clip-space point to plane `plane` (inside when ≥ 0).
@@ -210,11 +350,10 @@ fn plane_distance(p: Vec4, plane: usize) -> f32 {
 fn outcode(p: Vec4) -> u8 {
     let mut code = 0;
     for plane in 0..PLANES {
-        // A NaN distance counts as outside, so such triangles never reach the raster.
+        // A NaN distance counts as outside, so such
+        // triangles never reach the raster. Branch-free: the bits are unpredictable.
         let d = plane_distance(p, plane);
-        if d < 0.0 || d.is_nan() {
-            code |= 1 << plane;
-        }
+        code |= u8::from(d < 0.0 || d.is_nan()) << plane;
     }
     code
 }
@@ -278,7 +417,22 @@ fn snap(p: Vec4, size: FrameSize) -> IVec2 {
     // clamping keeps the bound explicit for NaN-free rounding noise.
     let limit = ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * one) as i32;
     IVec2::new(
-        ((sx * one).round() as i32).clamp(-limit, limit),
-        ((sy * one).round() as i32).clamp(-limit, limit),
+        round_clamped(sx * one, limit),
+        round_clamped(sy * one, limit),
     )
+}
+
+/// Exactly `(v.round() as i32).clamp(-limit, limit)` for `0 < limit < 2^24`, without the libm
+/// call `round` becomes on baseline x86-64 (no SSE4.1): clamping to `±(limit + 1)` first does not
+/// change the result, then truncation and the exact remainder `v − trunc(v)` decide the rounding
+/// (half away from zero). NaN gives 0, as the saturating cast does.
+#[inline]
+fn round_clamped(v: f32, limit: i32) -> i32 {
+    let bound = (limit + 1) as f32;
+    let v = v.clamp(-bound, bound);
+    let t = v as i32;
+    let frac = v - t as f32;
+    // Branch-free: the rounding direction is unpredictable.
+    let r = t + i32::from(frac >= 0.5) - i32::from(frac <= -0.5);
+    r.clamp(-limit, limit)
 }

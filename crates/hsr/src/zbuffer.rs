@@ -3,30 +3,53 @@
 //! equal depth and a lower row id).
 //!
 //! # Design
-//! The frame is cut into square tiles of [`TILE`] × [`TILE`] pixels, whose depth and id (32 KiB)
-//! stay in the L2 cache while every triangle that touches the tile is drawn into them.
+//! The frame is cut into horizontal bands of at most 256 KiB of depth and id ([`bin::Bands`]: a
+//! power of two of rows, 16 at 1920 pixels across), which stay in the L2 cache while every
+//! triangle that touches the band is drawn into them. Bands rather than square tiles: most
+//! triangles of real meshes cover a few pixels, and a triangle then lands in one band (rarely
+//! two), so the fixed cost per triangle per bin — which dominated the earlier 64 × 64 tiled
+//! version — is paid about once.
 //!
 //! 1. **Setup and binning** ([`bin`]): the selection is cut into fixed chunks of rows; each chunk
-//!    (one rayon task) sets its triangles up once with [`TriangleSetup::new`], keeps a compact
-//!    copy of what the inner loop needs (edge functions divided by the sub-pixel scale so that
-//!    they fit `i32` lanes, the depth plane, the bounding box, the row), and sorts them into
-//!    per-tile bins with a counting sort (count, prefix sum, scatter). Bins are read back in chunk
-//!    order, so every tile sees its triangles in selection order whatever the thread count.
-//! 2. **Tiles** ([`raster`]): one rayon task per band of tiles (a band is [`TILE`] rows of the
-//!    frame, a contiguous slice of both buffers, cleared with one `fill`). In each tile every
-//!    binned triangle is classified against the tile's corners edge by edge: outside one edge →
-//!    skipped; inside an edge → that edge is dropped from the per-pixel test; inside all three →
-//!    the tile part is drawn with no edge test at all. The remaining pixels are stepped in blocks
-//!    of [`LANES`] with fixed-size arrays (`i32` edge values, `f32` depths, `u32` ids, branch-free
-//!    selects), which the compiler turns into SIMD.
-//!    Tiles draw straight into the frame (a tile touches only its `TILE` × `TILE` part of the
-//!    band, which stays in cache), so there is no copy, and the clear is part of the band's task.
+//!    (one rayon task) sets its triangles up once ([`bin::setup`]: the exact arithmetic of
+//!    [`TriangleSetup::from_vertices`], skipping the floating-point part for triangles off the
+//!    frame and for tiny ones that cover no pixel centre), keeps a compact 64-byte copy (edge
+//!    functions divided by the sub-pixel scale and moved to the box origin so they fit `i32`
+//!    lanes, the depth plane, the box, the row), and sorts them into per-band lists with a
+//!    counting sort. Lists are read back in chunk order, so every band sees its triangles in
+//!    selection order whatever the thread count. The chunk buffers are kept between calls (one
+//!    set, behind a mutex; a concurrent call uses fresh ones), so a stream of frames neither
+//!    allocates nor page-faults.
+//! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers,
+//!    cleared with one `fill`). A triangle whose box is at most [`bin::SPAN_MIN_WIDTH`] pixels
+//!    wide is stepped row by row in blocks of [`LANES`] columns aligned to multiples of
+//!    [`LANES`] (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
+//!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
+//!    test as branch-free lane selects written on integer masks (the form LLVM turns into SSE2;
+//!    boolean selects were scalarised into branches). A wider triangle, or one whose edge values
+//!    do not fit `i32`, is drawn span by span: per row the exact covered column range is solved
+//!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
+//!    with no edge test at all.
 //!
 //! Depth is evaluated per pixel with exactly the expression of [`TriangleSetup::depth_at`]
 //! (never stepped incrementally, which would change bits), coverage is the exact integer edge test
 //! of the shared setup, and each pixel sees the same fragments in the same order as the reference
 //! scan ([`render_reference`]), so the result — depth bits, ids and statistics — is identical to it
 //! for any thread count.
+//!
+//! Boxes of at most [`raster::SCALAR_MAX_BOX`] pixels are drawn pixel by pixel instead (a few
+//! exact tests cost less than setting up lane blocks), and boxes of at most [`bin::TINY_BOX`]
+//! pixels that cover no pixel centre are dropped before their depth plane is computed.
+//!
+//! # Which variant
+//! With more than one rayon thread, [`render_into`] runs the banded pass above. With one thread
+//! (or [`ZBufferConfig::parallel`] off) binning buys nothing, so it runs the *direct* pass: each
+//! chunk of the selection is set up and drawn at once, in selection order, into the whole frame
+//! with the same setup and kernels. Both give the reference's bits and the same statistics.
+//! Measured on this 2-core machine, the direct pass beats the reference scan on FlightHelmet and
+//! on a million triangles at 1920 × 1080, is within ~5 % of it on small frames (640 × 480) of
+//! small-triangle meshes, and ~10 % slower only on a million 2–8-pixel triangles at 4K, where
+//! both are setup-bound. The reference scan stays as the oracle.
 
 pub mod bin;
 pub mod raster;
@@ -34,9 +57,8 @@ pub mod raster;
 use prism_core::raster::TriangleSetup;
 use prism_core::{ScreenTriangles, VisibilityBuffer};
 use rayon::prelude::*;
+use std::sync::{Mutex, TryLockError};
 
-/// Side of a square tile in pixels.
-pub const TILE: usize = 64;
 /// Pixels per block in the inner loop.
 pub const LANES: usize = 4;
 
@@ -49,11 +71,11 @@ pub struct ZBufferStats {
     pub fragments: usize,
     /// Fragments that won the depth test when they were drawn.
     pub writes: usize,
-    /// Tile × triangle pairs binned (0 for the reference scan).
+    /// Band × triangle pairs binned (0 for the reference scan).
     pub bin_entries: usize,
-    /// Bin entries rejected by the tile-corner test without touching a pixel.
+    /// Bin entries rejected without touching a pixel (0: kept for the JSON schema).
     pub tile_rejects: usize,
-    /// Bin entries drawn with no per-pixel edge test (tile part fully inside the triangle).
+    /// Bin entries drawn span by span, with no per-pixel edge test (wide triangles).
     pub tile_accepts: usize,
 }
 
@@ -85,7 +107,8 @@ impl ZBufferStats {
 /// How the z-buffer runs. The result is bit-identical for every setting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ZBufferConfig {
-    /// Use rayon's current thread pool for binning and tiles.
+    /// Use rayon's current thread pool (banded pass when it has more than one thread); off: the
+    /// sequential direct pass.
     pub parallel: bool,
 }
 
@@ -95,7 +118,7 @@ impl Default for ZBufferConfig {
     }
 }
 
-/// Renders the rows in `selection` of `tris` into a new buffer (tiled, parallel).
+/// Renders the rows in `selection` of `tris` into a new buffer (banded, parallel).
 ///
 /// # Panics
 /// If a selected row is out of range.
@@ -106,7 +129,8 @@ pub fn render(tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
     vis
 }
 
-/// Renders the rows in `selection` of `tris` into `vis` (cleared first), tiled and parallel.
+/// Renders the rows in `selection` of `tris` into `vis` (cleared first): banded and parallel on
+/// rayon's current pool, or the direct pass when that pool has one thread.
 ///
 /// # Panics
 /// If a selected row is out of range.
@@ -133,37 +157,53 @@ pub fn render_with(
     if vis.size() != size || vis.id.len() != size.pixels() || vis.depth.len() != size.pixels() {
         vis.clear(size);
     }
-    let grid = bin::TileGrid::new(size);
-    let bins = bin::bin(tris, selection, &grid, config.parallel);
+    let bands = bin::Bands::new(size);
+    // Reuse the chunk buffers of the previous frame (a fresh set if another call holds them).
+    let mut pool = match SCRATCH.try_lock() {
+        Ok(mut g) => std::mem::take(&mut *g),
+        Err(TryLockError::Poisoned(p)) => std::mem::take(&mut *p.into_inner()),
+        Err(TryLockError::WouldBlock) => Vec::new(),
+    };
     let width = size.width() as usize;
-    let band = TILE * width;
+    if !config.parallel || rayon::current_num_threads() == 1 {
+        let stats = render_direct(tris, selection, vis, &bands, &mut pool);
+        if let Ok(mut g) = SCRATCH.try_lock() {
+            *g = pool;
+        }
+        return stats;
+    }
+    let n = bin::bin(tris, selection, &bands, config.parallel, &mut pool);
+    let chunks = &pool[..n];
+    let stride = bands.rows as usize * width;
     let mut stats = ZBufferStats::default();
-    for c in &bins {
+    for c in chunks {
         stats.triangles += c.set_up;
     }
-    let work = |(ty, (depth, id)): (usize, (&mut [f32], &mut [u32]))| {
+    let work = |(index, (depth, id)): (usize, (&mut [f32], &mut [u32]))| {
         let mut s = ZBufferStats::default();
+        let y0 = index as i32 * bands.rows;
         let mut band = raster::Band {
             depth,
             id,
             width,
-            y0: (ty * TILE) as i32,
+            y0,
+            y1: (y0 + bands.rows).min(bands.height),
         };
-        raster::draw_band(&grid, ty, &bins, &mut band, &mut s);
+        raster::draw_band(&bands, index, chunks, &mut band, &mut s);
         s
     };
     let parts: Vec<ZBufferStats> = if config.parallel {
         vis.depth
-            .par_chunks_mut(band)
-            .zip(vis.id.par_chunks_mut(band))
+            .par_chunks_mut(stride)
+            .zip(vis.id.par_chunks_mut(stride))
             .enumerate()
             .with_max_len(1)
             .map(work)
             .collect()
     } else {
         vis.depth
-            .chunks_mut(band)
-            .zip(vis.id.chunks_mut(band))
+            .chunks_mut(stride)
+            .zip(vis.id.chunks_mut(stride))
             .enumerate()
             .map(work)
             .collect()
@@ -171,8 +211,47 @@ pub fn render_with(
     for p in &parts {
         stats.add(p);
     }
+    if let Ok(mut g) = SCRATCH.try_lock() {
+        *g = pool;
+    }
     stats
 }
+
+/// One thread: no bands at all. Each chunk of the selection is set up and drawn at once, in
+/// selection order, into the whole frame (while its compact copies are still in cache): the
+/// reference scan's order with the fast setup and lane kernels.
+fn render_direct(
+    tris: &ScreenTriangles,
+    selection: &[u32],
+    vis: &mut VisibilityBuffer,
+    bands: &bin::Bands,
+    pool: &mut Vec<bin::Chunk>,
+) -> ZBufferStats {
+    vis.depth.fill(1.0);
+    vis.id.fill(VisibilityBuffer::NONE);
+    if pool.is_empty() {
+        pool.push(bin::Chunk::default());
+    }
+    let chunk = &mut pool[0];
+    let mut frame = raster::Band {
+        depth: &mut vis.depth,
+        id: &mut vis.id,
+        width: bands.width as usize,
+        y0: 0,
+        y1: bands.height,
+    };
+    let mut stats = ZBufferStats::default();
+    for rows in selection.chunks(bin::CHUNK) {
+        bin::setup_chunk(tris, rows, chunk);
+        stats.triangles += chunk.set_up;
+        raster::draw_direct(bands, chunk, &mut frame, &mut stats);
+    }
+    stats
+}
+
+/// The chunk buffers kept between frames, so that a steady stream of frames allocates (and
+/// page-faults) nothing: about 70 bytes per selected triangle of the largest frame so far.
+static SCRATCH: Mutex<Vec<bin::Chunk>> = Mutex::new(Vec::new());
 
 /// The straightforward reference scan (the lead's original z-buffer): every selected triangle in
 /// order, every pixel of its bounding box, the shared `covers` and `depth_at`. Kept as the oracle

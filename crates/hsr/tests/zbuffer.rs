@@ -242,3 +242,58 @@ fn empty_selection_clears() {
     assert_eq!(v.covered(), 0);
     assert!(v.depth.iter().all(|&d| d == 1.0));
 }
+
+/// A dense mesh whose triangles are mostly smaller than a pixel (the coverage pre-test drops
+/// those that cover no pixel centre before their depth plane is set up), at sizes whose widths
+/// are not multiples of the lane count (blocks at the right edge are shifted left).
+#[test]
+fn dense_subpixel_mesh() {
+    let mesh = procedural::wavy_field(180, 4.0, 0.3);
+    for &(w, h) in &[(6, 50), (130, 7), (161, 123), (320, 240)] {
+        for projection in [
+            Projection::perspective_default(),
+            Projection::Parallel {
+                height: 4.0,
+                near: 0.1,
+                far: 100.0,
+            },
+        ] {
+            let tris = screen(&mesh, FrameSize::new(w, h).unwrap(), projection);
+            let sel = all(&tris);
+            let v = check(&format!("dense {w}x{h}"), &tris, &sel);
+            assert!(v.covered() > 0);
+        }
+    }
+}
+
+/// Renders running at the same time on several threads (one holds the reused buffers, the
+/// others work with fresh ones) all give the reference.
+#[test]
+fn concurrent_renders_agree() {
+    let mesh = procedural::sphere_cloud(40, 4.0, 0.6, 8, 16, 11);
+    let tris = screen(
+        &mesh,
+        FrameSize::new(257, 190).unwrap(),
+        Projection::perspective_default(),
+    );
+    let sel = all(&tris);
+    let mut reference = VisibilityBuffer::new(tris.size);
+    zbuffer::render_reference(&tris, &sel, &mut reference);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                s.spawn(|| {
+                    (0..5)
+                        .map(|_| zbuffer::render(&tris, &sel))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for v in h.join().unwrap() {
+                assert_eq!(v.id, reference.id);
+                assert_eq!(depth_bits(&v), depth_bits(&reference));
+            }
+        }
+    });
+}

@@ -1,91 +1,91 @@
-//! Triangle setup and binning into tiles: deterministic for any thread count.
+//! Triangle setup and binning into horizontal bands: deterministic for any thread count.
 //!
-//! The selection is cut into chunks of [`CHUNK`] rows (a fixed size, so the chunking itself does
-//! not depend on the thread count). Each chunk sets its triangles up once and sorts them into
-//! per-tile bins with a counting sort into one flat array (`offsets` per tile, compressed-row
-//! style). A tile reads its triangles chunk after chunk, each chunk's bin in order: selection
-//! order.
+//! The selection is cut into chunks of [`CHUNK`] rows (a fixed size, so the chunking does not
+//! depend on the thread count). Each chunk sets its triangles up once ([`setup`], the exact
+//! arithmetic of [`TriangleSetup::from_vertices`](prism_core::raster::TriangleSetup::from_vertices)
+//! without what the z-buffer does not need) and sorts them into per-band lists with a counting
+//! sort into one flat array (`offsets` per band, compressed-row style). A band reads its
+//! triangles chunk after chunk, each chunk's list in order: selection order.
 
-use prism_core::raster::{PixelRect, SUBPIXEL_ONE, TriangleSetup};
+use prism_core::raster::{PixelRect, SUBPIXEL_ONE, orient2d};
 use prism_core::{FrameSize, ScreenTriangles};
 use rayon::prelude::*;
 
-use super::TILE;
-
 /// Rows of the selection set up and binned by one task.
-pub const CHUNK: usize = 4096;
+pub const CHUNK: usize = 2048;
 
-/// The tile grid over a frame.
+/// Bounding boxes wider than this many pixels are drawn span by span (exact per-row column
+/// ranges, no per-pixel edge test) rather than with lane edge tests.
+pub const SPAN_MIN_WIDTH: i32 = 24;
+
+/// Boxes of at most this many pixels are tested for coverage before their depth plane is set up.
+pub const TINY_BOX: i32 = 4;
+
+const HALF: i64 = (SUBPIXEL_ONE / 2) as i64;
+
+/// The band layout over a frame: bands of `rows` frame rows (the last may be shorter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TileGrid {
+pub struct Bands {
     /// Frame width in pixels.
     pub width: i32,
     /// Frame height in pixels.
     pub height: i32,
-    /// Tiles across.
-    pub cols: usize,
-    /// Tiles down.
-    pub rows: usize,
+    /// Frame rows per band (a power of two).
+    pub rows: i32,
+    /// `log2(rows)`.
+    pub shift: u32,
+    /// Number of bands.
+    pub count: usize,
 }
 
-impl TileGrid {
-    /// The grid of [`TILE`]-pixel tiles covering `size` (the last row and column may be partial).
+impl Bands {
+    /// Bands of at most 256 KiB of depth and id each (so a band stays in the L2 cache while its
+    /// triangles are drawn): a power of two between 4 and 64 rows (16 at 1920 pixels across).
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
-        let (w, h) = (size.width() as usize, size.height() as usize);
-        TileGrid {
-            width: w as i32,
-            height: h as i32,
-            cols: w.div_ceil(TILE),
-            rows: h.div_ceil(TILE),
+        let (w, h) = (size.width() as i32, size.height() as i32);
+        let fit = (32_768 / w).clamp(4, 64) as u32;
+        let shift = fit.ilog2();
+        let rows = 1i32 << shift;
+        Bands {
+            width: w,
+            height: h,
+            rows,
+            shift,
+            count: (h as u32).div_ceil(rows as u32) as usize,
         }
     }
 
-    /// Number of tiles.
+    /// The bands that rows `y0..y1` (non-empty, inside the frame) touch.
+    #[inline]
     #[must_use]
-    pub fn len(&self) -> usize {
-        self.cols * self.rows
-    }
-
-    /// True for a grid without tiles (never, for a valid frame size).
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The pixels of tile `(tx, ty)`, clipped to the frame.
-    #[must_use]
-    pub fn rect(&self, tx: usize, ty: usize) -> PixelRect {
-        let (x0, y0) = ((tx * TILE) as i32, (ty * TILE) as i32);
-        PixelRect {
-            x0,
-            y0,
-            x1: (x0 + TILE as i32).min(self.width),
-            y1: (y0 + TILE as i32).min(self.height),
-        }
+    pub fn span(&self, y0: i32, y1: i32) -> (usize, usize) {
+        (
+            (y0 >> self.shift) as usize,
+            ((y1 - 1) >> self.shift) as usize + 1,
+        )
     }
 }
 
-/// What the tile loop needs of one triangle (a compact copy of its [`TriangleSetup`]).
+/// What the band loop needs of one triangle: a compact, exact copy of its setup.
 ///
-/// Edge `i` is `e(x, y) = ea[i]·x + eb[i]·y + ec[i]` with the pixel centre inside iff `e ≥ 0`:
-/// the shared edge function `E = a·x + b·y + c` with `E ≥ bias`, divided exactly by the
-/// sub-pixel scale (`a` and `b` are multiples of it, so `E ≥ bias ⟺ e ≥ 0` with
-/// `ec = ⌊(c − bias) / scale⌋`). The smaller values let tiles use `i32` lanes.
+/// Edge `i` at pixel `(x, y)` of the box is `a[i]·(x − x0) + b[i]·(y − y0) + c[i]`, covered iff all
+/// three are `≥ 0`: the shared edge function `E = A·x + B·y + C` with `E ≥ bias`, divided exactly
+/// by the sub-pixel scale (`A` and `B` are multiples of it) and moved to the box origin. The `i32`
+/// form is only used when every value over the box fits ([`Tri::wide`] is `NONE` then);
+/// otherwise the exact `i64` form in [`Chunk::wide`] is used.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BinTri {
+pub struct Tri {
     /// x gradients of the three edges.
-    pub ea: [i64; 3],
+    pub a: [i32; 3],
     /// y gradients of the three edges.
-    pub eb: [i64; 3],
-    /// Offsets of the three edges (fill rule folded in).
-    pub ec: [i64; 3],
-    /// Covered pixels are inside this rectangle (clamped to the frame, not empty).
-    pub bbox: PixelRect,
-    /// Depth plane reference column.
-    pub zx0: i32,
-    /// Depth plane reference row.
-    pub zy0: i32,
+    pub b: [i32; 3],
+    /// Values at the box origin (fill rule folded in).
+    pub c: [i32; 3],
+    /// Covered pixels are inside this rectangle `[x0, y0, x1, y1]` (clamped to the frame, not
+    /// empty; frame sides fit `u16`); its corner `(x0, y0)` is also the depth plane's reference
+    /// pixel. See [`Tri::bbox`].
+    pub rect: [u16; 4],
     /// Depth at the reference pixel.
     pub z0: f32,
     /// Depth change per column.
@@ -94,140 +94,269 @@ pub struct BinTri {
     pub dzdy: f32,
     /// The `ScreenTriangles` row.
     pub row: u32,
+    /// Index into [`Chunk::wide`] when the triangle is drawn span by span, else [`Tri::NONE`].
+    pub wide: u32,
 }
 
-impl BinTri {
-    /// The compact form of a setup.
-    #[must_use]
-    pub fn new(setup: &TriangleSetup, row: u32) -> Self {
-        let one = i64::from(SUBPIXEL_ONE);
-        let scaled = setup.edge.iter().all(|e| e.a % one == 0 && e.b % one == 0);
-        let s = if scaled { one } else { 1 };
-        let ea = setup.edge.map(|e| e.a / s);
-        let eb = setup.edge.map(|e| e.b / s);
-        let ec = setup.edge.map(|e| (e.c - e.bias).div_euclid(s));
-        let d = setup.depth;
-        BinTri {
-            ea,
-            eb,
-            ec,
-            bbox: setup.bbox,
-            zx0: d.x0,
-            zy0: d.y0,
-            z0: d.z0,
-            dzdx: d.dzdx,
-            dzdy: d.dzdy,
-            row,
-        }
-    }
+impl Tri {
+    /// No wide form.
+    pub const NONE: u32 = u32::MAX;
 
-    /// The value of edge `i` at pixel `(x, y)` (exact).
+    /// Pixels in the box.
     #[inline]
     #[must_use]
-    pub fn edge(&self, i: usize, x: i32, y: i32) -> i64 {
-        self.ea[i] * i64::from(x) + self.eb[i] * i64::from(y) + self.ec[i]
+    pub fn area(&self) -> i32 {
+        (i32::from(self.rect[2]) - i32::from(self.rect[0]))
+            * (i32::from(self.rect[3]) - i32::from(self.rect[1]))
     }
 
-    /// The depth at pixel `(x, y)`: the exact expression of `DepthPlane::at`.
+    /// The box.
+    #[inline]
+    #[must_use]
+    pub fn bbox(&self) -> PixelRect {
+        let [x0, y0, x1, y1] = self.rect.map(i32::from);
+        PixelRect { x0, y0, x1, y1 }
+    }
+
+    /// The depth at pixel `(x, y)`: exactly `DepthPlane::at`.
     #[inline]
     #[must_use]
     pub fn depth_at(&self, x: i32, y: i32) -> f32 {
-        (self.z0 + self.dzdx * (x - self.zx0) as f32) + self.dzdy * (y - self.zy0) as f32
+        let b = self.bbox();
+        (self.z0 + self.dzdx * (x - b.x0) as f32) + self.dzdy * (y - b.y0) as f32
     }
 }
 
-/// One chunk's triangles and their bins.
+/// The exact scaled edges of a triangle, in frame coordinates: edge `i` at `(x, y)` is
+/// `a[i]·x + b[i]·y + c[i]`, covered iff `≥ 0` for all three.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WideEdges {
+    /// x gradients.
+    pub a: [i64; 3],
+    /// y gradients.
+    pub b: [i64; 3],
+    /// Offsets (fill rule folded in).
+    pub c: [i64; 3],
+}
+
+/// One chunk's triangles and their band lists.
 #[derive(Clone, Debug, Default)]
 pub struct Chunk {
-    /// Triangles set up (including those whose box misses the frame).
+    /// Triangles with area (set up), including those whose box misses the frame.
     pub set_up: usize,
     /// Triangles that touch the frame, in selection order.
-    pub tris: Vec<BinTri>,
-    /// `items[offsets[t]..offsets[t + 1]]` are the indices into `tris` binned to tile `t`.
+    pub tris: Vec<Tri>,
+    /// Exact edges of the triangles drawn span by span.
+    pub wide: Vec<WideEdges>,
+    /// `items[offsets[b]..offsets[b + 1]]` are the indices into `tris` binned to band `b`.
     pub offsets: Vec<u32>,
-    /// Bin contents.
+    /// Band list contents.
     pub items: Vec<u32>,
+    /// Scatter cursors (kept for reuse).
+    cursor: Vec<u32>,
 }
 
 impl Chunk {
-    /// The triangles binned to tile `t`, in selection order.
+    /// Indices into `tris` of the triangles binned to band `b`, in selection order.
     #[inline]
-    pub fn bin(&self, t: usize) -> impl Iterator<Item = &BinTri> {
-        self.items[self.offsets[t] as usize..self.offsets[t + 1] as usize]
-            .iter()
-            .map(|&i| &self.tris[i as usize])
+    #[must_use]
+    pub fn band(&self, b: usize) -> &[u32] {
+        &self.items[self.offsets[b] as usize..self.offsets[b + 1] as usize]
     }
 }
 
-fn tile_span(grid: &TileGrid, b: &PixelRect) -> (usize, usize, usize, usize) {
-    let t = TILE as i32;
-    let (tx0, ty0) = ((b.x0 / t) as usize, (b.y0 / t) as usize);
-    let (tx1, ty1) = (((b.x1 - 1) / t) as usize + 1, ((b.y1 - 1) / t) as usize + 1);
-    (tx0, ty0, tx1.min(grid.cols), ty1.min(grid.rows))
+/// Sets up one triangle with exactly the arithmetic of `TriangleSetup::from_vertices` (so the
+/// depth plane has the same bits) and appends it to `chunk` when it may cover a pixel centre.
+/// Returns false for zero area (the only triangles the shared setup rejects).
+///
+/// Triangles whose box is at most [`TINY_BOX`] pixels are tested pixel by pixel first (exact
+/// integer edge tests) and dropped when they cover no pixel centre, before any floating-point
+/// work: in dense meshes a large share of the triangles fall between pixel centres.
+#[inline]
+pub fn setup(
+    xy: [glam::IVec2; 3],
+    z: [f32; 3],
+    size: FrameSize,
+    row: u32,
+    chunk: &mut Chunk,
+) -> bool {
+    let raw = orient2d(xy[0], xy[1], xy[2]);
+    if raw == 0 {
+        return false;
+    }
+    let one = SUBPIXEL_ONE;
+    let min_x = xy[0].x.min(xy[1].x).min(xy[2].x);
+    let max_x = xy[0].x.max(xy[1].x).max(xy[2].x);
+    let min_y = xy[0].y.min(xy[1].y).min(xy[2].y);
+    let max_y = xy[0].y.max(xy[1].y).max(xy[2].y);
+    let first = |m: i32| (m - one / 2 + one - 1).div_euclid(one);
+    let last = |m: i32| (m - one / 2).div_euclid(one) + 1;
+    let bbox = PixelRect {
+        x0: first(min_x).max(0),
+        y0: first(min_y).max(0),
+        x1: last(max_x).min(size.width() as i32),
+        y1: last(max_y).min(size.height() as i32),
+    };
+    if bbox.is_empty() {
+        return true;
+    }
+    let sign: i64 = if raw > 0 { 1 } else { -1 };
+    let area2 = raw * sign;
+    let s1 = i64::from(one);
+    // Full-scale edge functions (as the shared setup) and their scaled form.
+    let mut fa = [0i64; 3];
+    let mut fb = [0i64; 3];
+    let mut fc = [0i64; 3];
+    let mut sc = [0i64; 3];
+    for i in 0..3 {
+        let pj = xy[(i + 1) % 3];
+        let pk = xy[(i + 2) % 3];
+        let dx = i64::from(pk.x) - i64::from(pj.x);
+        let dy = i64::from(pk.y) - i64::from(pj.y);
+        let a = -dy * s1 * sign;
+        let b = dx * s1 * sign;
+        let c = (dx * (HALF - i64::from(pj.y)) - dy * (HALF - i64::from(pj.x))) * sign;
+        let top_left = a > 0 || (a == 0 && b > 0);
+        fa[i] = a;
+        fb[i] = b;
+        fc[i] = c;
+        sc[i] = (c - i64::from(!top_left)).div_euclid(s1);
+    }
+    let (x0, y0) = (bbox.x0, bbox.y0);
+    let sa = fa.map(|a| a / s1);
+    let sb = fb.map(|b| b / s1);
+    if bbox.width() * bbox.height() <= TINY_BOX {
+        let mut any = false;
+        for y in bbox.y0..bbox.y1 {
+            for x in bbox.x0..bbox.x1 {
+                let (x, y) = (i64::from(x), i64::from(y));
+                any |= (0..3).all(|i| sa[i] * x + sb[i] * y + sc[i] >= 0);
+            }
+        }
+        if !any {
+            return true;
+        }
+    }
+    let af = area2 as f64;
+    let ev = |i: usize| (fa[i] * i64::from(x0) + fb[i] * i64::from(y0) + fc[i]) as f64 / af;
+    let e = [ev(0), ev(1), ev(2)];
+    let (z0f, z1f, z2f) = (f64::from(z[0]), f64::from(z[1]), f64::from(z[2]));
+    let depth0 = e[0] * z0f + e[1] * z1f + e[2] * z2f;
+    let dzdx = (fa[0] as f64 * z0f + fa[1] as f64 * z1f + fa[2] as f64 * z2f) / af;
+    let dzdy = (fb[0] as f64 * z0f + fb[1] as f64 * z1f + fb[2] as f64 * z2f) / af;
+
+    let (w, h) = (i64::from(bbox.x1 - x0 - 1), i64::from(bbox.y1 - y0 - 1));
+    let mut tri = Tri {
+        a: [0; 3],
+        b: [0; 3],
+        c: [0; 3],
+        rect: [bbox.x0, bbox.y0, bbox.x1, bbox.y1].map(|v| v as u16),
+        z0: depth0 as f32,
+        dzdx: dzdx as f32,
+        dzdy: dzdy as f32,
+        row,
+        wide: Tri::NONE,
+    };
+    let mut narrow = bbox.x1 - x0 <= SPAN_MIN_WIDTH;
+    for i in 0..3 {
+        let c = sa[i] * i64::from(x0) + sb[i] * i64::from(y0) + sc[i];
+        let (dx, dy) = (sa[i] * w, sb[i] * h);
+        let lo = c + dx.min(0) + dy.min(0);
+        let hi = c + dx.max(0) + dy.max(0);
+        // Lanes step up to 3 columns past the box (and may start up to 3 before it); keep that
+        // margin in range too so no lane value is ever needed that does not fit.
+        let m = 4 * sa[i].abs();
+        narrow &= lo - m >= i64::from(i32::MIN) && hi + m <= i64::from(i32::MAX);
+        tri.a[i] = sa[i] as i32;
+        tri.b[i] = sb[i] as i32;
+        tri.c[i] = c as i32;
+    }
+    if !narrow {
+        tri.wide = chunk.wide.len() as u32;
+        chunk.wide.push(WideEdges {
+            a: sa,
+            b: sb,
+            c: sc,
+        });
+    }
+    chunk.tris.push(tri);
+    true
 }
 
-fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], grid: &TileGrid) -> Chunk {
-    let mut chunk = Chunk {
-        offsets: vec![0; grid.len() + 1],
-        ..Chunk::default()
-    };
+/// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists).
+pub fn setup_chunk(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
+    chunk.tris.clear();
+    chunk.wide.clear();
     chunk.tris.reserve(rows.len());
-    // Count: offsets[t + 1] counts tile t's entries.
+    let size = tris.size;
+    let mut set_up = 0;
     for &row in rows {
-        let Some(setup) = TriangleSetup::new(tris, row as usize) else {
-            continue;
-        };
-        chunk.set_up += 1;
-        if setup.bbox.is_empty() {
-            continue;
-        }
-        let (tx0, ty0, tx1, ty1) = tile_span(grid, &setup.bbox);
-        for ty in ty0..ty1 {
-            for c in &mut chunk.offsets[ty * grid.cols + tx0 + 1..ty * grid.cols + tx1 + 1] {
+        let r = row as usize;
+        set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
+    }
+    chunk.set_up = set_up;
+}
+
+fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], bands: &Bands, chunk: &mut Chunk) {
+    setup_chunk(tris, rows, chunk);
+    // Count: offsets[b + 1] counts band b's entries.
+    let offsets = &mut chunk.offsets;
+    offsets.clear();
+    offsets.resize(bands.count + 1, 0);
+    for tri in &chunk.tris {
+        let (b0, b1) = bands.span(i32::from(tri.rect[1]), i32::from(tri.rect[3]));
+        if b1 == b0 + 1 {
+            offsets[b0 + 1] += 1;
+        } else {
+            for c in &mut offsets[b0 + 1..b1 + 1] {
                 *c += 1;
             }
         }
-        chunk.tris.push(BinTri::new(&setup, row));
     }
     // Prefix sum, then scatter in order.
-    for t in 0..grid.len() {
-        chunk.offsets[t + 1] += chunk.offsets[t];
+    for b in 0..bands.count {
+        offsets[b + 1] += offsets[b];
     }
-    let total = chunk.offsets[grid.len()] as usize;
-    chunk.items = vec![0; total];
-    let mut cursor: Vec<u32> = chunk.offsets[..grid.len()].to_vec();
+    let total = offsets[bands.count] as usize;
+    chunk.items.clear();
+    chunk.items.resize(total, 0);
+    chunk.cursor.clear();
+    chunk.cursor.extend_from_slice(&offsets[..bands.count]);
     for (i, tri) in chunk.tris.iter().enumerate() {
-        let (tx0, ty0, tx1, ty1) = tile_span(grid, &tri.bbox);
-        for ty in ty0..ty1 {
-            for c in &mut cursor[ty * grid.cols + tx0..ty * grid.cols + tx1] {
-                chunk.items[*c as usize] = i as u32;
-                *c += 1;
-            }
+        let (b0, b1) = bands.span(i32::from(tri.rect[1]), i32::from(tri.rect[3]));
+        for c in &mut chunk.cursor[b0..b1] {
+            chunk.items[*c as usize] = i as u32;
+            *c += 1;
         }
     }
-    chunk
 }
 
-/// Sets up and bins the selected rows, chunk by chunk (in parallel when asked).
+/// Sets up and bins the selected rows, chunk by chunk (in parallel when asked), into the first
+/// `selection.len().div_ceil(CHUNK)` entries of `chunks` (grown when needed; their buffers are
+/// reused). Returns that number.
 ///
 /// # Panics
 /// If a selected row is out of range.
-#[must_use]
 pub fn bin(
     tris: &ScreenTriangles,
     selection: &[u32],
-    grid: &TileGrid,
+    bands: &Bands,
     parallel: bool,
-) -> Vec<Chunk> {
-    if parallel {
-        selection
-            .par_chunks(CHUNK)
-            .map(|rows| bin_chunk(tris, rows, grid))
-            .collect()
-    } else {
-        selection
-            .chunks(CHUNK)
-            .map(|rows| bin_chunk(tris, rows, grid))
-            .collect()
+    chunks: &mut Vec<Chunk>,
+) -> usize {
+    let n = selection.len().div_ceil(CHUNK);
+    if chunks.len() < n {
+        chunks.resize_with(n, Chunk::default);
     }
+    let used = &mut chunks[..n];
+    if parallel {
+        used.par_iter_mut()
+            .zip(selection.par_chunks(CHUNK))
+            .for_each(|(chunk, rows)| bin_chunk(tris, rows, bands, chunk));
+    } else {
+        for (chunk, rows) in used.iter_mut().zip(selection.chunks(CHUNK)) {
+            bin_chunk(tris, rows, bands, chunk);
+        }
+    }
+    n
 }

@@ -1,15 +1,13 @@
-//! Drawing binned triangles into one tile: corner tests per edge, then blocks of [`LANES`]
-//! pixels as fixed-size arrays (branch-free, so the compiler vectorises them).
+//! Drawing binned triangles into one band: blocks of [`LANES`] pixels as fixed-size arrays
+//! (branch-free, so the compiler vectorises them), with per-lane edge tests for small boxes and
+//! exact per-row spans (no edge test at all) for wide ones.
 
 use prism_core::VisibilityBuffer;
-use prism_core::raster::PixelRect;
 
-use super::bin::{BinTri, Chunk, TileGrid};
+use super::bin::{Bands, Chunk, Tri, WideEdges};
 use super::{LANES, ZBufferStats};
 
-/// One band of the frame ([`TILE`](super::TILE) rows, or fewer at the bottom): depth and id, row-major with a
-/// stride of the frame width. Tiles draw straight into it; the band stays in cache while a tile
-/// is drawn because a tile touches only `TILE` × `TILE` pixels of it.
+/// One band of the frame: depth and id, row-major with a stride of the frame width.
 #[derive(Debug)]
 pub struct Band<'a> {
     /// Depth per pixel.
@@ -20,140 +18,176 @@ pub struct Band<'a> {
     pub width: usize,
     /// First frame row of the band.
     pub y0: i32,
+    /// One past the last frame row of the band.
+    pub y1: i32,
 }
 
-/// Clears `band` (one large `fill` per buffer) and draws every tile of tile row `ty` into it.
+/// Boxes of at most this many pixels are drawn pixel by pixel (a few exact tests cost less than
+/// setting up lane blocks).
+pub const SCALAR_MAX_BOX: i32 = 8;
+
+/// Per-lane fragment and write counters (summed once per band).
+#[derive(Clone, Copy, Debug, Default)]
+struct Counts {
+    fragments: [u32; LANES],
+    writes: [u32; LANES],
+}
+
+/// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
 pub fn draw_band(
-    grid: &TileGrid,
-    ty: usize,
-    bins: &[Chunk],
+    bands: &Bands,
+    index: usize,
+    chunks: &[Chunk],
     band: &mut Band<'_>,
     stats: &mut ZBufferStats,
 ) {
     band.depth.fill(1.0);
     band.id.fill(VisibilityBuffer::NONE);
-    for tx in 0..grid.cols {
-        let r = grid.rect(tx, ty);
-        let t = ty * grid.cols + tx;
-        for chunk in bins {
-            for tri in chunk.bin(t) {
-                draw(tri, &r, band, stats);
-            }
+    let mut counts = Counts::default();
+    let mut fragments = 0usize;
+    let mut writes = 0usize;
+    for chunk in chunks {
+        let list = chunk.band(index);
+        stats.bin_entries += list.len();
+        for &i in list {
+            let tri = &chunk.tris[i as usize];
+            stats.tile_accepts += usize::from(tri.wide != Tri::NONE);
+            draw(
+                bands,
+                tri,
+                &chunk.wide,
+                band,
+                &mut counts,
+                &mut fragments,
+                &mut writes,
+            );
         }
+        // Keep the u32 lane counters far from overflow.
+        flush(&mut counts, &mut fragments, &mut writes);
     }
+    stats.fragments += fragments;
+    stats.writes += writes;
 }
 
-/// The least and greatest value of edge `i` over the pixels `[x0, x1] × [y0, y1]` (inclusive).
+/// Draws the triangles of one set-up chunk, in order, straight into `frame` (the whole frame as
+/// one band): the sequential order, with no binning. The bin statistics are counted as the
+/// banded pass would count them, so they do not depend on the mode.
+pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &mut ZBufferStats) {
+    let mut counts = Counts::default();
+    let mut fragments = 0usize;
+    let mut writes = 0usize;
+    for tri in &chunk.tris {
+        let (b0, b1) = bands.span(i32::from(tri.rect[1]), i32::from(tri.rect[3]));
+        stats.bin_entries += b1 - b0;
+        if tri.wide != Tri::NONE {
+            stats.tile_accepts += b1 - b0;
+        }
+        draw(
+            bands,
+            tri,
+            &chunk.wide,
+            frame,
+            &mut counts,
+            &mut fragments,
+            &mut writes,
+        );
+    }
+    flush(&mut counts, &mut fragments, &mut writes);
+    stats.fragments += fragments;
+    stats.writes += writes;
+}
+
+/// Draws the rows of one triangle inside `band` with the path that fits it.
 #[inline]
-fn edge_range(tri: &BinTri, i: usize, x0: i32, y0: i32, x1: i32, y1: i32) -> (i64, i64) {
-    let e = tri.edge(i, x0, y0);
-    let dx = tri.ea[i] * i64::from(x1 - x0);
-    let dy = tri.eb[i] * i64::from(y1 - y0);
-    (e + dx.min(0) + dy.min(0), e + dx.max(0) + dy.max(0))
+fn draw(
+    bands: &Bands,
+    tri: &Tri,
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+    counts: &mut Counts,
+    fragments: &mut usize,
+    writes: &mut usize,
+) {
+    if tri.wide != Tri::NONE {
+        draw_spans(tri, &wide[tri.wide as usize], band, counts);
+    } else if bands.width < LANES as i32 || tri.area() <= SCALAR_MAX_BOX {
+        draw_scalar(tri, band, fragments, writes);
+    } else {
+        draw_lanes(tri, band, counts);
+    }
 }
 
-/// Draws one triangle into the tile whose pixels are `r`.
-fn draw(tri: &BinTri, r: &PixelRect, band: &mut Band<'_>, stats: &mut ZBufferStats) {
-    stats.bin_entries += 1;
-    let b = tri.bbox.intersect(r);
-    if b.is_empty() {
-        stats.tile_rejects += 1;
-        return;
-    }
-    // Blocks are aligned to the tile: lanes cover columns [ax0, ax1] (inclusive).
-    let lx0 = (b.x0 - r.x0) as usize;
-    let lx1 = (b.x1 - r.x0) as usize;
-    let (c0, c1) = (lx0 / LANES, lx1.div_ceil(LANES));
-    let ax0 = r.x0 + (c0 * LANES) as i32;
-    let ax1 = r.x0 + (c1 * LANES) as i32 - 1;
-    let (y0, y1) = (b.y0, b.y1 - 1);
+fn flush(counts: &mut Counts, fragments: &mut usize, writes: &mut usize) {
+    *fragments += counts.fragments.iter().map(|&f| f as usize).sum::<usize>();
+    *writes += counts.writes.iter().map(|&w| w as usize).sum::<usize>();
+    *counts = Counts::default();
+}
 
-    let mut active = [false; 3];
-    let mut narrow = true;
-    for (i, act) in active.iter_mut().enumerate() {
-        let (lo, hi) = edge_range(tri, i, b.x0, y0, b.x1 - 1, y1);
-        if hi < 0 {
-            stats.tile_rejects += 1;
-            return;
-        }
-        if lo < 0 {
-            *act = true;
-            let (alo, ahi) = edge_range(tri, i, ax0, y0, ax1, y1);
-            narrow &= alo >= i64::from(i32::MIN) && ahi <= i64::from(i32::MAX);
-        }
-    }
-    let any_active = active.iter().any(|&a| a);
-    if !any_active {
-        stats.tile_accepts += 1;
-    }
-    // Blocks of the last row may reach past the band's end when the frame width is not a
-    // multiple of LANES (lanes past the frame edge are masked and rewrite nothing, but they must
-    // stay inside the slice).
+/// Rows of the box inside the band.
+#[inline]
+fn rows(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
+    (
+        i32::from(tri.rect[1]).max(band.y0),
+        i32::from(tri.rect[3]).min(band.y1),
+    )
+}
+
+/// A small triangle: every row of its box, blocks of [`LANES`] with the three edge tests.
+#[inline(never)]
+fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
+    let mut local = Counts::default();
+    let counts = &mut local;
+    let (ya, yb) = rows(tri, band);
+    let b = tri.bbox();
     let width = band.width;
-    let last = (y1 - band.y0) as usize * width + ax1 as usize;
-    if !narrow || last >= band.depth.len() {
-        draw_wide(tri, &b, band, stats);
-        return;
-    }
-
-    // i32 edge values at (ax0, y) and per-lane offsets; edges that hold over the whole rectangle
-    // are zeroed so they always pass.
-    let mut ea = [0i32; 3];
-    let mut eb = [0i32; 3];
-    let mut erow = [0i32; 3];
+    let last_start = (width - LANES) as i32;
     let mut step = [[0i32; LANES]; 3];
-    for i in 0..3 {
-        if active[i] {
-            ea[i] = tri.ea[i] as i32;
-            eb[i] = tri.eb[i] as i32;
-            erow[i] = tri.edge(i, ax0, y0) as i32;
-            for (k, s) in step[i].iter_mut().enumerate() {
-                *s = ea[i].wrapping_mul(k as i32);
-            }
+    for (i, s) in step.iter_mut().enumerate() {
+        for (k, v) in s.iter_mut().enumerate() {
+            *v = tri.a[i].wrapping_mul(k as i32);
         }
     }
-    let block_step = ea.map(|a| a.wrapping_mul(LANES as i32));
-    let (lo, hi) = (b.x0, b.x1);
-    let mut fragments = 0u32;
-    let mut writes = 0u32;
-    for y in y0..=y1 {
-        let line = (y - band.y0) as usize * width + ax0 as usize;
-        let zy = tri.dzdy * (y - tri.zy0) as f32;
-        let n = (c1 - c0) * LANES;
-        let depth = &mut band.depth[line..line + n];
-        let id = &mut band.id[line..line + n];
-        let mut e = erow;
-        let mut xs = ax0;
-        for (d, ids) in depth
-            .chunks_exact_mut(LANES)
-            .zip(id.chunks_exact_mut(LANES))
-        {
-            let d: &mut [f32; LANES] = d.try_into().expect("chunks_exact");
-            let ids: &mut [u32; LANES] = ids.try_into().expect("chunks_exact");
-            let (f, w) = if any_active {
-                block::<true>(d, ids, e, &step, xs, lo, hi, tri, zy)
-            } else {
-                block::<false>(d, ids, e, &step, xs, lo, hi, tri, zy)
-            };
-            fragments += f;
-            writes += w;
-            for i in 0..3 {
-                e[i] = e[i].wrapping_add(block_step[i]);
-            }
-            xs += LANES as i32;
-        }
-        for i in 0..3 {
-            erow[i] = erow[i].wrapping_add(eb[i]);
+    for y in ya..yb {
+        let dy = y - b.y0;
+        let erow = [0, 1, 2].map(|i| tri.c[i].wrapping_add(tri.b[i].wrapping_mul(dy)));
+        let zy = tri.dzdy * dy as f32;
+        let line = (y - band.y0) as usize * width;
+        // Blocks are aligned to multiples of LANES columns, so the blocks of neighbouring
+        // triangles overlap exactly or not at all (partial overlaps defeat store forwarding).
+        let mut nominal = b.x0 & !(LANES as i32 - 1);
+        while nominal < b.x1 {
+            // A block at the frame's right edge is moved left so it stays in the row; lanes
+            // before `nominal` (done by the previous block) or before the box are masked.
+            let xs = nominal.min(last_start);
+            let dx = xs - b.x0;
+            let e = [0, 1, 2].map(|i| erow[i].wrapping_add(tri.a[i].wrapping_mul(dx)));
+            let at = line + xs as usize;
+            let d: &mut [f32; LANES] = (&mut band.depth[at..at + LANES]).try_into().expect("LANES");
+            let ids: &mut [u32; LANES] = (&mut band.id[at..at + LANES]).try_into().expect("LANES");
+            block::<true>(
+                d,
+                ids,
+                &e,
+                &step,
+                nominal.max(b.x0) - xs,
+                b.x1 - xs,
+                dx as f32,
+                tri,
+                zy,
+                counts,
+            );
+            nominal += LANES as i32;
         }
     }
-    stats.fragments += fragments as usize;
-    stats.writes += writes as usize;
+    for k in 0..LANES {
+        total.fragments[k] += local.fragments[k];
+        total.writes[k] += local.writes[k];
+    }
 }
 
-/// One block of [`LANES`] pixels starting at column `xs`: coverage (columns in `[lo, hi)` and, when
-/// `EDGES`, the three edge values `e + step ≥ 0`), the exact depth, and the tie-breaking test.
-/// Written as separate lane loops over fixed-size arrays with integer masks and bitwise selects,
-/// the form the compiler turns into SIMD. Returns (fragments, writes).
+/// One block of [`LANES`] pixels: lanes `k` with `first ≤ k < end` are in range, and (with
+/// `EDGES`) covered when the three edge values `e + step[k]` are `≥ 0`; then the exact depth and
+/// the tie-breaking test with branch-free selects.
 #[inline(always)]
 #[allow(
     clippy::too_many_arguments,
@@ -163,67 +197,151 @@ fn draw(tri: &BinTri, r: &PixelRect, band: &mut Band<'_>, stats: &mut ZBufferSta
 fn block<const EDGES: bool>(
     d: &mut [f32; LANES],
     ids: &mut [u32; LANES],
-    e: [i32; 3],
+    e: &[i32; 3],
     step: &[[i32; LANES]; 3],
-    xs: i32,
-    lo: i32,
-    hi: i32,
-    tri: &BinTri,
+    first: i32,
+    end: i32,
+    fx: f32,
+    tri: &Tri,
     zy: f32,
-) -> (u32, u32) {
+    counts: &mut Counts,
+) {
+    const LANE: [i32; LANES] = [0, 1, 2, 3];
+    const LANE_F: [f32; LANES] = [0.0, 1.0, 2.0, 3.0];
+    // Everything as all-ones / all-zero i32 masks and bitwise selects: the form LLVM turns into
+    // SSE2 (booleans and unsigned compares would stay scalar).
     let (z0, dzdx, row) = (tri.z0, tri.dzdx, tri.row);
-    let rel = xs - tri.zx0;
-    let span = (hi - lo) as u32;
-    let first = xs - lo;
-    // Coverage mask: all ones where covered.
-    let mut inside = [0u32; LANES];
+    let mut inside = [0i32; LANES];
     for k in 0..LANES {
-        let in_x = ((first + k as i32) as u32) < span;
-        let in_e = if EDGES {
-            ((e[0].wrapping_add(step[0][k]))
+        let in_x = -i32::from(LANE[k] >= first) & -i32::from(LANE[k] < end);
+        inside[k] = if EDGES {
+            let ev = (e[0].wrapping_add(step[0][k]))
                 | (e[1].wrapping_add(step[1][k]))
-                | (e[2].wrapping_add(step[2][k])))
-                >= 0
+                | (e[2].wrapping_add(step[2][k]));
+            in_x & !(ev >> 31)
         } else {
-            true
+            in_x
         };
-        inside[k] = u32::from(in_x & in_e).wrapping_neg();
     }
-    // Exactly DepthPlane::at: (z0 + dzdx·(x − x0)) + dzdy·(y − y0).
+    // Exactly DepthPlane::at: (z0 + dzdx·(x − x0)) + dzdy·(y − y0); `fx + k` is exact.
     let mut z = [0f32; LANES];
     for k in 0..LANES {
-        z[k] = (z0 + dzdx * (rel + k as i32) as f32) + zy;
+        z[k] = (z0 + dzdx * (fx + LANE_F[k])) + zy;
     }
-    let mut win = [0u32; LANES];
+    // `row < id` unsigned, as a signed compare with the sign bits flipped.
+    let rs = (row ^ 0x8000_0000) as i32;
+    let mut win = [0i32; LANES];
     for k in 0..LANES {
-        let closer = (z[k] < d[k]) | ((z[k] == d[k]) & (row < ids[k]));
-        win[k] = u32::from(closer).wrapping_neg() & inside[k];
+        let lt = -i32::from(z[k] < d[k]);
+        let eq = -i32::from(z[k] == d[k]);
+        let lower = -i32::from(rs < (ids[k] ^ 0x8000_0000) as i32);
+        win[k] = (lt | (eq & lower)) & inside[k];
     }
-    let mut fragments = 0u32;
-    let mut writes = 0u32;
     for k in 0..LANES {
-        d[k] = f32::from_bits((z[k].to_bits() & win[k]) | (d[k].to_bits() & !win[k]));
-        ids[k] = (row & win[k]) | (ids[k] & !win[k]);
-        fragments += inside[k] & 1;
-        writes += win[k] & 1;
+        let w = win[k] as u32;
+        d[k] = f32::from_bits((z[k].to_bits() & w) | (d[k].to_bits() & !w));
+        ids[k] = (row & w) | (ids[k] & !w);
+        counts.fragments[k] = counts.fragments[k].wrapping_sub(inside[k] as u32);
+        counts.writes[k] = counts.writes[k].wrapping_sub(w);
     }
-    (fragments, writes)
 }
 
-/// The exact `i64` path, pixel by pixel: for triangles whose edge values over the tile do not fit
-/// `i32` (huge triangles near the guard band) and for blocks that would leave the band.
-fn draw_wide(tri: &BinTri, b: &PixelRect, band: &mut Band<'_>, stats: &mut ZBufferStats) {
-    for y in b.y0..b.y1 {
+/// The columns `[lo, hi)` of row `y` where all three exact edges are `≥ 0`, within the box.
+#[inline]
+fn span(w: &WideEdges, y: i32, x0: i32, x1: i32) -> (i32, i32) {
+    let (mut lo, mut hi) = (i64::from(x0), i64::from(x1));
+    for i in 0..3 {
+        let (a, r) = (w.a[i], w.b[i] * i64::from(y) + w.c[i]);
+        // a·x + r ≥ 0.
+        if a > 0 {
+            lo = lo.max(-r.div_euclid(a));
+        } else if a < 0 {
+            hi = hi.min(r.div_euclid(-a) + 1);
+        } else if r < 0 {
+            return (x0, x0);
+        }
+    }
+    if lo >= hi {
+        (x0, x0)
+    } else {
+        (lo as i32, hi as i32)
+    }
+}
+
+/// A wide triangle: per row the exact covered span, drawn in blocks with no edge test.
+fn draw_spans(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, counts: &mut Counts) {
+    let (ya, yb) = rows(tri, band);
+    let b = tri.bbox();
+    let width = band.width;
+    let step = [[0i32; LANES]; 3];
+    let e = [0i32; 3];
+    for y in ya..yb {
+        let (lo, hi) = span(w, y, b.x0, b.x1);
+        if lo >= hi {
+            continue;
+        }
+        let dy = y - b.y0;
+        let zy = tri.dzdy * dy as f32;
+        let line = (y - band.y0) as usize * width;
+        if width < LANES {
+            for x in lo..hi {
+                let i = line + x as usize;
+                let z = (tri.z0 + tri.dzdx * (x - b.x0) as f32) + zy;
+                counts.fragments[0] += 1;
+                if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
+                    band.depth[i] = z;
+                    band.id[i] = tri.row;
+                    counts.writes[0] += 1;
+                }
+            }
+            continue;
+        }
+        let last_start = (width - LANES) as i32;
+        let mut nominal = lo & !(LANES as i32 - 1);
+        while nominal < hi {
+            let xs = nominal.min(last_start);
+            let at = line + xs as usize;
+            let d: &mut [f32; LANES] = (&mut band.depth[at..at + LANES]).try_into().expect("LANES");
+            let ids: &mut [u32; LANES] = (&mut band.id[at..at + LANES]).try_into().expect("LANES");
+            block::<false>(
+                d,
+                ids,
+                &e,
+                &step,
+                nominal.max(lo) - xs,
+                hi - xs,
+                (xs - b.x0) as f32,
+                tri,
+                zy,
+                counts,
+            );
+            nominal += LANES as i32;
+        }
+    }
+}
+
+/// Tiny boxes and frames narrower than [`LANES`]: pixel by pixel.
+fn draw_scalar(tri: &Tri, band: &mut Band<'_>, fragments: &mut usize, writes: &mut usize) {
+    let (ya, yb) = rows(tri, band);
+    let b = tri.bbox();
+    for y in ya..yb {
         let line = (y - band.y0) as usize * band.width;
         for x in b.x0..b.x1 {
-            if tri.edge(0, x, y) >= 0 && tri.edge(1, x, y) >= 0 && tri.edge(2, x, y) >= 0 {
-                stats.fragments += 1;
+            let (dx, dy) = (x - b.x0, y - b.y0);
+            let inside = (0..3).all(|i| {
+                tri.c[i]
+                    .wrapping_add(tri.a[i].wrapping_mul(dx))
+                    .wrapping_add(tri.b[i].wrapping_mul(dy))
+                    >= 0
+            });
+            if inside {
+                *fragments += 1;
                 let i = line + x as usize;
                 let z = tri.depth_at(x, y);
                 if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
                     band.depth[i] = z;
                     band.id[i] = tri.row;
-                    stats.writes += 1;
+                    *writes += 1;
                 }
             }
         }
