@@ -1,8 +1,14 @@
-//! Bulk colour conversion, prism-color against palette 0.7 on the same pixels, single-threaded.
+//! Bulk colour conversion, prism-color against palette 0.7 on the same pixels, single-threaded
+//! and with rayon, side by side.
 //!
 //! Every group converts one seeded 512 × 512 image; throughput is in pixels (`Elements`), so
 //! criterion reports Mpix/s. prism-color works on three `f32` planes; palette on its own
-//! interleaved colour types, which is how each is meant to be used.
+//! interleaved colour types, which is how each is meant to be used. Per group:
+//! - `prism-seq`: the `*_seq` functions (calling thread only);
+//! - `prism-par`: the default functions (rayon's global pool; the image is above
+//!   `prism_color::PAR_MIN_PIXELS`);
+//! - `palette`: palette's conversion in a plain loop;
+//! - `palette-par`: the same loop over chunks of 16 Ki pixels with rayon.
 
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
@@ -13,8 +19,11 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use palette::{FromColor, Hsv, LinSrgb, Srgb, Xyz};
 use prism_color::hsv;
 use prism_color::rgb::{self, RgbPlanes};
+use rayon::prelude::*;
 
 const W: u32 = 512;
+/// Pixels per rayon work item of the palette-par variants.
+const CHUNK: usize = 1 << 14;
 const H: u32 = 512;
 
 /// Seeded xorshift bytes: an `W × H` interleaved 8-bit sRGB image.
@@ -56,7 +65,10 @@ fn benches(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("srgb8_to_linear");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| rgb::srgb8_to_linear_planes_seq(black_box(&bytes), out_planes.planes_mut()));
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| rgb::srgb8_to_linear_planes(black_box(&bytes), out_planes.planes_mut()));
     });
     let mut pal_out = vec![LinSrgb::new(0.0f32, 0.0, 0.0); n];
@@ -67,11 +79,28 @@ fn benches(c: &mut Criterion) {
             }
         });
     });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(pal_in).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, p) in o.iter_mut().zip(i) {
+                        *o = p.into_linear();
+                    }
+                });
+        });
+    });
     g.finish();
 
     let mut g = c.benchmark_group("linear_to_xyz");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| {
+            rgb::linear_srgb_to_xyz_planes_seq(black_box(&lin).planes(), out_planes.planes_mut())
+        });
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| {
             rgb::linear_srgb_to_xyz_planes(black_box(&lin).planes(), out_planes.planes_mut())
         });
@@ -84,11 +113,29 @@ fn benches(c: &mut Criterion) {
             }
         });
     });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(&pal_lin).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, &l) in o.iter_mut().zip(i) {
+                        *o = Xyz::from_color(l);
+                    }
+                });
+        });
+    });
     g.finish();
 
     let mut g = c.benchmark_group("srgb8_to_xyz");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| {
+            rgb::srgb8_to_linear_planes_seq(black_box(&bytes), tmp_planes.planes_mut());
+            rgb::linear_srgb_to_xyz_planes_seq(tmp_planes.planes(), out_planes.planes_mut());
+        });
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| {
             rgb::srgb8_to_linear_planes(black_box(&bytes), tmp_planes.planes_mut());
             rgb::linear_srgb_to_xyz_planes(tmp_planes.planes(), out_planes.planes_mut());
@@ -101,11 +148,28 @@ fn benches(c: &mut Criterion) {
             }
         });
     });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(pal_in).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, p) in o.iter_mut().zip(i) {
+                        *o = Xyz::from_color(p.into_linear::<f32>());
+                    }
+                });
+        });
+    });
     g.finish();
 
     let mut g = c.benchmark_group("srgb8_to_hsv");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| {
+            hsv::srgb8_to_hsv_planes_seq(black_box(&bytes), out_planes.planes_mut());
+        });
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| {
             hsv::srgb8_to_hsv_planes(black_box(&bytes), out_planes.planes_mut());
         });
@@ -118,11 +182,29 @@ fn benches(c: &mut Criterion) {
             }
         });
     });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(pal_in).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, p) in o.iter_mut().zip(i) {
+                        *o = Hsv::from_color(p.into_format::<f32>());
+                    }
+                });
+        });
+    });
     g.finish();
 
     let mut g = c.benchmark_group("xyz_to_srgb8");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| {
+            rgb::xyz_to_linear_srgb_planes_seq(black_box(&xyz).planes(), tmp_planes.planes_mut());
+            rgb::linear_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
+        });
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| {
             rgb::xyz_to_linear_srgb_planes(black_box(&xyz).planes(), tmp_planes.planes_mut());
             rgb::linear_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
@@ -136,11 +218,29 @@ fn benches(c: &mut Criterion) {
             }
         });
     });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(&pal_xyz).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, &x) in o.iter_mut().zip(i) {
+                        *o = Srgb::from_linear(LinSrgb::<f32>::from_color(x));
+                    }
+                });
+        });
+    });
     g.finish();
 
     let mut g = c.benchmark_group("hsv_to_srgb8");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism", n), |b| {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| {
+            hsv::hsv_to_rgb_planes_seq(black_box(&hsvp).planes(), tmp_planes.planes_mut());
+            rgb::unit_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
+        });
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
         b.iter(|| {
             hsv::hsv_to_rgb_planes(black_box(&hsvp).planes(), tmp_planes.planes_mut());
             rgb::unit_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
@@ -151,6 +251,18 @@ fn benches(c: &mut Criterion) {
             for (o, &h) in pal_out.iter_mut().zip(black_box(&pal_hsv)) {
                 *o = Srgb::<f32>::from_color(h).into_format::<u8>();
             }
+        });
+    });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            pal_out
+                .par_chunks_mut(CHUNK)
+                .zip(black_box(&pal_hsv).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, &h) in o.iter_mut().zip(i) {
+                        *o = Srgb::<f32>::from_color(h).into_format::<u8>();
+                    }
+                });
         });
     });
     g.finish();

@@ -2,8 +2,12 @@
 //!
 //! Shading: every mode (flat, Gouraud, Phong) × specular law (Phong, Blinn) over the visibility
 //! buffer of a seeded procedural scene (a sphere cloud over a wavy field, three lights: directional,
-//! point, Warn spot with cone and flaps), sequential and parallel. Halftoning: every method over the
-//! shaded frame (one ink), sequential and parallel where the method is parallel.
+//! point, Warn spot with cone and flaps), sequential and parallel. Encode: the shaded frame to
+//! 8-bit sRGB (`linear_planes_to_srgb8`, what prism-io's PNG writer calls), sequential and
+//! parallel. Halftoning: every method over the shaded frame (one ink), sequential and parallel
+//! where the method is parallel, and AM with CMYK separation.
+//!
+//! `seq` is `parallel: false` (or the `*_seq` function); `par` is rayon's global pool.
 
 // `criterion_group!` generates an undocumented public function.
 #![allow(missing_docs)]
@@ -14,7 +18,7 @@ use prism_core::{
     Attenuation, Camera, Cone, FlapFrame, Flaps, FrameSize, Image, Projection, Scene, SceneBuilder,
     geometry, procedural,
 };
-use prism_shade::halftone::{self, HalftoneConfig, Kernel, Method, Spot};
+use prism_shade::halftone::{self, HalftoneConfig, Inks, Kernel, Method, Spot};
 use prism_shade::{Lighting, ShadeConfig, Shading};
 
 fn scene() -> Scene {
@@ -101,6 +105,20 @@ fn bench_shade(c: &mut Criterion) {
         }
     }
     group.finish();
+
+    // The encode of the last shaded frame (Phong-Blinn).
+    let mut out = vec![0u8; size.pixels() * 3];
+    let mut group = c.benchmark_group("encode");
+    group.throughput(Throughput::Elements(size.pixels() as u64));
+    group.sample_size(20);
+    let planes = [&image.r[..], &image.g[..], &image.b[..]];
+    group.bench_function(BenchmarkId::new("srgb8", "seq"), |b| {
+        b.iter(|| prism_color::rgb::linear_planes_to_srgb8_seq(planes, &mut out));
+    });
+    group.bench_function(BenchmarkId::new("srgb8", "par"), |b| {
+        b.iter(|| prism_color::rgb::linear_planes_to_srgb8(planes, &mut out));
+    });
+    group.finish();
 }
 
 fn bench_halftone(c: &mut Criterion) {
@@ -164,6 +182,19 @@ fn bench_halftone(c: &mut Criterion) {
         ),
     ];
     let mut group = c.benchmark_group("halftone");
+    for parallel in [false, true] {
+        let config = HalftoneConfig {
+            inks: Inks::Cmyk,
+            parallel,
+            ..HalftoneConfig::default()
+        };
+        let variant = if parallel { "par" } else { "seq" };
+        group.throughput(Throughput::Elements(size.pixels() as u64));
+        group.sample_size(10);
+        group.bench_function(BenchmarkId::new("am8-cmyk", variant), |b| {
+            b.iter(|| halftone::halftone(&image, &config))
+        });
+    }
     group.throughput(Throughput::Elements(size.pixels() as u64));
     group.sample_size(10);
     for (name, method, has_par) in methods {

@@ -89,11 +89,11 @@ pub fn cmyk_to_rgb(cmyk: [f32; 4], cfg: &CmykConfig) -> Vec3 {
     )
 }
 
-/// Encoded RGB planes → C, M, Y, K planes (separations), as [`rgb_to_cmyk`].
+/// [`rgb_to_cmyk_planes`] on the calling thread only.
 ///
 /// # Panics
 /// If the planes differ in length.
-pub fn rgb_to_cmyk_planes(src: [&[f32]; 3], dst: [&mut [f32]; 4], cfg: &CmykConfig) {
+pub fn rgb_to_cmyk_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 4], cfg: &CmykConfig) {
     let cfg = cfg.clamped();
     let n = src[0].len();
     let [d0, d1, d2, d3] = dst;
@@ -123,15 +123,44 @@ pub fn rgb_to_cmyk_planes(src: [&[f32]; 3], dst: [&mut [f32]; 4], cfg: &CmykConf
     }
 }
 
-/// Encoded RGB planes → C, M, Y planes (1 − each plane).
+/// [`rgb_to_cmy_planes`] on the calling thread only.
 ///
 /// # Panics
 /// If the planes differ in length.
-pub fn rgb_to_cmy_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+pub fn rgb_to_cmy_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     for (s, d) in src.into_iter().zip(dst) {
         assert!(s.len() == d.len(), "length mismatch");
         for (d, &s) in d.iter_mut().zip(s) {
             *d = 1.0 - s;
         }
     }
+}
+
+/// Encoded RGB planes → C, M, Y, K planes (separations), as [`rgb_to_cmyk`]. With the `rayon`
+/// feature (default), images of at least [`PAR_MIN_PIXELS`](crate::PAR_MIN_PIXELS) pixels are
+/// converted on rayon's current pool, with output identical to [`rgb_to_cmyk_planes_seq`].
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn rgb_to_cmyk_planes(src: [&[f32]; 3], dst: [&mut [f32]; 4], cfg: &CmykConfig) {
+    let n = src[0].len();
+    assert!(
+        src.iter().all(|p| p.len() == n) && dst.iter().all(|p| p.len() == n),
+        "length mismatch"
+    );
+    crate::bulk::map3to4(src, dst, |s, d| rgb_to_cmyk_planes_seq(s, d, cfg));
+}
+
+/// Encoded RGB planes → C, M, Y planes (1 − each plane); parallel for large images as
+/// [`rgb_to_cmyk_planes`].
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn rgb_to_cmy_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    let n = src[0].len();
+    assert!(
+        src.iter().all(|p| p.len() == n) && dst.iter().all(|p| p.len() == n),
+        "length mismatch"
+    );
+    crate::bulk::map3(src, dst, rgb_to_cmy_planes_seq);
 }

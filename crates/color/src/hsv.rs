@@ -79,11 +79,11 @@ pub fn hsv_to_rgb(hsv: Vec3) -> Vec3 {
     Vec3::new(r, g, b)
 }
 
-/// Encoded RGB planes → H, S, V planes.
+/// [`rgb_to_hsv_planes`] on the calling thread only.
 ///
 /// # Panics
 /// If the planes differ in length.
-pub fn rgb_to_hsv_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+pub fn rgb_to_hsv_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     let n = src[0].len();
     let [d0, d1, d2] = dst;
     assert!(
@@ -100,12 +100,11 @@ pub fn rgb_to_hsv_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     }
 }
 
-/// Interleaved 8-bit sRGB → H, S, V planes in one pass (blocks of 64 pixels are de-interleaved
-/// on the stack, then converted by the same vectorised kernel as [`rgb_to_hsv_planes`]).
+/// [`srgb8_to_hsv_planes`] on the calling thread only.
 ///
 /// # Panics
 /// If `rgb8.len()` is not a multiple of 3 or a plane's length is not `rgb8.len() / 3`.
-pub fn srgb8_to_hsv_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+pub fn srgb8_to_hsv_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     const BLOCK: usize = 64;
     const K: f32 = 1.0 / 255.0;
     assert!(
@@ -133,16 +132,15 @@ pub fn srgb8_to_hsv_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
             b[i] = f32::from(p[2]) * K;
         }
         let m = h.len();
-        rgb_to_hsv_planes([&r[..m], &g[..m], &b[..m]], [h, s, v]);
+        rgb_to_hsv_planes_seq([&r[..m], &g[..m], &b[..m]], [h, s, v]);
     }
 }
 
-/// H, S, V planes → encoded RGB planes. Hues must already be in [0, 360) (as
-/// [`rgb_to_hsv_planes`] makes them; use [`wrap_hue`] otherwise).
+/// [`hsv_to_rgb_planes`] on the calling thread only.
 ///
 /// # Panics
 /// If the planes differ in length.
-pub fn hsv_to_rgb_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+pub fn hsv_to_rgb_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     let n = src[0].len();
     let [d0, d1, d2] = dst;
     assert!(
@@ -157,4 +155,54 @@ pub fn hsv_to_rgb_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
         g[i] = y;
         b[i] = z;
     }
+}
+
+fn check3(n: usize, src: [usize; 3], dst: [usize; 3]) {
+    assert!(src.iter().chain(&dst).all(|&l| l == n), "length mismatch");
+}
+
+/// Encoded RGB planes → H, S, V planes. With the `rayon` feature (default), images of at least
+/// [`PAR_MIN_PIXELS`](crate::PAR_MIN_PIXELS) pixels are converted on rayon's current pool, with
+/// output identical to [`rgb_to_hsv_planes_seq`].
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn rgb_to_hsv_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    check3(
+        src[0].len(),
+        src.map(<[f32]>::len),
+        [dst[0].len(), dst[1].len(), dst[2].len()],
+    );
+    crate::bulk::map3(src, dst, rgb_to_hsv_planes_seq);
+}
+
+/// Interleaved 8-bit sRGB → H, S, V planes in one pass (blocks of 64 pixels are de-interleaved
+/// on the stack, then converted by the same vectorised kernel as [`rgb_to_hsv_planes`]);
+/// parallel for large images as [`rgb_to_hsv_planes`].
+///
+/// # Panics
+/// If `rgb8.len()` is not a multiple of 3 or a plane's length is not `rgb8.len() / 3`.
+pub fn srgb8_to_hsv_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    assert!(
+        rgb8.len() % 3 == 0,
+        "interleaved RGB length must be a multiple of 3"
+    );
+    let n = rgb8.len() / 3;
+    check3(n, [n; 3], [dst[0].len(), dst[1].len(), dst[2].len()]);
+    crate::bulk::bytes_to3(rgb8, dst, srgb8_to_hsv_planes_seq);
+}
+
+/// H, S, V planes → encoded RGB planes. Hues must already be in [0, 360) (as
+/// [`rgb_to_hsv_planes`] makes them; use [`wrap_hue`] otherwise). Parallel for large images as
+/// [`rgb_to_hsv_planes`].
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn hsv_to_rgb_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    check3(
+        src[0].len(),
+        src.map(<[f32]>::len),
+        [dst[0].len(), dst[1].len(), dst[2].len()],
+    );
+    crate::bulk::map3(src, dst, hsv_to_rgb_planes_seq);
 }

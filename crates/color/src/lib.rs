@@ -42,10 +42,19 @@
 //! (`python3 crates/color/data/gen_tables.py ../shared/data/cie > crates/color/src/cie_tables.rs`),
 //! keeping the published decimal strings; `crates/color/data/NOTICE.md` has the full notice.
 //! Illuminant A is computed from its CIE definition (Planck's law, 2848 K, c2 = 1.435e-2 m·K).
+//!
+//! # Features
+//! - `rayon` (default): the bulk plane conversions ([`rgb`], [`hsv`], [`cmyk`]) run on rayon's
+//!   current thread pool for images of at least [`PAR_MIN_PIXELS`] pixels, with output identical
+//!   to their single-threaded `*_seq` companions (which exist with or without the feature).
+//!   Without it the crate depends only on glam, thiserror and the glyph bitmaps, and every bulk
+//!   function runs on the calling thread.
 #![forbid(unsafe_code)]
 
 #[allow(clippy::excessive_precision)]
 mod cie_tables;
+
+mod bulk;
 
 pub mod cmyk;
 pub mod hsv;
@@ -56,6 +65,7 @@ pub mod rgb;
 pub mod spectrum;
 pub mod xyz;
 
+pub use bulk::PAR_MIN_PIXELS;
 pub use cmyk::{CmykConfig, rgb_to_cmyk, rgb_to_cmyk_planes};
 pub use parse::{ColorForm, ColorValue, ParseError, ResolvedColor, parse_color};
 pub use rgb::{DISPLAY_P3, REC2020, RgbPlanes, RgbSpace, SRGB};

@@ -12,18 +12,25 @@
 //! [`srgb_encode`] and [`srgb_decode`] are the piecewise IEC 61966-2-1 curves (linear segment
 //! below 0.0031308 / 0.04045, exponent 2.4). 8-bit decoding is a 256-entry table. 8-bit encoding
 //! ([`linear_to_srgb8`]) is *exact*: it returns the code `round(255 · srgb_encode(x))` computed in
-//! `f64`, for every `f32` input. It finds the code with a 3,329-entry table indexed by the top bits
-//! of the float (exponent and 8 mantissa bits: every bucket holds at most one decision threshold)
-//! followed by a single compare against the exact threshold, so it needs no `powf` and no branch.
+//! `f64`, for every `f32` input. It finds the code with two 3,329-entry tables indexed by the top
+//! bits of the float (exponent and 8 mantissa bits: every bucket holds at most one decision
+//! threshold) — the bucket's lowest code and the exact threshold to the next code, loaded side by
+//! side — and a single compare, so it needs no `powf` and no branch.
 //!
 //! # Planes
 //! Images are three `f32` planes ([`RgbPlanes`]). The bulk functions take plane slices so their
 //! inner loops are plain indexed loops over equal-length slices, which the compiler vectorises
-//! (the matrix and HSV paths) or keeps branch-free (the table look-ups).
+//! (the matrix and HSV paths) or keeps branch-free (the table look-ups); the interleaved ones
+//! work in unrolled blocks of 16 pixels. Every bulk function is a per-pixel map: with the
+//! `rayon` feature (on by default) it splits images of at least
+//! [`PAR_MIN_PIXELS`](crate::PAR_MIN_PIXELS) pixels into chunks on rayon's current pool, with
+//! output identical to the single-threaded `*_seq` companion that each one has.
 
 use std::sync::LazyLock;
 
 use glam::{Mat3, Vec3};
+
+use crate::bulk;
 
 /// An RGB working space: primaries and white point as CIE 1931 xy chromaticities.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,13 +251,16 @@ const ENC_SHIFT: u32 = 23 - ENC_MANTISSA_BITS;
 const ENC_TABLE_LEN: usize = (((127u32 << 23) - ENC_MIN_BITS) >> ENC_SHIFT) as usize + 1;
 
 struct EncodeTables {
-    /// `thresholds[k]`: smallest f32 whose exact code is k + 1 (k < 255); +∞ for k = 255.
-    thresholds: [f32; 256],
-    /// Code of the lowest float in each bucket.
-    base: Vec<u8>,
+    /// Code of the lowest float in each bucket (a fixed-size array: the clamped index needs no
+    /// bounds check).
+    base: [u8; ENC_TABLE_LEN],
+    /// `thresholds[base[i]]` per bucket: the one threshold that can lie in the bucket, loaded
+    /// with the same index as `base` instead of after it.
+    next: [f32; ENC_TABLE_LEN],
 }
 
 static ENCODE: LazyLock<EncodeTables> = LazyLock::new(|| {
+    // thresholds[k]: smallest f32 whose exact code is k + 1 (k < 255); +∞ for k = 255.
     let mut thresholds = [f32::INFINITY; 256];
     for (k, t) in thresholds.iter_mut().enumerate().take(255) {
         // The exact code switches from k to k + 1 where 255·encode(x) = k + 0.5.
@@ -261,13 +271,13 @@ static ENCODE: LazyLock<EncodeTables> = LazyLock::new(|| {
         }
         *t = f;
     }
-    let base = (0..ENC_TABLE_LEN)
-        .map(|i| {
-            let lo = f32::from_bits(ENC_MIN_BITS + ((i as u32) << ENC_SHIFT));
-            thresholds.iter().take_while(|&&t| t <= lo).count() as u8
-        })
-        .collect();
-    EncodeTables { thresholds, base }
+    let mut base = [0u8; ENC_TABLE_LEN];
+    for (i, b) in base.iter_mut().enumerate() {
+        let lo = f32::from_bits(ENC_MIN_BITS + ((i as u32) << ENC_SHIFT));
+        *b = thresholds.iter().take_while(|&&t| t <= lo).count() as u8;
+    }
+    let next = std::array::from_fn(|i| thresholds[base[i] as usize]);
+    EncodeTables { base, next }
 });
 
 /// Linear value of an 8-bit sRGB code (table look-up).
@@ -281,8 +291,8 @@ fn encode_with(tables: &EncodeTables, linear: f32) -> u8 {
     // A comparison, not `clamp`, so that NaN and -0.0 map to +0.0 (bits matter below).
     let x = if linear > 0.0 { linear.min(1.0) } else { 0.0 };
     let idx = ((x.to_bits().saturating_sub(ENC_MIN_BITS)) >> ENC_SHIFT) as usize;
-    let code = tables.base[idx.min(ENC_TABLE_LEN - 1)];
-    code + u8::from(x >= tables.thresholds[code as usize])
+    let idx = idx.min(ENC_TABLE_LEN - 1);
+    tables.base[idx] + u8::from(x >= tables.next[idx])
 }
 
 /// Exact 8-bit sRGB code of a linear value: `round(255 · srgb_encode(x))` with `x` clamped to
@@ -386,105 +396,302 @@ fn check_lengths(n: usize, dst: &[&mut [f32]; 3]) {
     );
 }
 
-/// Interleaved 8-bit sRGB → three linear planes (table look-up).
-///
-/// # Panics
-/// If a plane's length is not `rgb8.len() / 3` or `rgb8.len()` is not a multiple of 3.
-pub fn srgb8_to_linear_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+/// Pixels per unrolled block of the interleaved kernels.
+const BLOCK: usize = 16;
+
+/// Interleaved bytes → three planes with `f` per byte, in blocks of [`BLOCK`] pixels (fixed-size
+/// arrays: no bounds checks, fully unrolled).
+#[inline(always)]
+fn deinterleave_with(rgb8: &[u8], dst: [&mut [f32]; 3], f: impl Fn(u8) -> f32) {
+    let [r, g, b] = dst;
+    let mut src = rgb8.chunks_exact(3 * BLOCK);
+    let mut rs = r.chunks_exact_mut(BLOCK);
+    let mut gs = g.chunks_exact_mut(BLOCK);
+    let mut bs = b.chunks_exact_mut(BLOCK);
+    for (((px, r), g), b) in (&mut src).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
+        let px: &[u8; 3 * BLOCK] = px.try_into().expect("block");
+        let r: &mut [f32; BLOCK] = r.try_into().expect("block");
+        let g: &mut [f32; BLOCK] = g.try_into().expect("block");
+        let b: &mut [f32; BLOCK] = b.try_into().expect("block");
+        for i in 0..BLOCK {
+            r[i] = f(px[3 * i]);
+            g[i] = f(px[3 * i + 1]);
+            b[i] = f(px[3 * i + 2]);
+        }
+    }
+    let tail = src.remainder().chunks_exact(3);
+    let (r, g, b) = (
+        rs.into_remainder(),
+        gs.into_remainder(),
+        bs.into_remainder(),
+    );
+    for (((px, r), g), b) in tail.zip(r).zip(g).zip(b) {
+        *r = f(px[0]);
+        *g = f(px[1]);
+        *b = f(px[2]);
+    }
+}
+
+/// Three planes → interleaved bytes with `f` per value, in blocks of [`BLOCK`] pixels.
+#[inline(always)]
+fn interleave_with(src: [&[f32]; 3], out: &mut [u8], f: impl Fn(f32) -> u8) {
+    let mut os = out.chunks_exact_mut(3 * BLOCK);
+    let mut rs = src[0].chunks_exact(BLOCK);
+    let mut gs = src[1].chunks_exact(BLOCK);
+    let mut bs = src[2].chunks_exact(BLOCK);
+    for (((o, r), g), b) in (&mut os).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
+        let o: &mut [u8; 3 * BLOCK] = o.try_into().expect("block");
+        let r: &[f32; BLOCK] = r.try_into().expect("block");
+        let g: &[f32; BLOCK] = g.try_into().expect("block");
+        let b: &[f32; BLOCK] = b.try_into().expect("block");
+        for i in 0..BLOCK {
+            o[3 * i] = f(r[i]);
+            o[3 * i + 1] = f(g[i]);
+            o[3 * i + 2] = f(b[i]);
+        }
+    }
+    let tail = os.into_remainder().chunks_exact_mut(3);
+    for (((o, &r), &g), &b) in tail
+        .zip(rs.remainder())
+        .zip(gs.remainder())
+        .zip(bs.remainder())
+    {
+        o[0] = f(r);
+        o[1] = f(g);
+        o[2] = f(b);
+    }
+}
+
+fn check_interleaved_in(rgb8: &[u8], dst: &[&mut [f32]; 3]) {
     assert!(
         rgb8.len() % 3 == 0,
         "interleaved RGB length must be a multiple of 3"
     );
-    let n = rgb8.len() / 3;
-    check_lengths(n, &dst);
+    check_lengths(rgb8.len() / 3, dst);
+}
+
+fn check_interleaved_out(src: &[&[f32]; 3], out: &[u8]) {
+    let n = src[0].len();
+    assert!(
+        src[1].len() == n && src[2].len() == n && out.len() == n * 3,
+        "length mismatch"
+    );
+}
+
+fn decode8_kernel(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     let lut: &[f32; 256] = &DECODE_LUT;
     let [r, g, b] = dst;
-    for (((px, r), g), b) in rgb8.chunks_exact(3).zip(r).zip(g).zip(b) {
+    let mut src = rgb8.chunks_exact(3 * BLOCK);
+    let mut rs = r.chunks_exact_mut(BLOCK);
+    let mut gs = g.chunks_exact_mut(BLOCK);
+    let mut bs = b.chunks_exact_mut(BLOCK);
+    for (((px, r), g), b) in (&mut src).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
+        let px: &[u8; 3 * BLOCK] = px.try_into().expect("block");
+        let r: &mut [f32; BLOCK] = r.try_into().expect("block");
+        let g: &mut [f32; BLOCK] = g.try_into().expect("block");
+        let b: &mut [f32; BLOCK] = b.try_into().expect("block");
+        // Four pixels are three 32-bit words (three loads instead of twelve), bytes by
+        // constant shifts.
+        let lut8 = |w: u32, shift: u32| lut[((w >> shift) & 0xff) as usize];
+        for q in 0..BLOCK / 4 {
+            let word = |k: usize| {
+                let o = 12 * q + 4 * k;
+                u32::from_le_bytes([px[o], px[o + 1], px[o + 2], px[o + 3]])
+            };
+            let (w0, w1, w2) = (word(0), word(1), word(2));
+            let i = 4 * q;
+            // Four values per plane assembled first, so each plane gets one 16-byte store.
+            let r4 = [lut8(w0, 0), lut8(w0, 24), lut8(w1, 16), lut8(w2, 8)];
+            let g4 = [lut8(w0, 8), lut8(w1, 0), lut8(w1, 24), lut8(w2, 16)];
+            let b4 = [lut8(w0, 16), lut8(w1, 8), lut8(w2, 0), lut8(w2, 24)];
+            r[i..i + 4].copy_from_slice(&r4);
+            g[i..i + 4].copy_from_slice(&g4);
+            b[i..i + 4].copy_from_slice(&b4);
+        }
+    }
+    let tail = src.remainder().chunks_exact(3);
+    let (r, g, b) = (
+        rs.into_remainder(),
+        gs.into_remainder(),
+        bs.into_remainder(),
+    );
+    for (((px, r), g), b) in tail.zip(r).zip(g).zip(b) {
         *r = lut[px[0] as usize];
         *g = lut[px[1] as usize];
         *b = lut[px[2] as usize];
     }
 }
 
+fn unit8_kernel(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    const K: f32 = 1.0 / 255.0;
+    deinterleave_with(rgb8, dst, |c| f32::from(c) * K);
+}
+
+/// Clamps a block of linear values and computes their bucket indices: straight-line arithmetic
+/// over fixed-size arrays, which the compiler vectorises (the table look-ups that follow cannot
+/// be).
+#[inline(always)]
+fn encode_prepare(v: &[f32; BLOCK], x: &mut [f32; BLOCK], idx: &mut [u32; BLOCK]) {
+    for i in 0..BLOCK {
+        let c = if v[i] > 0.0 { v[i].min(1.0) } else { 0.0 };
+        x[i] = c;
+        idx[i] =
+            (c.to_bits().saturating_sub(ENC_MIN_BITS) >> ENC_SHIFT).min(ENC_TABLE_LEN as u32 - 1);
+    }
+}
+
+fn encode8_kernel(src: [&[f32]; 3], out: &mut [u8]) {
+    let t: &EncodeTables = &ENCODE;
+    let mut os = out.chunks_exact_mut(3 * BLOCK);
+    let mut rs = src[0].chunks_exact(BLOCK);
+    let mut gs = src[1].chunks_exact(BLOCK);
+    let mut bs = src[2].chunks_exact(BLOCK);
+    let mut x = [[0f32; BLOCK]; 3];
+    let mut idx = [[0u32; BLOCK]; 3];
+    for (((o, r), g), b) in (&mut os).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
+        let o: &mut [u8; 3 * BLOCK] = o.try_into().expect("block");
+        for (c, plane) in [r, g, b].into_iter().enumerate() {
+            let plane: &[f32; BLOCK] = plane.try_into().expect("block");
+            encode_prepare(plane, &mut x[c], &mut idx[c]);
+        }
+        for i in 0..BLOCK {
+            for c in 0..3 {
+                let k = idx[c][i] as usize;
+                o[3 * i + c] = t.base[k] + u8::from(x[c][i] >= t.next[k]);
+            }
+        }
+    }
+    let tail = os.into_remainder().chunks_exact_mut(3);
+    for (((o, &r), &g), &b) in tail
+        .zip(rs.remainder())
+        .zip(gs.remainder())
+        .zip(bs.remainder())
+    {
+        o[0] = encode_with(t, r);
+        o[1] = encode_with(t, g);
+        o[2] = encode_with(t, b);
+    }
+}
+
+fn unit_to_u8_kernel(src: [&[f32]; 3], out: &mut [u8]) {
+    interleave_with(src, out, unit_to_u8);
+}
+
+/// Interleaved 8-bit sRGB → three linear planes (table look-up). With the `rayon` feature (on by
+/// default) images of at least [`PAR_MIN_PIXELS`](crate::PAR_MIN_PIXELS) pixels are converted on
+/// rayon's current pool; the result is identical either way. See
+/// [`srgb8_to_linear_planes_seq`] for the single-threaded version.
+///
+/// # Panics
+/// If a plane's length is not `rgb8.len() / 3` or `rgb8.len()` is not a multiple of 3.
+pub fn srgb8_to_linear_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    check_interleaved_in(rgb8, &dst);
+    bulk::bytes_to3(rgb8, dst, decode8_kernel);
+}
+
+/// [`srgb8_to_linear_planes`] on the calling thread only.
+///
+/// # Panics
+/// As [`srgb8_to_linear_planes`].
+pub fn srgb8_to_linear_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    check_interleaved_in(rgb8, &dst);
+    decode8_kernel(rgb8, dst);
+}
+
 /// Interleaved 8-bit codes → three planes of encoded values `code / 255` (no transfer function;
-/// the input of HSV and CMY, which work on encoded RGB).
+/// the input of HSV and CMY, which work on encoded RGB). Parallel for large images as
+/// [`srgb8_to_linear_planes`].
 ///
 /// # Panics
 /// As [`srgb8_to_linear_planes`].
 pub fn srgb8_to_unit_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
-    assert!(
-        rgb8.len() % 3 == 0,
-        "interleaved RGB length must be a multiple of 3"
-    );
-    let n = rgb8.len() / 3;
-    check_lengths(n, &dst);
-    let [r, g, b] = dst;
-    const K: f32 = 1.0 / 255.0;
-    for (((px, r), g), b) in rgb8.chunks_exact(3).zip(r).zip(g).zip(b) {
-        *r = f32::from(px[0]) * K;
-        *g = f32::from(px[1]) * K;
-        *b = f32::from(px[2]) * K;
-    }
+    check_interleaved_in(rgb8, &dst);
+    bulk::bytes_to3(rgb8, dst, unit8_kernel);
 }
 
-/// Three linear planes → interleaved exact 8-bit sRGB (see [`linear_to_srgb8`]).
+/// [`srgb8_to_unit_planes`] on the calling thread only.
+///
+/// # Panics
+/// As [`srgb8_to_linear_planes`].
+pub fn srgb8_to_unit_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
+    check_interleaved_in(rgb8, &dst);
+    unit8_kernel(rgb8, dst);
+}
+
+/// Three linear planes → interleaved exact 8-bit sRGB (see [`linear_to_srgb8`]). Parallel for
+/// large images as [`srgb8_to_linear_planes`] (identical output).
 ///
 /// # Panics
 /// If `out.len() != 3 · n` or the planes differ in length.
 pub fn linear_planes_to_srgb8(src: [&[f32]; 3], out: &mut [u8]) {
-    let n = src[0].len();
-    assert!(
-        src[1].len() == n && src[2].len() == n && out.len() == n * 3,
-        "length mismatch"
-    );
-    let tables: &EncodeTables = &ENCODE;
-    for (((px, &r), &g), &b) in out.chunks_exact_mut(3).zip(src[0]).zip(src[1]).zip(src[2]) {
-        px[0] = encode_with(tables, r);
-        px[1] = encode_with(tables, g);
-        px[2] = encode_with(tables, b);
-    }
+    check_interleaved_out(&src, out);
+    bulk::to_bytes3(src, out, encode8_kernel);
 }
 
-/// Three planes of encoded values in [0, 1] → interleaved 8-bit codes by rounding.
+/// [`linear_planes_to_srgb8`] on the calling thread only.
+///
+/// # Panics
+/// As [`linear_planes_to_srgb8`].
+pub fn linear_planes_to_srgb8_seq(src: [&[f32]; 3], out: &mut [u8]) {
+    check_interleaved_out(&src, out);
+    encode8_kernel(src, out);
+}
+
+/// Three planes of encoded values in [0, 1] → interleaved 8-bit codes by rounding. Parallel for
+/// large images as [`srgb8_to_linear_planes`].
 ///
 /// # Panics
 /// As [`linear_planes_to_srgb8`].
 pub fn unit_planes_to_srgb8(src: [&[f32]; 3], out: &mut [u8]) {
-    let n = src[0].len();
-    assert!(
-        src[1].len() == n && src[2].len() == n && out.len() == n * 3,
-        "length mismatch"
-    );
-    for (((px, &r), &g), &b) in out.chunks_exact_mut(3).zip(src[0]).zip(src[1]).zip(src[2]) {
-        px[0] = unit_to_u8(r);
-        px[1] = unit_to_u8(g);
-        px[2] = unit_to_u8(b);
-    }
+    check_interleaved_out(&src, out);
+    bulk::to_bytes3(src, out, unit_to_u8_kernel);
 }
 
-/// Applies the sRGB transfer function (encode) to a plane in place.
-pub fn srgb_encode_plane(plane: &mut [f32]) {
+/// [`unit_planes_to_srgb8`] on the calling thread only.
+///
+/// # Panics
+/// As [`linear_planes_to_srgb8`].
+pub fn unit_planes_to_srgb8_seq(src: [&[f32]; 3], out: &mut [u8]) {
+    check_interleaved_out(&src, out);
+    unit_to_u8_kernel(src, out);
+}
+
+fn encode_plane_kernel(plane: &mut [f32]) {
     for v in plane {
         *v = srgb_encode(*v);
     }
 }
 
-/// Applies the inverse sRGB transfer function (decode) to a plane in place.
-pub fn srgb_decode_plane(plane: &mut [f32]) {
+fn decode_plane_kernel(plane: &mut [f32]) {
     for v in plane {
         *v = srgb_decode(*v);
     }
 }
 
-/// `dst = m · src` per pixel over three planes (e.g. linear RGB → XYZ with [`SRGB_TO_XYZ`]).
-///
-/// # Panics
-/// If the six planes differ in length.
-pub fn mat3_planes(m: &Mat3, src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+/// Applies the sRGB transfer function (encode) to a plane in place (parallel for large planes,
+/// identical output).
+pub fn srgb_encode_plane(plane: &mut [f32]) {
+    bulk::in_place(plane, encode_plane_kernel);
+}
+
+/// [`srgb_encode_plane`] on the calling thread only.
+pub fn srgb_encode_plane_seq(plane: &mut [f32]) {
+    encode_plane_kernel(plane);
+}
+
+/// Applies the inverse sRGB transfer function (decode) to a plane in place (parallel for large
+/// planes, identical output).
+pub fn srgb_decode_plane(plane: &mut [f32]) {
+    bulk::in_place(plane, decode_plane_kernel);
+}
+
+/// [`srgb_decode_plane`] on the calling thread only.
+pub fn srgb_decode_plane_seq(plane: &mut [f32]) {
+    decode_plane_kernel(plane);
+}
+
+fn mat3_kernel(c: &[f32; 9], src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     let n = src[0].len();
-    assert!(src[1].len() == n && src[2].len() == n, "length mismatch");
-    check_lengths(n, &dst);
-    let c = m.to_cols_array();
     let (s0, s1, s2) = (&src[0][..n], &src[1][..n], &src[2][..n]);
     let [d0, d1, d2] = dst;
     let (d0, d1, d2) = (&mut d0[..n], &mut d1[..n], &mut d2[..n]);
@@ -496,7 +703,33 @@ pub fn mat3_planes(m: &Mat3, src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     }
 }
 
-/// Linear sRGB planes → XYZ planes (Y = 1 for white).
+fn check_planes(src: &[&[f32]; 3], dst: &[&mut [f32]; 3]) {
+    let n = src[0].len();
+    assert!(src[1].len() == n && src[2].len() == n, "length mismatch");
+    check_lengths(n, dst);
+}
+
+/// `dst = m · src` per pixel over three planes (e.g. linear RGB → XYZ with [`SRGB_TO_XYZ`]);
+/// parallel for large images as [`srgb8_to_linear_planes`] (identical output).
+///
+/// # Panics
+/// If the six planes differ in length.
+pub fn mat3_planes(m: &Mat3, src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    check_planes(&src, &dst);
+    let c = m.to_cols_array();
+    bulk::map3(src, dst, |s, d| mat3_kernel(&c, s, d));
+}
+
+/// [`mat3_planes`] on the calling thread only.
+///
+/// # Panics
+/// If the six planes differ in length.
+pub fn mat3_planes_seq(m: &Mat3, src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    check_planes(&src, &dst);
+    mat3_kernel(&m.to_cols_array(), src, dst);
+}
+
+/// Linear sRGB planes → XYZ planes (Y = 1 for white); parallel for large images.
 ///
 /// # Panics
 /// If the planes differ in length.
@@ -504,10 +737,26 @@ pub fn linear_srgb_to_xyz_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     mat3_planes(&SRGB_TO_XYZ, src, dst);
 }
 
-/// XYZ planes → linear sRGB planes.
+/// [`linear_srgb_to_xyz_planes`] on the calling thread only.
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn linear_srgb_to_xyz_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    mat3_planes_seq(&SRGB_TO_XYZ, src, dst);
+}
+
+/// XYZ planes → linear sRGB planes; parallel for large images.
 ///
 /// # Panics
 /// If the planes differ in length.
 pub fn xyz_to_linear_srgb_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     mat3_planes(&XYZ_TO_SRGB, src, dst);
+}
+
+/// [`xyz_to_linear_srgb_planes`] on the calling thread only.
+///
+/// # Panics
+/// If the planes differ in length.
+pub fn xyz_to_linear_srgb_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
+    mat3_planes_seq(&XYZ_TO_SRGB, src, dst);
 }

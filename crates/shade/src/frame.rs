@@ -1,6 +1,6 @@
-//! Shared machinery of the shading passes: the viewer, which screen rows and scene triangles are
-//! visible, per-row triangle setups, the double-sided flip, and the band driver that runs a pixel
-//! function over the frame sequentially or with rayon.
+//! Shared machinery of the shading passes: the viewer, which scene triangles are visible, the
+//! per-row perspective weight planes and their cache, the double-sided flip, and the band driver
+//! that runs a pixel function over the frame sequentially or with rayon.
 //!
 //! Every pixel's colour depends only on its own visibility entry and on per-row / per-triangle
 //! tables computed before the pixel pass, never on which band or thread computed it, so the image
@@ -42,52 +42,6 @@ impl Viewer {
     }
 }
 
-/// Per visible screen row: its setup and source triangle. Rows that are not visible (or whose
-/// setup is empty) are `None`.
-pub(crate) struct Rows {
-    pub(crate) setup: Vec<Option<TriangleSetup>>,
-    /// Visible scene triangles (sources of visible rows), ascending, deduplicated.
-    pub(crate) triangles: Vec<u32>,
-}
-
-/// Marks the visible rows and sets them up.
-///
-/// # Panics
-/// If a visibility id (other than NONE) is not a row of `screen`.
-pub(crate) fn visible_rows(
-    screen: &ScreenTriangles,
-    vis: &VisibilityBuffer,
-    parallel: bool,
-) -> Rows {
-    let mut visible = vec![false; screen.len()];
-    for &id in &vis.id {
-        if id != VisibilityBuffer::NONE {
-            visible[id as usize] = true;
-        }
-    }
-    let set = |(row, &v): (usize, &bool)| {
-        if v {
-            TriangleSetup::new(screen, row)
-        } else {
-            None
-        }
-    };
-    let setup: Vec<Option<TriangleSetup>> = if parallel {
-        visible.par_iter().enumerate().map(set).collect()
-    } else {
-        visible.iter().enumerate().map(set).collect()
-    };
-    let mut triangles: Vec<u32> = visible
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| **v)
-        .map(|(row, _)| screen.source[row].get())
-        .collect();
-    triangles.sort_unstable();
-    triangles.dedup();
-    Rows { setup, triangles }
-}
-
 /// Unit face normal of scene triangle `t`, flipped towards the viewer when the triangle is double
 /// sided and seen from its back. The facing of a plane is the same at every point of it (for
 /// perspective and parallel views alike), so testing at the centroid decides it exactly.
@@ -113,29 +67,317 @@ pub(crate) fn weights(
     source_barycentrics(screen, row, setup, x, y)
 }
 
+/// A function `a·x + b·y + c` of a pixel centre's integer coordinates, in `f64`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Plane {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Plane {
+    #[inline(always)]
+    fn at(&self, x: f64, y: f64) -> f64 {
+        // Plain products and sums: `mul_add` would be a libm call without the `fma` target
+        // feature.
+        self.a * x + (self.b * y + self.c)
+    }
+}
+
+/// The perspective-correct weights of a screen row's *source* triangle vertices as functions of
+/// the pixel: `w_j(x, y) = W_j(x, y) / Σ_k W_k(x, y)` with each `W_j = Σ_i bary_i[j]·E_i/w_i`
+/// linear in `(x, y)`, so a pixel costs three plane evaluations and one reciprocal instead of
+/// [`source_barycentrics`]' edge evaluations and divisions. Planes are in `f64` (exact enough for
+/// any screen position; as cheap as `f32` in scalar code).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowWeights {
+    w: [Plane; 3],
+}
+
+impl RowWeights {
+    /// The weight planes of screen row `row`; `None` for a zero-area row (the rows
+    /// [`TriangleSetup::new`] rejects).
+    pub(crate) fn new(screen: &ScreenTriangles, row: usize) -> Option<Self> {
+        let xy = screen.xy[row];
+        let raw = prism_core::raster::orient2d(xy[0], xy[1], xy[2]);
+        if raw == 0 {
+            return None;
+        }
+        // The edge functions of TriangleSetup::from_vertices (edge i opposite vertex i, positive
+        // inside), scaled by (1/w_i) / area2.
+        let sign = if raw > 0 { 1.0 } else { -1.0 };
+        let area = raw as f64 * sign;
+        let one = f64::from(prism_core::raster::SUBPIXEL_ONE);
+        let half = one / 2.0;
+        let inv_w = screen.inv_w[row];
+        let mut e = [Plane::default(); 3];
+        for (i, e) in e.iter_mut().enumerate() {
+            let pj = xy[(i + 1) % 3];
+            let pk = xy[(i + 2) % 3];
+            let dx = f64::from(pk.x) - f64::from(pj.x);
+            let dy = f64::from(pk.y) - f64::from(pj.y);
+            let k = sign * f64::from(inv_w[i]) / area;
+            *e = Plane {
+                a: -dy * one * k,
+                b: dx * one * k,
+                c: (dx * (half - f64::from(pj.y)) - dy * (half - f64::from(pj.x))) * k,
+            };
+        }
+        let bary = screen.bary[row].map(|b| b.as_dvec3().to_array());
+        let w = [0, 1, 2].map(|j| Plane {
+            a: bary[0][j] * e[0].a + bary[1][j] * e[1].a + bary[2][j] * e[2].a,
+            b: bary[0][j] * e[0].b + bary[1][j] * e[1].b + bary[2][j] * e[2].b,
+            c: bary[0][j] * e[0].c + bary[1][j] * e[1].c + bary[2][j] * e[2].c,
+        });
+        Some(RowWeights { w })
+    }
+
+    /// The source weights at pixel `(x, y)`, or `None` where the perspective denominator
+    /// vanishes or overflows (degenerate `1/w`; [`weights`] handles that case).
+    #[inline(always)]
+    pub(crate) fn at(&self, x: i32, y: i32) -> Option<Vec3> {
+        let (x, y) = (f64::from(x), f64::from(y));
+        let w0 = self.w[0].at(x, y);
+        let w1 = self.w[1].at(x, y);
+        let w2 = self.w[2].at(x, y);
+        let d = w0 + w1 + w2;
+        if d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        let inv = 1.0 / d;
+        Some(Vec3::new(
+            (w0 * inv) as f32,
+            (w1 * inv) as f32,
+            (w2 * inv) as f32,
+        ))
+    }
+
+    /// [`RowWeights::at`], falling back to the shared [`source_barycentrics`] where it fails.
+    #[inline(always)]
+    pub(crate) fn at_or_reference(
+        &self,
+        screen: &ScreenTriangles,
+        row: usize,
+        x: i32,
+        y: i32,
+    ) -> Vec3 {
+        match self.at(x, y) {
+            Some(w) => w,
+            None => reference_weights(screen, row, x, y),
+        }
+    }
+}
+
+/// The shared weights of the core crate, for the rare pixels [`RowWeights::at`] cannot do.
+#[cold]
+fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y: i32) -> Vec3 {
+    match TriangleSetup::new(screen, row) {
+        Some(setup) => weights(screen, row, &setup, x, y),
+        None => Vec3::ZERO,
+    }
+}
+
+/// Entries of a per-task [`RowCache`] (a power of two).
+const CACHE: usize = 1024;
+
+/// A direct-mapped cache of per-row values, keyed by screen row, kept per rayon task across the
+/// bands it shades: a row id changes rarely along a scanline, and a band meets the same
+/// triangles on each of its scanlines. Values must be pure functions of the row, so the image
+/// never depends on what a task happened to cache.
+pub(crate) struct RowCache<T> {
+    tag: Vec<u32>,
+    value: Vec<Option<T>>,
+}
+
+impl<T: Clone> RowCache<T> {
+    pub(crate) fn new() -> Self {
+        RowCache {
+            tag: vec![VisibilityBuffer::NONE; CACHE],
+            value: vec![None; CACHE],
+        }
+    }
+
+    /// The slot holding row `id`'s value, computing it with `f` on a miss.
+    #[inline]
+    pub(crate) fn slot(&mut self, id: u32, f: impl FnOnce() -> Option<T>) -> usize {
+        let slot = id as usize & (CACHE - 1);
+        if self.tag[slot] != id {
+            self.tag[slot] = id;
+            self.value[slot] = f();
+        }
+        slot
+    }
+
+    /// The value in `slot`.
+    #[inline(always)]
+    pub(crate) fn get(&self, slot: usize) -> Option<&T> {
+        self.value[slot].as_ref()
+    }
+}
+
+/// Shades every pixel of `vis` into `image` (which must have `vis`'s size): the background where
+/// nothing is visible, and `pixel(value, x, y, row)` where screen row `row` is, with `value` the
+/// row's cached `setup(row)` (the background when that is `None`). Parallel over bands.
+pub(crate) fn shade_rows<T, S, P>(
+    vis: &VisibilityBuffer,
+    image: &mut Image,
+    parallel: bool,
+    background: Vec3,
+    setup: S,
+    pixel: P,
+) where
+    T: Clone + Send,
+    S: Fn(usize) -> Option<T> + Sync + Send,
+    P: Fn(&T, i32, i32, usize) -> Vec3 + Sync + Send,
+{
+    let width = vis.width() as usize;
+    for_each_band(vis, image, parallel, RowCache::<T>::new, |cache, px| {
+        let y0 = px.start / width.max(1);
+        let lines = px
+            .id
+            .chunks(width)
+            .zip(px.r.chunks_mut(width))
+            .zip(px.g.chunks_mut(width))
+            .zip(px.b.chunks_mut(width));
+        for (line, (((ids, r), g), b)) in lines.enumerate() {
+            let y = (y0 + line) as i32;
+            let n = ids.len();
+            let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
+            // Runs of one id: the background is a fill, a row's value is looked up once.
+            let mut x = 0;
+            while x < n {
+                let id = ids[x];
+                let end = run_end(ids, x, id);
+                let value = if id == VisibilityBuffer::NONE {
+                    None
+                } else {
+                    let slot = cache.slot(id, || setup(id as usize));
+                    cache.get(slot)
+                };
+                match value {
+                    None => {
+                        r[x..end].fill(background.x);
+                        g[x..end].fill(background.y);
+                        b[x..end].fill(background.z);
+                    }
+                    Some(v) => {
+                        for k in x..end {
+                            let c = pixel(v, k as i32, y, id as usize);
+                            r[k] = c.x;
+                            g[k] = c.y;
+                            b[k] = c.z;
+                        }
+                    }
+                }
+                x = end;
+            }
+        }
+    });
+}
+
+/// The end of the run of `id` that starts at `ids[x]`: whole blocks of 16 are compared without
+/// early exit (vectorised), the rest one by one.
+#[inline]
+fn run_end(ids: &[u32], mut x: usize, id: u32) -> usize {
+    const RUN_BLOCK: usize = 16;
+    while let Some(block) = ids.get(x..x + RUN_BLOCK) {
+        if !block.iter().fold(true, |all, &i| all & (i == id)) {
+            break;
+        }
+        x += RUN_BLOCK;
+    }
+    x + ids[x..].iter().take_while(|&&i| i == id).count()
+}
+
+/// Visible scene triangles (sources of the rows `vis` shows), ascending, deduplicated; marked
+/// in parallel (a set of flags: the result is the same for any thread count).
+///
+/// # Panics
+/// If a visibility id (other than NONE) is not a row of `screen`.
+pub(crate) fn visible_triangles(
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    parallel: bool,
+) -> Vec<u32> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let seen: Vec<AtomicBool> = (0..screen.len()).map(|_| AtomicBool::new(false)).collect();
+    let mark = |ids: &[u32]| {
+        let mut last = VisibilityBuffer::NONE;
+        for &id in ids {
+            if id != last && id != VisibilityBuffer::NONE {
+                seen[id as usize].store(true, Ordering::Relaxed);
+            }
+            last = id;
+        }
+    };
+    if parallel {
+        vis.id.par_chunks(1 << 16).for_each(mark);
+    } else {
+        mark(&vis.id);
+    }
+    let mut triangles: Vec<u32> = seen
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.load(Ordering::Relaxed))
+        .map(|(row, _)| screen.source[row].get())
+        .collect();
+    if parallel {
+        triangles.par_sort_unstable();
+    } else {
+        triangles.sort_unstable();
+    }
+    triangles.dedup();
+    triangles
+}
+
 /// One band of the three planes, numbered.
 type Band<'a> = (usize, ((&'a mut [f32], &'a mut [f32]), &'a mut [f32]));
 
-/// Runs `pixel(x, y, row)` for every covered pixel and writes its colour; uncovered pixels keep
-/// the background `image` was cleared to. `image` must have `vis`'s size.
-pub(crate) fn for_each_pixel<F>(vis: &VisibilityBuffer, image: &mut Image, parallel: bool, pixel: F)
-where
-    F: Fn(i32, i32, usize) -> Vec3 + Sync,
+/// The pixels of one band handed to a band function: the index of its first pixel, its
+/// visibility ids and its three colour planes (all the same length).
+pub(crate) struct BandPixels<'a> {
+    /// Index of the band's first pixel in the frame.
+    pub(crate) start: usize,
+    /// Visibility ids of the band.
+    pub(crate) id: &'a [u32],
+    /// Red plane of the band.
+    pub(crate) r: &'a mut [f32],
+    /// Green plane of the band.
+    pub(crate) g: &'a mut [f32],
+    /// Blue plane of the band.
+    pub(crate) b: &'a mut [f32],
+}
+
+/// Runs `band(state, pixels)` over bands of [`BAND_ROWS`] rows, sequentially or with rayon.
+/// `init` makes per-task scratch state (a cache, say), which the band function may keep across
+/// the bands it is given; the band function must write every pixel of its band, and what it
+/// writes must not depend on the state's history (a cache of pure values is fine), so the image
+/// is bit-identical for any thread count.
+pub(crate) fn for_each_band<S, I, F>(
+    vis: &VisibilityBuffer,
+    image: &mut Image,
+    parallel: bool,
+    init: I,
+    band: F,
+) where
+    I: Fn() -> S + Sync + Send,
+    F: Fn(&mut S, BandPixels<'_>) + Sync + Send,
 {
     let width = vis.width() as usize;
-    let chunk = width * BAND_ROWS;
-    let band = |(b, ((r, g), bl)): Band<'_>| {
+    let chunk = (width * BAND_ROWS).max(1);
+    let run = |state: &mut S, (b, ((r, g), bl)): Band<'_>| {
         let start = b * chunk;
-        for (k, &id) in vis.id[start..start + r.len()].iter().enumerate() {
-            if id == VisibilityBuffer::NONE {
-                continue;
-            }
-            let i = start + k;
-            let c = pixel((i % width) as i32, (i / width) as i32, id as usize);
-            r[k] = c.x;
-            g[k] = c.y;
-            bl[k] = c.z;
-        }
+        let id = &vis.id[start..start + r.len()];
+        band(
+            state,
+            BandPixels {
+                start,
+                id,
+                r,
+                g,
+                b: bl,
+            },
+        );
     };
     let Image { r, g, b, .. } = image;
     if parallel {
@@ -143,12 +385,13 @@ where
             .zip(g.par_chunks_mut(chunk))
             .zip(b.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(band);
+            .for_each_init(init, run);
     } else {
+        let mut state = init();
         r.chunks_mut(chunk)
             .zip(g.chunks_mut(chunk))
             .zip(b.chunks_mut(chunk))
             .enumerate()
-            .for_each(band);
+            .for_each(|item| run(&mut state, item));
     }
 }

@@ -15,24 +15,25 @@ use glam::Vec3;
 use prism_core::Scene;
 use rayon::prelude::*;
 
-use crate::frame::{Rows, Viewer, face};
+use crate::frame::{Viewer, face};
 use crate::light::{Reflectance, illuminate_with};
 
 /// Corner colours per scene triangle (zero for triangles that are not visible).
 pub(crate) fn corner_colors<const BLINN: bool>(
     scene: &Scene,
-    rows: &Rows,
+    triangles: &[u32],
     viewer: &Viewer,
     parallel: bool,
 ) -> Vec<[Vec3; 3]> {
     let tris = &scene.triangles;
-    let flips: Vec<bool> = rows
-        .triangles
-        .iter()
-        .map(|&t| face(scene, viewer, t as usize).2)
-        .collect();
-    let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(rows.triangles.len() * 3);
-    for (&t, &flip) in rows.triangles.iter().zip(&flips) {
+    let flip = |&t: &u32| tris.double_sided[t as usize] && face(scene, viewer, t as usize).2;
+    let flips: Vec<bool> = if parallel {
+        triangles.par_iter().map(flip).collect()
+    } else {
+        triangles.iter().map(flip).collect()
+    };
+    let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(triangles.len() * 3);
+    for (&t, &flip) in triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
         for v in tris.vertices[t as usize] {
             keys.push((v, m, flip));
@@ -63,7 +64,7 @@ pub(crate) fn corner_colors<const BLINN: bool>(
     };
 
     let mut corners = vec![[Vec3::ZERO; 3]; tris.len()];
-    for (&t, &flip) in rows.triangles.iter().zip(&flips) {
+    for (&t, &flip) in triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
         let vs = tris.vertices[t as usize];
         corners[t as usize] = vs.map(|v| {

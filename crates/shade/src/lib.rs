@@ -14,8 +14,8 @@
 //!
 //! # Shading algorithms
 //! - **Flat**: the face normal (from the triangle's positions, not the vertex normals) and the
-//!   model evaluated once at the centroid, with the vertex colours averaged; cached per visible
-//!   screen row before the pixel pass.
+//!   model evaluated once at the centroid, with the vertex colours averaged; cached per screen
+//!   row when the pixel pass first meets the row.
 //! - **Gouraud**: the model is evaluated per *(vertex, material, side)* key — a vertex shared by
 //!   triangles of different materials gets one evaluation per material, and a vertex of a
 //!   double-sided triangle seen from its back one with the flipped normal. The keys of the
@@ -30,7 +30,10 @@
 //! plane); single-sided ones are lit as they are (so a visible back face gets only ambient light).
 //!
 //! Shading is parallel over bands of rows with rayon and bit-identical for any thread count:
-//! every pixel depends only on its own visibility entry and on per-row tables computed first.
+//! every pixel depends only on its own visibility entry and on per-row values that are pure
+//! functions of the row (cached per task, see `frame::RowCache`). Per pixel the weights of the
+//! source triangle's vertices come from planes set up once per screen row (three plane
+//! evaluations and a reciprocal), and runs of background pixels are plain fills.
 //!
 //! ```
 //! use glam::Vec3;
@@ -136,7 +139,10 @@ pub fn shade_into(
     config: &ShadeConfig,
     image: &mut Image,
 ) {
-    image.clear(vis.size(), config.background);
+    if image.size() != vis.size() {
+        image.clear(vis.size(), config.background);
+    }
+    // Every pass below writes every pixel (the background where nothing is visible), in parallel.
     match config.lighting {
         Lighting::Phong => shade_with::<false>(scene, screen, vis, camera, config, image),
         Lighting::Blinn => shade_with::<true>(scene, screen, vis, camera, config, image),
@@ -167,39 +173,50 @@ fn shade_with<const BLINN: bool>(
 ) {
     let parallel = config.parallel;
     let viewer = frame::Viewer::new(camera);
-    let rows = frame::visible_rows(screen, vis, parallel);
+    let bg = config.background;
+    if config.shading == Shading::Phong {
+        let pass = phong::Pass::new(scene, screen, viewer);
+        frame::shade_rows(
+            vis,
+            image,
+            parallel,
+            bg,
+            |row| pass.row_setup(row),
+            |s, x, y, row| pass.pixel::<BLINN>(s, x, y, row),
+        );
+        return;
+    }
     match config.shading {
-        Shading::Flat => {
-            let colors = flat::row_colors::<BLINN>(scene, screen, &rows, &viewer, parallel);
-            frame::for_each_pixel(vis, image, parallel, |_, _, row| colors[row]);
-        }
-        Shading::Gouraud => {
-            let corners = gouraud::corner_colors::<BLINN>(scene, &rows, &viewer, parallel);
-            frame::for_each_pixel(vis, image, parallel, |x, y, row| {
-                let Some(setup) = &rows.setup[row] else {
-                    return config.background;
-                };
-                let w = frame::weights(screen, row, setup, x, y);
-                let [a, b, c] = corners[screen.source[row].index()];
-                a * w.x + b * w.y + c * w.z
-            });
-        }
-        Shading::Phong => {
-            let flips: Vec<bool> = rows
-                .setup
-                .iter()
-                .enumerate()
-                .map(|(row, s)| {
-                    s.is_some() && frame::face(scene, &viewer, screen.source[row].index()).2
+        Shading::Flat => frame::shade_rows(
+            vis,
+            image,
+            parallel,
+            bg,
+            |row| {
+                let xy = screen.xy[row];
+                (prism_core::raster::orient2d(xy[0], xy[1], xy[2]) != 0).then(|| {
+                    flat::triangle_color::<BLINN>(scene, &viewer, screen.source[row].index())
                 })
-                .collect();
-            frame::for_each_pixel(vis, image, parallel, |x, y, row| {
-                let Some(setup) = &rows.setup[row] else {
-                    return config.background;
-                };
-                let w = frame::weights(screen, row, setup, x, y);
-                phong::pixel::<BLINN>(scene, &viewer, screen.source[row].index(), flips[row], w)
-            });
+            },
+            |&c, _, _, _| c,
+        ),
+        Shading::Gouraud | Shading::Phong => {
+            let triangles = frame::visible_triangles(screen, vis, parallel);
+            let corners = gouraud::corner_colors::<BLINN>(scene, &triangles, &viewer, parallel);
+            frame::shade_rows(
+                vis,
+                image,
+                parallel,
+                bg,
+                |row| {
+                    let w = frame::RowWeights::new(screen, row)?;
+                    Some((w, corners[screen.source[row].index()]))
+                },
+                |(w, [a, b, c]), x, y, row| {
+                    let w = w.at_or_reference(screen, row, x, y);
+                    *a * w.x + *b * w.y + *c * w.z
+                },
+            );
         }
     }
 }

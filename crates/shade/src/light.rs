@@ -17,7 +17,7 @@
 //! (a const generic), so the choice is matched once per call and never inside the light loop.
 
 use glam::Vec3;
-use prism_core::{Attenuation, LightKind, Lights, Materials};
+use prism_core::{Attenuation, Flaps, LightKind, Lights, Materials};
 
 use crate::warn;
 
@@ -218,4 +218,181 @@ pub(crate) fn illuminate_with<const BLINN: bool>(
         sum += inc.intensity * (r.diffuse * ndotl + r.specular * spec);
     }
     sum
+}
+
+/// The largest exponent [`Exponent`] raises by repeated squaring; above it (or for a fractional
+/// one), `powf`.
+const MAX_INT_EXPONENT: f32 = 65_536.0;
+
+/// An exponent (specular shininess, Warn concentration), classified once so the per-pixel power
+/// avoids `powf` for the usual integer values.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Exponent {
+    /// A non-negative integer: repeated squaring.
+    Int(u32),
+    /// Anything else: `powf`.
+    Real(f32),
+}
+
+impl Exponent {
+    pub(crate) fn new(n: f32) -> Self {
+        if (0.0..=MAX_INT_EXPONENT).contains(&n) && n.fract() == 0.0 {
+            Exponent::Int(n as u32)
+        } else {
+            Exponent::Real(n)
+        }
+    }
+
+    /// `x^n` for `x ≥ 0` (within a few ulps of `powf` for an integer `n`; `x^0 = 1`).
+    #[inline]
+    pub(crate) fn pow(self, x: f32) -> f32 {
+        match self {
+            Exponent::Int(mut n) => {
+                let mut base = x;
+                let mut acc = 1.0f32;
+                while n > 0 {
+                    if n & 1 == 1 {
+                        acc *= base;
+                    }
+                    n >>= 1;
+                    if n > 0 {
+                        base *= base;
+                    }
+                }
+                acc
+            }
+            Exponent::Real(n) => x.powf(n),
+        }
+    }
+}
+
+/// A spot light's constants: cone cosines, flap frame, concentration.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Spot {
+    aim: Vec3,
+    /// `(cos outer, cos inner)`.
+    cone: Option<(f32, f32)>,
+    flaps: Option<(Flaps, (Vec3, Vec3, Vec3))>,
+    /// `c`; `None` for `c = 0` (factor 1).
+    concentration: Option<Exponent>,
+}
+
+/// One light of a frame with its per-frame constants computed once (what [`incident`] would
+/// recompute per point): the same model, evaluated per pixel by the shading passes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Prepared {
+    /// Constant direction and intensity.
+    Directional {
+        /// `L`.
+        to_light: Vec3,
+        /// Colour × intensity.
+        intensity: Vec3,
+    },
+    /// A point light, or a spot with its constants.
+    Positional {
+        position: Vec3,
+        color: Vec3,
+        attenuation: Attenuation,
+        spot: Option<Spot>,
+    },
+}
+
+impl Prepared {
+    /// The lights of `lights`, prepared.
+    pub(crate) fn all(lights: &Lights) -> Vec<Prepared> {
+        (0..lights.len())
+            .map(|i| match lights.kind[i] {
+                LightKind::Directional => Prepared::Directional {
+                    to_light: -lights.direction[i],
+                    intensity: lights.color[i],
+                },
+                kind => Prepared::Positional {
+                    position: lights.position[i],
+                    color: lights.color[i],
+                    attenuation: lights.attenuation[i],
+                    spot: (kind == LightKind::Spot).then(|| Spot {
+                        aim: lights.direction[i],
+                        cone: lights.cone[i].map(|c| (c.outer.cos(), c.inner.cos())),
+                        flaps: lights.flaps[i].map(|f| (f, lights.frame(i))),
+                        concentration: (lights.warn_exponent[i] != 0.0)
+                            .then(|| Exponent::new(lights.warn_exponent[i])),
+                    }),
+                },
+            })
+            .collect()
+    }
+
+    /// As [`incident`]: `(L, intensity)` arriving at `p`, with a zero intensity where
+    /// [`incident`] gives `None` (such a light adds exactly nothing, so callers may skip it).
+    /// The directional case is inlined into the pixel loop; the positional one is a call that
+    /// returns in registers.
+    #[inline(always)]
+    pub(crate) fn incident(&self, p: Vec3) -> (Vec3, Vec3) {
+        match self {
+            Prepared::Directional {
+                to_light,
+                intensity,
+            } => (*to_light, *intensity),
+            Prepared::Positional { .. } => self.positional(p).unwrap_or((Vec3::ZERO, Vec3::ZERO)),
+        }
+    }
+
+    #[inline(never)]
+    fn positional(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
+        match *self {
+            Prepared::Directional { .. } => None,
+            Prepared::Positional {
+                position,
+                color,
+                attenuation: att,
+                spot,
+            } => {
+                let (l, d) = towards(position, p)?;
+                let s = match &spot {
+                    None => 1.0,
+                    Some(s) => {
+                        let f = s.factor(position, p, -l);
+                        if f <= 0.0 {
+                            return None;
+                        }
+                        f
+                    }
+                };
+                let f = attenuation(att, d) * s;
+                (f > 0.0).then_some((l, color * f))
+            }
+        }
+    }
+}
+
+impl Spot {
+    /// As [`warn::spot_factor`].
+    #[inline]
+    fn factor(&self, position: Vec3, p: Vec3, from_light: Vec3) -> f32 {
+        if let Some((f, frame)) = &self.flaps {
+            if !warn::flaps_contain(f, position, *frame, p) {
+                return 0.0;
+            }
+        }
+        let cos_gamma = self.aim.dot(from_light);
+        let cone = match self.cone {
+            Some((cos_outer, cos_inner)) => {
+                if cos_gamma < cos_outer {
+                    0.0
+                } else if cos_gamma >= cos_inner || cos_inner <= cos_outer {
+                    1.0
+                } else {
+                    warn::smoothstep(cos_outer, cos_inner, cos_gamma)
+                }
+            }
+            None => 1.0,
+        };
+        if cone <= 0.0 {
+            return 0.0;
+        }
+        match self.concentration {
+            None => cone,
+            Some(c) => cone * c.pow(cos_gamma.clamp(0.0, 1.0)),
+        }
+    }
 }

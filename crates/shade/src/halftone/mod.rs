@@ -224,35 +224,96 @@ pub fn luminance(rgb: Vec3) -> f32 {
 }
 
 /// The continuous ink coverage planes of `image` for `inks` (see the module docs for the space).
+/// Parallel over chunks of pixels with rayon (identical for any thread count); see
+/// [`separate_with`] to choose.
 #[must_use]
 pub fn separate(image: &Image, inks: Inks, cmyk: &CmykConfig) -> Vec<(Ink, Vec<f32>)> {
+    separate_with(image, inks, cmyk, true)
+}
+
+/// Pixels per parallel work item of the separation and the composite.
+const CHUNK: usize = 1 << 14;
+
+/// One chunk of an output plane with the same chunk of the image's three planes.
+type InChunk<'a> = (((&'a mut [f32], &'a [f32]), &'a [f32]), &'a [f32]);
+/// One numbered chunk of an image's three planes.
+type OutChunk<'a> = (usize, ((&'a mut [f32], &'a mut [f32]), &'a mut [f32]));
+
+/// `out[i] = f(r[i], g[i], b[i])` over chunks, in parallel when asked.
+fn map_pixels(
+    image: &Image,
+    parallel: bool,
+    f: impl Fn(f32, f32, f32) -> f32 + Sync + Send,
+) -> Vec<f32> {
+    let mut out = vec![0f32; image.size().pixels()];
+    let kernel = |(((o, r), g), b): InChunk<'_>| {
+        for (((o, &r), &g), &b) in o.iter_mut().zip(r).zip(g).zip(b) {
+            *o = f(r, g, b);
+        }
+    };
+    if parallel {
+        out.par_chunks_mut(CHUNK)
+            .zip(image.r.par_chunks(CHUNK))
+            .zip(image.g.par_chunks(CHUNK))
+            .zip(image.b.par_chunks(CHUNK))
+            .for_each(kernel);
+    } else {
+        out.chunks_mut(CHUNK)
+            .zip(image.r.chunks(CHUNK))
+            .zip(image.g.chunks(CHUNK))
+            .zip(image.b.chunks(CHUNK))
+            .for_each(kernel);
+    }
+    out
+}
+
+/// [`separate`], in parallel (with rayon, over chunks of pixels) when `parallel`; the planes
+/// are identical either way.
+#[must_use]
+pub fn separate_with(
+    image: &Image,
+    inks: Inks,
+    cmyk: &CmykConfig,
+    parallel: bool,
+) -> Vec<(Ink, Vec<f32>)> {
     let n = image.size().pixels();
     let enc = |v: f32| prism_color::rgb::srgb_encode(v.clamp(0.0, 1.0));
     match inks {
         Inks::Grey => {
-            let k = (0..n).map(|i| 1.0 - enc(luminance(image.get(i)))).collect();
+            let k = map_pixels(image, parallel, |r, g, b| {
+                1.0 - enc(luminance(Vec3::new(r, g, b)))
+            });
             vec![(Ink::Black, k)]
         }
-        Inks::Cmy => [
-            (Ink::Cyan, &image.r),
-            (Ink::Magenta, &image.g),
-            (Ink::Yellow, &image.b),
-        ]
-        .into_iter()
-        .map(|(ink, p)| (ink, p.iter().map(|&v| 1.0 - enc(v)).collect()))
-        .collect(),
+        Inks::Cmy => vec![
+            (
+                Ink::Cyan,
+                map_pixels(image, parallel, |r, _, _| 1.0 - enc(r)),
+            ),
+            (
+                Ink::Magenta,
+                map_pixels(image, parallel, |_, g, _| 1.0 - enc(g)),
+            ),
+            (
+                Ink::Yellow,
+                map_pixels(image, parallel, |_, _, b| 1.0 - enc(b)),
+            ),
+        ],
         Inks::Cmyk => {
-            let planes: Vec<Vec<f32>> = [&image.r, &image.g, &image.b]
-                .iter()
-                .map(|p| p.iter().map(|&v| enc(v)).collect())
-                .collect();
+            let planes = [
+                map_pixels(image, parallel, |r, _, _| enc(r)),
+                map_pixels(image, parallel, |_, g, _| enc(g)),
+                map_pixels(image, parallel, |_, _, b| enc(b)),
+            ];
             let (mut c, mut m, mut y, mut k) =
                 (vec![0f32; n], vec![0f32; n], vec![0f32; n], vec![0f32; n]);
-            prism_color::rgb_to_cmyk_planes(
-                [&planes[0], &planes[1], &planes[2]],
-                [&mut c, &mut m, &mut y, &mut k],
-                cmyk,
-            );
+            let src = [&planes[0][..], &planes[1][..], &planes[2][..]];
+            let dst = [&mut c[..], &mut m[..], &mut y[..], &mut k[..]];
+            if parallel {
+                prism_color::rgb_to_cmyk_planes(src, dst, cmyk);
+            } else {
+                prism_color::cmyk::rgb_to_cmyk_planes_seq(src, dst, cmyk);
+            }
             vec![
                 (Ink::Cyan, c),
                 (Ink::Magenta, m),
@@ -332,32 +393,69 @@ pub fn screen_plane(
 }
 
 /// Prints separations on white paper: each pixel starts white and is multiplied by the colour of
-/// every ink whose dot prints there (linear RGB).
+/// every ink whose dot prints there (linear RGB). Parallel over chunks of pixels with rayon; see
+/// [`composite_with`].
 ///
 /// # Panics
 /// If a separation's dot plane is not `size.pixels()` long.
 #[must_use]
 pub fn composite(size: FrameSize, separations: &[Separation]) -> Image {
-    let mut image = Image::new(size, Vec3::ONE);
+    composite_with(size, separations, true)
+}
+
+/// [`composite`], in parallel when `parallel` (identical either way: each pixel multiplies the
+/// inks in the order of `separations`).
+///
+/// # Panics
+/// If a separation's dot plane is not `size.pixels()` long.
+#[must_use]
+pub fn composite_with(size: FrameSize, separations: &[Separation], parallel: bool) -> Image {
     for s in separations {
         assert_eq!(s.dots.len(), size.pixels(), "separation size");
-        let c = s.ink.color();
-        for (i, &d) in s.dots.iter().enumerate() {
-            if d > 0.5 {
-                image.set(i, image.get(i) * c);
+    }
+    let inks: Vec<(Vec3, &[f32])> = separations
+        .iter()
+        .map(|s| (s.ink.color(), &s.dots[..]))
+        .collect();
+    let mut image = Image::new(size, Vec3::ONE);
+    let kernel = |(k, ((r, g), b)): OutChunk<'_>| {
+        let start = k * CHUNK;
+        for (ink, dots) in &inks {
+            let dots = &dots[start..start + r.len()];
+            for (i, &d) in dots.iter().enumerate() {
+                if d > 0.5 {
+                    r[i] *= ink.x;
+                    g[i] *= ink.y;
+                    b[i] *= ink.z;
+                }
             }
         }
+    };
+    let Image { r, g, b, .. } = &mut image;
+    if parallel {
+        r.par_chunks_mut(CHUNK)
+            .zip(g.par_chunks_mut(CHUNK))
+            .zip(b.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(kernel);
+    } else {
+        r.chunks_mut(CHUNK)
+            .zip(g.chunks_mut(CHUNK))
+            .zip(b.chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(kernel);
     }
     image
 }
 
 /// Halftones an image: separation, screening of each ink (inks in parallel when
-/// `config.parallel`), and the composite on white.
+/// `config.parallel`), and the composite on white; the separation and the composite run over
+/// chunks of pixels in parallel too when `config.parallel` (the result is identical either way).
 #[must_use]
 pub fn halftone(image: &Image, config: &HalftoneConfig) -> Halftoned {
     let size = image.size();
     let (w, h) = (size.width() as usize, size.height() as usize);
-    let planes = separate(image, config.inks, &config.cmyk);
+    let planes = separate_with(image, config.inks, &config.cmyk, config.parallel);
     let screen = |(ink, coverage): (Ink, Vec<f32>)| {
         let mut dots = vec![0f32; coverage.len()];
         screen_plane_into(
@@ -382,7 +480,7 @@ pub fn halftone(image: &Image, config: &HalftoneConfig) -> Halftoned {
         planes.into_iter().map(screen).collect()
     };
     Halftoned {
-        image: composite(size, &separations),
+        image: composite_with(size, &separations, config.parallel),
         separations,
     }
 }

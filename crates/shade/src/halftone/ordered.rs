@@ -62,8 +62,14 @@ pub fn dither_into(
     let width = width.max(1);
     let row = |(y, (src, out)): (usize, (&[f32], &mut [f32]))| {
         let m = &matrix[((y + phase.1) % side) * side..][..side];
-        for (x, (&c, o)) in src.iter().zip(out.iter_mut()).enumerate() {
-            *o = f32::from(u8::from(c > m[(x + phase.0) % side]));
+        // The matrix row rotated by the phase, so each run of `side` pixels compares against it
+        // element by element (no modulo per pixel; vectorised).
+        let shift = phase.0 % side;
+        let rotated: Vec<f32> = m[shift..].iter().chain(&m[..shift]).copied().collect();
+        for (src, out) in src.chunks(side).zip(out.chunks_mut(side)) {
+            for ((&c, o), &t) in src.iter().zip(out.iter_mut()).zip(&rotated) {
+                *o = f32::from(u8::from(c > t));
+            }
         }
     };
     if parallel {
