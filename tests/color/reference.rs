@@ -10,13 +10,14 @@ use prism_color::{CmykConfig, DISPLAY_P3, REC2020, SRGB, cmyk, hsv, spectrum, xy
 
 /// `shared/data/cie`, or `None` (with a message) when the shared folder is not there.
 fn cie_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/cie");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: {} not found", dir.display());
-        None
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared/data/cie"))
+        .find(|d| d.is_dir());
+    if dir.is_none() {
+        println!("skipping: ../shared/data/cie not found (the CIE reference tables live there)");
     }
+    dir
 }
 
 fn close(a: f32, b: f32, tol: f32) -> bool {
