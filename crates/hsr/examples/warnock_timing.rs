@@ -7,7 +7,9 @@
 //!
 //! Run: `cargo run --release -p prism-hsr --example warnock_timing -- [filter] [reps]`.
 //! `WARNOCK_STATS=1` also prints each variant's statistics; `WARNOCK_ONLY=bvh|list` runs one
-//! variant `reps` times without timing (for `perf record` / `perf stat`).
+//! variant `reps` times without timing (for `perf record` / `perf stat`). `WARNOCK_BUILD=1` also
+//! times obvhs builds alone over the selected rows' screen boxes (x, y in pixels, z the depth
+//! range), for a few build settings.
 
 use std::path::Path;
 use std::time::Instant;
@@ -79,6 +81,9 @@ fn main() {
         );
         let tris = geometry::transform(scene, &camera);
         let sel = backface::select(scene, &camera, &tris, &BackfaceConfig::default()).rows;
+        if std::env::var("WARNOCK_BUILD").is_ok() {
+            build_times(&tris, &sel, reps);
+        }
         let mut vis = VisibilityBuffer::new(size);
         let (bvh, list) = (WarnockConfig::default(), WarnockConfig::list());
         let (mut tz, mut tb, mut tl) = (Vec::new(), Vec::new(), Vec::new());
@@ -119,5 +124,58 @@ fn main() {
         if std::env::var("WARNOCK_STATS").is_ok() {
             println!("  bvh:  {sb}\n  list: {sl}");
         }
+    }
+}
+
+/// Median obvhs build times over the rows' screen boxes, for a few settings.
+fn build_times(tris: &prism_core::ScreenTriangles, sel: &[u32], reps: usize) {
+    use obvhs::BvhBuildParams;
+    use obvhs::aabb::Aabb;
+    let aabbs: Vec<Aabb> = sel
+        .iter()
+        .map(|&r| {
+            let xy = &tris.xy[r as usize];
+            let (mut lo, mut hi) = (xy[0], xy[0]);
+            for v in &xy[1..] {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+            let (z0, z1) = tris.depth_range(r as usize);
+            Aabb::new(
+                glam::Vec3A::new(lo.x as f32 / 256.0, lo.y as f32 / 256.0, z0),
+                glam::Vec3A::new(
+                    hi.x as f32 / 256.0 + 1.0,
+                    hi.y as f32 / 256.0 + 1.0,
+                    z1 + 1e-3,
+                ),
+            )
+        })
+        .collect();
+    let settings = [
+        ("fastest", BvhBuildParams::fastest_build()),
+        (
+            "fastest+leaf4",
+            BvhBuildParams {
+                max_prims_per_leaf: 4,
+                ..BvhBuildParams::fastest_build()
+            },
+        ),
+        ("very_fast", BvhBuildParams::very_fast_build()),
+        ("fast", BvhBuildParams::fast_build()),
+    ];
+    for (name, params) in settings {
+        let mut t = Vec::new();
+        let mut nodes = 0;
+        for _ in 0..reps {
+            let start = Instant::now();
+            let bvh = obvhs::bvh2::builder::build_bvh2(
+                &aabbs,
+                params,
+                &mut std::time::Duration::default(),
+            );
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+            nodes = bvh.nodes.len();
+        }
+        println!("  obvhs {name}: {:.2} ms, {nodes} nodes", median(&mut t));
     }
 }

@@ -28,16 +28,30 @@
 //!   alone, "in-front fill" if it hid others);
 //! - nothing remains → background; exactly one non-surrounding candidate remains → rasterise it
 //!   clipped to the window ("single");
-//! - otherwise a window of at most `PIXEL_WINDOW` (64) pixels is a *pixel-level* window
-//!   ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of its pixels — the nearest
-//!   candidate at the pixel centre with [`VisibilityBuffer::closer`] against the cleared
-//!   background, exactly as the z-buffer does. Recursing further would produce the same pixels
-//!   (every decision yields the z-buffer's picture) at the price of up to 85 windows per 8×8
-//!   block, each classifying its parent's survivors again; here the candidates are scanned once,
-//!   nearest depth bound first, with stepped edge functions, and the scan ends when the next
-//!   bound lies behind every pixel already resolved (such a candidate cannot be the nearest
-//!   anywhere; `pixel_skipped` counts them);
+//! - otherwise a window of at most [`WarnockConfig::pixel_window`] pixels (64 by default) is a
+//!   *pixel-level* window ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of
+//!   its pixels — the nearest candidate at the pixel centre with [`VisibilityBuffer::closer`]
+//!   against the cleared background, exactly as the z-buffer does. Here the candidates are
+//!   scanned once, nearest depth bound first, with stepped edge functions, and the scan ends when
+//!   the next bound lies behind every pixel already resolved (such a candidate cannot be the
+//!   nearest anywhere; `pixel_skipped` counts them);
 //! - larger windows are split.
+//!
+//! ## Why a pixel window gives the classic picture
+//! With `pixel_window = 1` the descent is the classic one, down to single pixels. A larger
+//! pixel window changes nothing in the output: take a pixel `p` of a pixel window `W` with
+//! survivors `L(W)`. Descending from `W` to `p` classically would only ever drop candidates that
+//! are *outside* a window containing `p` (they cover no centre of it, so not `p`'s) or *hidden*
+//! there, i.e. strictly behind a surrounding polygon `S` at every pixel of it, `p` included — and
+//! `S` itself is never dropped on the way (it surrounds every sub-window, and its maximum depth
+//! there can only fall). So `p`'s one-pixel window keeps every candidate that covers `p` and could
+//! be nearest there, and every decision it can reach — background, single, fill, the one-pixel
+//! rule — writes the nearest candidate covering `p`'s centre (by `closer`, against the
+//! background). Taking that nearest over `L(W)` directly is the same minimum over a superset
+//! whose extra members lose at `p` strictly or do not cover it: the same id and depth, for each
+//! pixel, without the up to 85 windows per 8×8 block (each classifying its parent's survivors
+//! again) that the descent visits. The tests check `pixel_window` 1 and 64 give identical
+//! buffers.
 //!
 //! Every written depth is `setup.depth_at(x, y)` and every written pixel passes the same
 //! `closer(depth, row, 1.0, NONE)` test that a cleared z-buffer applies, so the result equals the
@@ -47,9 +61,13 @@
 //! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors,
 //! all classified, since the children need the whole list.
 //!
-//! [`Candidates::Bvh`] builds a linear BVH per frame over the triangles' pixel bboxes (Morton
-//! order of the vertex-box centres, split at the highest differing Morton bit, leaves of up to
-//! four triangles; nodes are flat integer rects with the smallest depth bound below them). Its
+//! [`Candidates::Bvh`] builds a BVH per frame with obvhs over the triangles' screen-space boxes
+//! (x, y the pixel bbox, z the depth range), with its cheapest settings (`fastest_build`: PLOC
+//! with the minimum search radius, no reinsertion, no collapse; the build's buffers are kept
+//! between frames, see `BUILDER`). The tree is converted into a flat layout for the traversal:
+//! subtrees of at most four triangles become leaves, the triangles are set up in the leaf
+//! order (a leaf's triangles are contiguous), and each node holds an integer rect refitted from
+//! the set-up bboxes and the smallest depth bound below it. Its
 //! advantage is that a window need not look at everything:
 //! - *phase A*: only a triangle whose bbox contains the window can surround it, and then every
 //!   ancestor's box contains the window too, so walking the few nodes that contain the window
@@ -71,15 +89,22 @@
 //! still offers a window).
 //!
 //! # Parallelism and bounds
-//! Triangle setup (and the BVH's sort) run on rayon. Windows with more than
+//! Triangle setup runs on rayon; the obvhs build is sequential (its `parallel` feature is off
+//! in the workspace, and measured no faster on two cores). Windows with more than
 //! [`WarnockConfig::task_pixels`] pixels are processed sequentially from the viewport down; smaller
 //! windows become tasks that rayon runs into private buffers, copied back row by row (tasks are
 //! disjoint). The quadtree and every decision are the same for any thread count, so the
 //! result is bit-identical. Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
 //! for the largest frame); each window does work linear in its candidate count.
 
+use std::cell::RefCell;
 use std::ops::Range;
 
+use glam::Vec3A;
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::ploc::PlocBuilder;
 use rayon::prelude::*;
 
 use prism_core::raster::{DepthPlane, EdgeFn, PixelRect, SUBPIXEL_BITS, TriangleSetup};
@@ -91,7 +116,7 @@ pub const MAX_LEVELS: usize = 16;
 /// Where a window's candidate triangles come from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Candidates {
-    /// An overlap query of the window against a screen-space BVH (a linear BVH built per frame).
+    /// An overlap query of the window against a screen-space BVH (built with obvhs per frame).
     #[default]
     Bvh,
     /// The parent window's surviving candidates (the classic algorithm).
@@ -110,6 +135,11 @@ pub struct WarnockConfig {
     /// Windows of at most this many pixels become parallel tasks; larger ones are split
     /// sequentially. Any value gives the same picture.
     pub task_pixels: u32,
+    /// Pixel-level windows: a window of at most this many pixels that still has two or more
+    /// candidates is resolved pixel by pixel ([`Decision::Pixel`]) instead of being split
+    /// further. 1 is the classic descent to single pixels; any value gives the same picture
+    /// (see the module docs), larger ones visit fewer windows. 0 counts as 1.
+    pub pixel_window: u32,
 }
 
 impl Default for WarnockConfig {
@@ -119,6 +149,7 @@ impl Default for WarnockConfig {
             record_windows: false,
             parallel: true,
             task_pixels: 4096,
+            pixel_window: 64,
         }
     }
 }
@@ -145,8 +176,8 @@ pub enum Decision {
     SurroundFill,
     /// A surrounding triangle in front of every other candidate: filled with it.
     InFrontFill,
-    /// A pixel-level window (at most 64 pixels, two or more survivors): at each pixel, the
-    /// nearest candidate at the pixel centre.
+    /// A pixel-level window (at most [`WarnockConfig::pixel_window`] pixels, two or more
+    /// survivors): at each pixel, the nearest candidate at the pixel centre.
     Pixel,
 }
 
@@ -325,32 +356,46 @@ pub fn render_into(
     config: &WarnockConfig,
 ) -> WarnockStats {
     vis.clear(tris.size);
-    let (prims, bvh) = match config.candidates {
+    let (prims, mut bvh) = match config.candidates {
         Candidates::Bvh => {
-            // The triangles are set up straight in the BVH's leaf order (Morton order of their
-            // vertex boxes), so a leaf's triangles are contiguous in memory.
-            let key = |(i, &row): (usize, &u32)| {
-                (u64::from(morton_of(&tris.xy[row as usize])) << 32) | i as u64
-            };
-            let mut keys: Vec<u64> = if config.parallel {
-                selection.par_iter().enumerate().map(key).collect()
+            // obvhs builds over the rows' screen-space boxes; the triangles are then set up
+            // straight in its leaf order (`primitive_indices`), so a leaf's triangles are
+            // contiguous in memory and no table is reordered afterwards.
+            let aabb = |&row: &u32| screen_aabb(tris, row);
+            let aabbs: Vec<Aabb> = if config.parallel {
+                selection.par_iter().with_min_len(4096).map(aabb).collect()
             } else {
-                selection.iter().enumerate().map(key).collect()
+                selection.iter().map(aabb).collect()
             };
-            if config.parallel {
-                keys.par_sort_unstable();
-            } else {
-                keys.sort_unstable();
-            }
-            let rows: Vec<u32> = keys.iter().map(|&k| selection[k as u32 as usize]).collect();
-            let codes: Vec<u32> = keys.iter().map(|&k| (k >> 32) as u32).collect();
-            let prims = setup_prims(tris, &rows, config.parallel);
-            let nodes = build_bvh(&prims, &codes);
-            (prims, Some(nodes))
+            let (rows, nodes) = BUILDER.with_borrow_mut(|(builder, bvh2)| {
+                builder.build_with_bvh(
+                    bvh2,
+                    BVH_BUILD.ploc_search_distance,
+                    &aabbs,
+                    (0..aabbs.len() as u32).collect(),
+                    BVH_BUILD.sort_precision,
+                    BVH_BUILD.search_depth_threshold,
+                );
+                let flat = flatten(bvh2, selection);
+                if bvh2.nodes.len() > 2 * BUILDER_KEEP {
+                    // Do not hold on to a very large frame's buffers.
+                    *builder = PlocBuilder::new();
+                    *bvh2 = Bvh2::default();
+                }
+                flat
+            });
+            (setup_prims(tris, &rows, config.parallel), Some(nodes))
         }
         Candidates::List => (setup_prims(tris, selection, config.parallel), None),
     };
-    let boxes: Vec<PixelRect> = prims.iter().map(|p| p.setup.bbox).collect();
+    let boxes: Vec<PixelRect>;
+    if let Some(nodes) = &mut bvh {
+        let zlo: Vec<f32>;
+        (boxes, zlo) = prims.iter().map(|p| (p.setup.bbox, p.zlo)).unzip();
+        refit(nodes, &boxes, &zlo);
+    } else {
+        boxes = prims.iter().map(|p| p.setup.bbox).collect();
+    }
     let ctx = Ctx {
         prims: &prims,
         boxes: &boxes,
@@ -638,40 +683,186 @@ enum Class {
     Intersecting,
 }
 
-/// The screen-space BVH over the triangles' pixel bboxes, with each node's smallest `zlo`.
-///
-/// A linear BVH: the triangles are sorted by the Morton code of their bbox centre (ties by
-/// index, so the order is unique and the same for any thread count), and each range of the sorted
-/// array is split where the highest differing Morton bit changes (at the middle when all codes are
-/// equal), down to leaves of at most [`LEAF_SIZE`] triangles. Building is a sort plus a linear
-/// pass — a small fraction of the frame's Warnock time, where a SAH/PLOC build over 50k boxes
-/// cost as much as the whole list variant. The tree is built over the xy boxes alone: the queries
-/// are 2D window overlaps, and depth only prunes hidden nodes.
-///
-/// Returns the nodes (root first; the children of an inner node are adjacent) and the triangles'
-/// order (leaf `first..first + count` indexes this order).
-fn build_bvh(prims: &[Prim], codes: &[u32]) -> Vec<Node> {
-    let mut nodes = Vec::with_capacity(2 * prims.len() / LEAF_SIZE + 2);
-    if !prims.is_empty() {
-        nodes.push(Node::EMPTY);
-        build_node(prims, codes, &mut nodes, 0, 0..prims.len());
-    }
-    nodes
+/// The obvhs build settings: `fastest_build` — PLOC with the minimum search radius, no
+/// reinsertion, one triangle per leaf and no collapse. The windows' queries are 2D overlaps whose
+/// cost is dominated by the triangles they classify, which barely depends on the tree's quality
+/// (see the example `warnock_timing`), so the cheapest build wins; [`flatten`] merges the small
+/// subtrees into leaves.
+const BVH_BUILD: BvhBuildParams = BvhBuildParams::fastest_build();
+
+/// Frames up to this many triangles leave obvhs's buffers in [`BUILDER`] for the next one.
+const BUILDER_KEEP: usize = 1 << 18;
+
+thread_local! {
+    /// obvhs's PLOC builder and tree, kept between frames on each thread (up to
+    /// [`BUILDER_KEEP`] triangles, about 250 bytes each): allocated afresh every frame, their
+    /// buffers are new pages the kernel faults in and clears, which profiling showed costing
+    /// about as much as the build itself. Only the buffers are reused; every build starts over.
+    static BUILDER: RefCell<(PlocBuilder, Bvh2)> =
+        RefCell::new((PlocBuilder::new(), Bvh2::default()));
 }
 
-/// The Morton code of the centre of a triangle's vertex box, in whole pixels clamped to
-/// `0..2^16` (any order is correct; this one keeps leaves compact).
-fn morton_of(xy: &[glam::IVec2; 3]) -> u32 {
+/// A row's screen-space box for the obvhs build: x and y span its pixel bbox (whole pixels, the
+/// same rounding as [`TriangleSetup`], unclamped), z its depth range. Every extent is made
+/// positive (obvhs normalises each axis by the scene's extent, which must not be zero) and
+/// non-finite values are replaced, so the build never sees NaN. The box only shapes the tree:
+/// the flat nodes are refitted from the set-up triangles ([`flatten`], [`refit`]).
+fn screen_aabb(tris: &ScreenTriangles, row: u32) -> Aabb {
+    let xy = &tris.xy[row as usize];
     let (mut lo, mut hi) = (xy[0], xy[0]);
     for v in &xy[1..] {
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
-    let centre = |a: i32, b: i32| {
-        ((i64::from(a) + i64::from(b)) >> (SUBPIXEL_BITS + 1)).clamp(0, 0xffff) as u32
+    let one = 1i64 << SUBPIXEL_BITS;
+    let first = |m: i32| (i64::from(m) - one / 2 + one - 1).div_euclid(one) as f32;
+    let last = |m: i32| ((i64::from(m) - one / 2).div_euclid(one) + 1) as f32;
+    let (x0, y0) = (first(lo.x), first(lo.y));
+    let (x1, y1) = (last(hi.x).max(x0 + 1.0), last(hi.y).max(y0 + 1.0));
+    let (z0, z1) = tris.depth_range(row as usize);
+    let (z0, z1) = if z0.is_finite() && z1.is_finite() {
+        (z0, z1)
+    } else {
+        (0.0, 1.0)
     };
-    morton2(centre(lo.x, hi.x), centre(lo.y, hi.y))
+    Aabb::new(
+        Vec3A::new(x0, y0, z0),
+        Vec3A::new(x1, y1, z1.max(z0) + (1.0 + z1.abs()) * 2f32.powi(-12)),
+    )
 }
+
+/// The flat traversal layout of an obvhs tree, and the rows in its leaf order.
+///
+/// The obvhs nodes are walked depth first from the root; a subtree with at most [`LEAF_SIZE`]
+/// triangles (or an obvhs leaf) becomes one flat leaf whose rows are appended to the order
+/// (`selection[primitive_indices[..]]` of its obvhs leaves, left to right), so a flat leaf's
+/// triangles are `first..first + count` of that order. An inner node's two children are
+/// allocated next to each other, after it. This merges the bottom levels of the obvhs tree the
+/// way its collapse pass would (which costs more than the whole PLOC build here) without
+/// changing its topology above them. The rects and depth bounds are filled in by [`refit`].
+/// Returns no nodes for an empty tree.
+fn flatten(bvh: &Bvh2, selection: &[u32]) -> (Vec<u32>, Vec<Node>) {
+    let mut rows = Vec::with_capacity(selection.len());
+    let mut nodes = Vec::new();
+    if bvh.nodes.is_empty() || selection.is_empty() {
+        return (rows, nodes);
+    }
+    // Triangles below each reachable node, children before parents: PLOC places children after
+    // their parent, so a backwards pass over the array does; otherwise a pre-order of the
+    // reachable nodes walked backwards. Bounded: a well-formed tree reaches each node once.
+    let mut count = vec![0u32; bvh.nodes.len()];
+    let mut count_node = |n: u32| {
+        let b = &bvh.nodes[n as usize];
+        count[n as usize] = if b.prim_count > 0 {
+            b.prim_count
+        } else {
+            count[b.first_index as usize].saturating_add(count[b.first_index as usize + 1])
+        };
+    };
+    if bvh.children_are_ordered_after_parents {
+        (0..bvh.nodes.len() as u32).rev().for_each(&mut count_node);
+    } else {
+        let mut order = Vec::with_capacity(bvh.nodes.len());
+        let mut stack = vec![0u32];
+        while let Some(n) = stack.pop() {
+            if order.len() >= bvh.nodes.len() {
+                debug_assert!(false, "malformed obvhs tree");
+                break;
+            }
+            order.push(n);
+            let b = &bvh.nodes[n as usize];
+            if b.prim_count == 0 {
+                stack.push(b.first_index);
+                stack.push(b.first_index + 1);
+            }
+        }
+        order.into_iter().rev().for_each(&mut count_node);
+    }
+    // (obvhs node, flat node); the right child is pushed first so rows follow the tree left to
+    // right.
+    nodes.push(Node::EMPTY);
+    let mut todo = vec![(0u32, 0usize)];
+    let mut below = Vec::new();
+    while let Some((n, at)) = todo.pop() {
+        let b = &bvh.nodes[n as usize];
+        if b.prim_count > 0 || count[n as usize] as usize <= LEAF_SIZE {
+            let first = rows.len() as u32;
+            below.clear();
+            below.push(n);
+            while let Some(m) = below.pop() {
+                let c = &bvh.nodes[m as usize];
+                if c.prim_count > 0 {
+                    let (f, k) = (c.first_index as usize, c.prim_count as usize);
+                    rows.extend(
+                        bvh.primitive_indices[f..f + k]
+                            .iter()
+                            .map(|&i| selection[i as usize]),
+                    );
+                } else {
+                    below.push(c.first_index + 1);
+                    below.push(c.first_index);
+                }
+            }
+            nodes[at].first = first;
+            nodes[at].count = rows.len() as u32 - first;
+        } else {
+            let left = nodes.len();
+            nodes.push(Node::EMPTY);
+            nodes.push(Node::EMPTY);
+            nodes[at].first = left as u32;
+            nodes[at].count = 0;
+            todo.push((b.first_index + 1, left + 1));
+            todo.push((b.first_index, left));
+        }
+    }
+    (rows, nodes)
+}
+
+/// Fills in the flat nodes' integer rects (inclusive) and smallest `zlo` from the set-up
+/// triangles (`boxes` and `zlo` of the prims in the leaf order of [`flatten`], packed so the pass
+/// streams 20 bytes a triangle; dead rows add nothing to a box). Children come after their
+/// parent, so a backwards pass refits children first.
+fn refit(nodes: &mut [Node], boxes: &[PixelRect], zlo: &[f32]) {
+    for i in (0..nodes.len()).rev() {
+        let n = nodes[i];
+        let (first, count) = (n.first as usize, n.count as usize);
+        nodes[i] = if count > 0 {
+            let mut node = Node {
+                first: n.first,
+                count: n.count,
+                ..Node::EMPTY
+            };
+            for (r, &z) in boxes[first..first + count]
+                .iter()
+                .zip(&zlo[first..first + count])
+            {
+                if r.is_empty() {
+                    continue;
+                }
+                node.x0 = node.x0.min(r.x0);
+                node.y0 = node.y0.min(r.y0);
+                node.x1 = node.x1.max(r.x1 - 1);
+                node.y1 = node.y1.max(r.y1 - 1);
+                node.zmin = node.zmin.min(z);
+            }
+            node
+        } else {
+            let (l, r) = (nodes[first], nodes[first + 1]);
+            Node {
+                x0: l.x0.min(r.x0),
+                y0: l.y0.min(r.y0),
+                x1: l.x1.max(r.x1),
+                y1: l.y1.max(r.y1),
+                zmin: l.zmin.min(r.zmin),
+                first: n.first,
+                count: 0,
+            }
+        };
+    }
+}
+
+/// Triangles per flat BVH leaf, at most (unless an obvhs leaf holds more).
+const LEAF_SIZE: usize = 4;
 
 /// Sets up `rows` of `tris`, in order (in parallel when allowed; `collect` keeps the order). A
 /// row that covers no pixel centre becomes a dead entry with an empty bbox — outside every
@@ -683,74 +874,6 @@ fn setup_prims(tris: &ScreenTriangles, rows: &[u32], parallel: bool) -> Vec<Prim
     } else {
         rows.iter().map(make).collect()
     }
-}
-
-/// Triangles per BVH leaf, at most.
-const LEAF_SIZE: usize = 4;
-
-/// Fills `nodes[at]` with the subtree over `prims[range]` (recursion depth ≤ 32 + log2 of the
-/// range: each split either removes a Morton bit or halves a range of equal codes).
-fn build_node(
-    prims: &[Prim],
-    codes: &[u32],
-    nodes: &mut Vec<Node>,
-    at: usize,
-    range: Range<usize>,
-) {
-    if range.len() <= LEAF_SIZE {
-        let mut n = Node::EMPTY;
-        for p in &prims[range.clone()] {
-            let b = p.setup.bbox;
-            if b.is_empty() {
-                continue;
-            }
-            n.x0 = n.x0.min(b.x0);
-            n.y0 = n.y0.min(b.y0);
-            n.x1 = n.x1.max(b.x1 - 1);
-            n.y1 = n.y1.max(b.y1 - 1);
-            n.zmin = n.zmin.min(p.zlo);
-        }
-        n.first = range.start as u32;
-        n.count = range.len() as u32;
-        nodes[at] = n;
-        return;
-    }
-    let (lo, hi) = (codes[range.start], codes[range.end - 1]);
-    let mid = if lo == hi {
-        range.start + range.len() / 2
-    } else {
-        // The first code with the highest differing bit set (codes are sorted).
-        let bit = 31 - (lo ^ hi).leading_zeros();
-        let prefix = hi >> bit;
-        range.start + codes[range.clone()].partition_point(|&c| c >> bit < prefix)
-    };
-    let left = nodes.len();
-    nodes.push(Node::EMPTY);
-    nodes.push(Node::EMPTY);
-    build_node(prims, codes, nodes, left, range.start..mid);
-    build_node(prims, codes, nodes, left + 1, mid..range.end);
-    let (l, r) = (nodes[left], nodes[left + 1]);
-    nodes[at] = Node {
-        x0: l.x0.min(r.x0),
-        y0: l.y0.min(r.y0),
-        x1: l.x1.max(r.x1),
-        y1: l.y1.max(r.y1),
-        zmin: l.zmin.min(r.zmin),
-        first: left as u32,
-        count: 0,
-    };
-}
-
-/// Interleaves the low 16 bits of `x` (even bits) and `y` (odd bits).
-fn morton2(x: u32, y: u32) -> u32 {
-    fn spread(v: u32) -> u32 {
-        let mut v = v & 0xffff;
-        v = (v | (v << 8)) & 0x00ff_00ff;
-        v = (v | (v << 4)) & 0x0f0f_0f0f;
-        v = (v | (v << 2)) & 0x3333_3333;
-        (v | (v << 1)) & 0x5555_5555
-    }
-    spread(x) | (spread(y) << 1)
 }
 
 /// A flat binary BVH node: inclusive pixel rect, smallest `zlo` below it; a leaf holds `count > 0`
@@ -806,14 +929,10 @@ enum From {
 /// this many (and after every complete query of a window up to [`BVH_FULL_PIXELS`]).
 const BVH_TO_LIST: usize = 48;
 
-/// Windows of at most this many pixels run complete BVH queries (and their children filter the
-/// survivors); larger ones stop at two survivors. At least [`PIXEL_WINDOW`], since a pixel
-/// window needs all its survivors.
+/// Windows of at most this many pixels (or of at most [`WarnockConfig::pixel_window`], if
+/// larger: a pixel window needs all its survivors) run complete BVH queries, and their children
+/// filter the survivors; larger ones stop at two survivors.
 const BVH_FULL_PIXELS: u64 = 1024;
-const _: () = assert!(BVH_FULL_PIXELS >= PIXEL_WINDOW);
-
-/// Windows of at most this many pixels with two or more survivors are resolved pixel by pixel.
-const PIXEL_WINDOW: u64 = 64;
 
 /// What a worker starts from: the parent's survivors (list) or BVH frontier.
 enum Start {
@@ -1188,7 +1307,8 @@ impl<'a> Worker<'a> {
         let mut best = f32::INFINITY;
         let bvh_mode = matches!(from, From::Frontier(_));
         // Windows this small get a complete BVH query and hand lists to their children.
-        let full = pixels(&w) <= BVH_FULL_PIXELS;
+        let pixel_window = u64::from(self.ctx.config.pixel_window.max(1));
+        let full = pixels(&w) <= BVH_FULL_PIXELS.max(pixel_window);
         let (mut complete, mut found, mut filtered) = (true, 0, false);
         match (from, self.ctx.bvh) {
             (From::Frontier(range), Some(bvh)) => {
@@ -1252,7 +1372,7 @@ impl<'a> Worker<'a> {
                 }
                 self.record(w, Decision::Single);
             }
-        } else if pixels(&w) <= PIXEL_WINDOW {
+        } else if pixels(&w) <= pixel_window {
             self.resolve_pixels(canvas, &w, start..keep);
             self.record(w, Decision::Pixel);
         } else {
@@ -1311,4 +1431,57 @@ fn split(w: &PixelRect) -> impl Iterator<Item = PixelRect> {
                 .map(move |(x0, x1)| PixelRect { x0, y0, x1, y1 })
         })
         .filter(|r| !r.is_empty())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obvhs::bvh2::builder::build_bvh2;
+    use std::time::Duration;
+
+    /// Whatever layout obvhs returns (PLOC order, or reordered by reinsertion and collapse), the
+    /// flat tree's leaves partition the rows and children follow their parent.
+    #[test]
+    fn flatten_partitions_the_rows_for_any_obvhs_layout() {
+        let aabbs: Vec<Aabb> = (0..1000)
+            .map(|i| {
+                let (x, y) = ((i * 37 % 500) as f32, (i * 91 % 300) as f32);
+                Aabb::new(Vec3A::new(x, y, 0.0), Vec3A::new(x + 3.0, y + 2.0, 1.0))
+            })
+            .collect();
+        let selection: Vec<u32> = (0..1000).map(|i| 2 * i + 1).collect();
+        let mut layouts = Vec::new();
+        for params in [
+            BVH_BUILD,
+            BvhBuildParams::fast_build(),
+            BvhBuildParams::very_fast_build(),
+        ] {
+            let bvh = build_bvh2(&aabbs, params, &mut Duration::default());
+            layouts.push(bvh.children_are_ordered_after_parents);
+            let (rows, nodes) = flatten(&bvh, &selection);
+            let mut sorted = rows.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, selection);
+            let mut seen = vec![0u8; rows.len()];
+            for (i, n) in nodes.iter().enumerate() {
+                if n.count > 0 {
+                    for k in n.first..n.first + n.count {
+                        seen[k as usize] += 1;
+                    }
+                } else {
+                    assert!(n.first as usize > i && (n.first as usize) < nodes.len() - 1);
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1));
+        }
+        assert!(layouts.contains(&true) && layouts.contains(&false));
+        assert!(
+            flatten(
+                &build_bvh2(&aabbs[..0], BVH_BUILD, &mut Duration::default()),
+                &[]
+            )
+            .1
+            .is_empty()
+        );
+    }
 }

@@ -431,3 +431,55 @@ fn bvh_and_list_identical_on_large_scenes() {
         None => println!("skipping: ../shared not found"),
     }
 }
+
+/// `pixel_window = 1` (the classic descent to single pixels) and the default 64 give identical
+/// buffers, for both candidate sources, on the built cases and a sphere cloud.
+#[test]
+fn pixel_window_one_equals_sixty_four() {
+    let mut frames = Vec::new();
+    for case in agreement::cases::all(false) {
+        let camera = &case.cameras[0];
+        frames.push((case.name, geometry::transform(&case.scene, camera)));
+    }
+    let cloud = agreement::cases::all(false)
+        .into_iter()
+        .find(|c| c.name == "sphere_cloud_medium")
+        .unwrap();
+    let camera = cloud.cameras[0].with_size(FrameSize::new(640, 480).unwrap());
+    frames.push((
+        "sphere_cloud_640x480",
+        geometry::transform(&cloud.scene, &camera),
+    ));
+    for (name, tris) in &frames {
+        let sel = all_rows(tris);
+        let reference = zbuffer::render(tris, &sel);
+        for candidates in [Candidates::Bvh, Candidates::List] {
+            let at = |pixel_window| {
+                warnock::render(
+                    tris,
+                    &sel,
+                    &WarnockConfig {
+                        candidates,
+                        pixel_window,
+                        ..WarnockConfig::default()
+                    },
+                )
+            };
+            let ((one, s1), (big, s64)) = (at(1), at(64));
+            assert_eq!(
+                one, big,
+                "{name} {candidates:?}: pixel_window 1 vs 64 differ"
+            );
+            assert_eq!(
+                one, reference,
+                "{name} {candidates:?}: differs from the z-buffer"
+            );
+            assert!(
+                s1.windows_visited() >= s64.windows_visited(),
+                "{name}: a larger pixel window visits more windows"
+            );
+            // Zero counts as one.
+            assert_eq!(at(0).0, one, "{name} {candidates:?}: pixel_window 0");
+        }
+    }
+}
