@@ -218,7 +218,6 @@ fn double_sided_back_faces_are_kept() {
     assert!(sel.stats.json().starts_with("{\"triangles\":"));
 }
 
-
 /// The textbook formula, one face at a time with `glam`: the blocked lane pass must give the same
 /// flags bit for bit.
 fn reference_flags(scene: &Scene, camera: &Camera) -> Vec<u8> {
