@@ -230,3 +230,99 @@ pub fn sphere_cloud(
     }
     mesh
 }
+
+/// How detailed [`lit_cloud_scene`] is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudDetail {
+    /// Number of spheres in the cloud.
+    pub spheres: u32,
+    /// Latitude bands per sphere.
+    pub stacks: u32,
+    /// Longitude segments per sphere.
+    pub slices: u32,
+    /// Sphere radius (the cloud spans a cube of side 2).
+    pub radius: f32,
+    /// Cells per side of the wavy field under the cloud.
+    pub field_cells: u32,
+}
+
+impl CloudDetail {
+    /// The benches' size: 60 spheres of 16 × 32 over a 128² field (about 88k triangles).
+    pub const BENCH: CloudDetail = CloudDetail {
+        spheres: 60,
+        stacks: 16,
+        slices: 32,
+        radius: 0.25,
+        field_cells: 128,
+    };
+    /// A small size for tests: 12 spheres of 10 × 20 over a 24² field (about 5.7k triangles).
+    pub const TEST: CloudDetail = CloudDetail {
+        spheres: 12,
+        stacks: 10,
+        slices: 20,
+        radius: 0.3,
+        field_cells: 24,
+    };
+}
+
+/// A seeded scene that exercises every part of the illumination model: a cloud of red spheres
+/// (single-sided, shiny) over a blue wavy field (double-sided), lit by ambient light, a directional
+/// light, a point light with glTF range fall-off and a Warn spot with a soft cone and one pair of
+/// flaps. The benches and the shading tests share it.
+#[must_use]
+pub fn lit_cloud_scene(detail: CloudDetail) -> crate::Scene {
+    use crate::{Attenuation, Cone, FlapFrame, Flaps, SceneBuilder};
+    let mut b = SceneBuilder::new();
+    let red = b.material(
+        Vec3::splat(0.1),
+        Vec3::new(0.8, 0.2, 0.1),
+        Vec3::splat(0.5),
+        30.0,
+    );
+    let blue = b.material(
+        Vec3::splat(0.1),
+        Vec3::new(0.1, 0.3, 0.9),
+        Vec3::splat(0.9),
+        80.0,
+    );
+    b.add_mesh(
+        &sphere_cloud(
+            detail.spheres,
+            2.0,
+            detail.radius,
+            detail.stacks,
+            detail.slices,
+            7,
+        ),
+        red,
+        false,
+    );
+    b.add_mesh(&wavy_field(detail.field_cells, 3.0, 0.1), blue, true);
+    let l = b.lights();
+    l.ambient = Vec3::splat(0.2);
+    l.push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::splat(0.7));
+    l.push_point(
+        Vec3::new(1.0, 1.5, 1.0),
+        Vec3::splat(3.0),
+        Attenuation::Range(6.0),
+    );
+    let flaps = Flaps {
+        frame: FlapFrame::Light,
+        min: Vec3::splat(-0.6),
+        max: Vec3::splat(0.6),
+        enabled: [true, false, false],
+    };
+    l.push_spot(
+        Vec3::new(0.0, 3.0, 0.0),
+        Vec3::NEG_Y,
+        Vec3::splat(2.0),
+        Attenuation::None,
+        4.0,
+        Some(Cone {
+            inner: 0.3,
+            outer: 0.5,
+        }),
+        Some(flaps),
+    );
+    b.build().expect("the lit cloud scene is valid")
+}

@@ -14,59 +14,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::Vec3;
-use prism_core::{
-    Attenuation, Camera, Cone, FlapFrame, Flaps, FrameSize, Image, Projection, Scene, SceneBuilder,
-    geometry, procedural,
-};
+use prism_core::{Camera, FrameSize, Image, Projection, Scene, geometry, procedural};
 use prism_shade::{Lighting, ShadeConfig, Shading};
 
 fn bench_scene() -> Scene {
-    let mut b = SceneBuilder::new();
-    let red = b.material(
-        Vec3::splat(0.1),
-        Vec3::new(0.8, 0.2, 0.1),
-        Vec3::splat(0.5),
-        30.0,
-    );
-    let blue = b.material(
-        Vec3::splat(0.1),
-        Vec3::new(0.1, 0.3, 0.9),
-        Vec3::splat(0.9),
-        80.0,
-    );
-    b.add_mesh(
-        &procedural::sphere_cloud(60, 2.0, 0.25, 16, 32, 7),
-        red,
-        false,
-    );
-    b.add_mesh(&procedural::wavy_field(128, 3.0, 0.1), blue, true);
-    let l = b.lights();
-    l.ambient = Vec3::splat(0.2);
-    l.push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::splat(0.7));
-    l.push_point(
-        Vec3::new(1.0, 1.5, 1.0),
-        Vec3::splat(3.0),
-        Attenuation::Range(6.0),
-    );
-    let flaps = Flaps {
-        frame: FlapFrame::Light,
-        min: Vec3::splat(-0.6),
-        max: Vec3::splat(0.6),
-        enabled: [true, false, false],
-    };
-    l.push_spot(
-        Vec3::new(0.0, 3.0, 0.0),
-        Vec3::NEG_Y,
-        Vec3::splat(2.0),
-        Attenuation::None,
-        4.0,
-        Some(Cone {
-            inner: 0.3,
-            outer: 0.5,
-        }),
-        Some(flaps),
-    );
-    b.build().expect("valid scene")
+    procedural::lit_cloud_scene(procedural::CloudDetail::BENCH)
 }
 
 fn helmet() -> Option<Scene> {
