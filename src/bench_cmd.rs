@@ -14,7 +14,7 @@ use anyhow::{Context, Result};
 use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
 use prism::shade::{Lighting, ShadeConfig, Shading};
-use prism::{Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, procedural};
+use prism::{Camera, FrameSize, Projection, Scene, procedural};
 
 /// Arguments of `prism bench`.
 #[derive(clap::Args, Debug, Clone)]
@@ -50,22 +50,7 @@ struct BenchScene {
 }
 
 fn build(mesh: &procedural::Mesh) -> Scene {
-    let mut b = SceneBuilder::new();
-    let m = b.material(
-        Vec3::new(0.1, 0.1, 0.12),
-        Vec3::new(0.7, 0.5, 0.3),
-        Vec3::splat(0.5),
-        32.0,
-    );
-    b.add_mesh(mesh, m, false);
-    let lights = b.lights();
-    lights.ambient = Vec3::splat(0.1);
-    lights.push_point(
-        Vec3::new(-4.0, 6.0, 8.0),
-        Vec3::splat(1.0),
-        Attenuation::None,
-    );
-    b.build().expect("procedural scenes are valid")
+    procedural::lit_mesh_scene(mesh)
 }
 
 fn scenes(quick: bool) -> Vec<BenchScene> {

@@ -8,10 +8,7 @@
 use std::path::PathBuf;
 
 use glam::Vec3;
-use prism::{
-    Attenuation, Camera, FrameSize, Projection, Scene, SceneBuilder, ScreenTriangles, geometry,
-    procedural,
-};
+use prism::{Camera, FrameSize, Projection, Scene, ScreenTriangles, geometry, procedural};
 
 /// True when the huge cases are asked for (`PRISM_BENCH_FULL=1`).
 pub fn full() -> bool {
@@ -36,22 +33,7 @@ pub struct Case {
 }
 
 fn build(mesh: &procedural::Mesh) -> Scene {
-    let mut b = SceneBuilder::new();
-    let m = b.material(
-        Vec3::new(0.1, 0.1, 0.12),
-        Vec3::new(0.7, 0.5, 0.3),
-        Vec3::splat(0.5),
-        32.0,
-    );
-    b.add_mesh(mesh, m, false);
-    let lights = b.lights();
-    lights.ambient = Vec3::splat(0.1);
-    lights.push_point(
-        Vec3::new(-4.0, 6.0, 8.0),
-        Vec3::splat(1.0),
-        Attenuation::None,
-    );
-    b.build().expect("procedural scenes are valid")
+    procedural::lit_mesh_scene(mesh)
 }
 
 /// A UV sphere of about `triangles` triangles (one layer of depth).

@@ -326,3 +326,22 @@ pub fn lit_cloud_scene(detail: CloudDetail) -> crate::Scene {
     );
     b.build().expect("the lit cloud scene is valid")
 }
+
+/// A scene of one mesh with one warm, slightly shiny material, a little ambient light and one
+/// white point light above and in front: what the benches put around a procedural mesh.
+#[must_use]
+pub fn lit_mesh_scene(mesh: &Mesh) -> crate::Scene {
+    use crate::{Attenuation, SceneBuilder};
+    let mut b = SceneBuilder::new();
+    let m = b.material(
+        Vec3::new(0.1, 0.1, 0.12),
+        Vec3::new(0.7, 0.5, 0.3),
+        Vec3::splat(0.5),
+        32.0,
+    );
+    b.add_mesh(mesh, m, false);
+    let lights = b.lights();
+    lights.ambient = Vec3::splat(0.1);
+    lights.push_point(Vec3::new(-4.0, 6.0, 8.0), Vec3::ONE, Attenuation::None);
+    b.build().expect("a mesh scene is valid")
+}
