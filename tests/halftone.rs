@@ -264,7 +264,10 @@ fn filtered_psnr_measurements() {
     // A larger ordered-dither cell (Bayer 2ᵏ × 2ᵏ) reproduces n² + 1 tones instead of fewer, while
     // its dots stay dispersed, so the filtered PSNR rises with the cell from 2×2 to 4×4 to 8×8
     // (at 16×16 the 256-step gradient has no more tones to gain).
-    assert!(bayer[0].1 < bayer[1].1 && bayer[1].1 < bayer[2].1, "Bayer PSNR vs cell: {bayer:?}");
+    assert!(
+        bayer[0].1 < bayer[1].1 && bayer[1].1 < bayer[2].1,
+        "Bayer PSNR vs cell: {bayer:?}"
+    );
     // Dispersed dots beat clustered dots of comparable level count; blue noise beats Bayer 8×8.
     assert!(blue > bayer[2].1, "blue {blue} vs bayer8 {}", bayer[2].1);
     assert!(fs > am[2].1);

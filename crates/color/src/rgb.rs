@@ -481,44 +481,16 @@ fn check_interleaved_out(src: &[&[f32]; 3], out: &[u8]) {
 fn decode8_kernel(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     let lut: &[f32; 256] = &DECODE_LUT;
     let [r, g, b] = dst;
-    let mut src = rgb8.chunks_exact(3 * BLOCK);
-    let mut rs = r.chunks_exact_mut(BLOCK);
-    let mut gs = g.chunks_exact_mut(BLOCK);
-    let mut bs = b.chunks_exact_mut(BLOCK);
-    for (((px, r), g), b) in (&mut src).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
-        let px: &[u8; 3 * BLOCK] = px.try_into().expect("block");
-        let r: &mut [f32; BLOCK] = r.try_into().expect("block");
-        let g: &mut [f32; BLOCK] = g.try_into().expect("block");
-        let b: &mut [f32; BLOCK] = b.try_into().expect("block");
-        // Four pixels are three 32-bit words (three loads instead of twelve), bytes by
-        // constant shifts.
-        let lut8 = |w: u32, shift: u32| lut[((w >> shift) & 0xff) as usize];
-        for q in 0..BLOCK / 4 {
-            let word = |k: usize| {
-                let o = 12 * q + 4 * k;
-                u32::from_le_bytes([px[o], px[o + 1], px[o + 2], px[o + 3]])
-            };
-            let (w0, w1, w2) = (word(0), word(1), word(2));
-            let i = 4 * q;
-            // Four values per plane assembled first, so each plane gets one 16-byte store.
-            let r4 = [lut8(w0, 0), lut8(w0, 24), lut8(w1, 16), lut8(w2, 8)];
-            let g4 = [lut8(w0, 8), lut8(w1, 0), lut8(w1, 24), lut8(w2, 16)];
-            let b4 = [lut8(w0, 16), lut8(w1, 8), lut8(w2, 0), lut8(w2, 24)];
-            r[i..i + 4].copy_from_slice(&r4);
-            g[i..i + 4].copy_from_slice(&g4);
-            b[i..i + 4].copy_from_slice(&b4);
-        }
-    }
-    let tail = src.remainder().chunks_exact(3);
-    let (r, g, b) = (
-        rs.into_remainder(),
-        gs.into_remainder(),
-        bs.into_remainder(),
-    );
-    for (((px, r), g), b) in tail.zip(r).zip(g).zip(b) {
-        *r = lut[px[0] as usize];
-        *g = lut[px[1] as usize];
-        *b = lut[px[2] as usize];
+    // One pass, three plane streams; indexing a 256-entry table by a `u8` needs no bounds check.
+    for (((px, r), g), b) in rgb8
+        .chunks_exact(3)
+        .zip(r.iter_mut())
+        .zip(g.iter_mut())
+        .zip(b.iter_mut())
+    {
+        *r = lut[usize::from(px[0])];
+        *g = lut[usize::from(px[1])];
+        *b = lut[usize::from(px[2])];
     }
 }
 
