@@ -180,10 +180,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     plot::write(
         &plot_tris,
         &series_points(&rows, "triangles", |r| r.triangles as f64),
+        "triangles",
     )?;
     plot::write(
         &plot_depth,
         &series_points(&rows, "depth", |r| r.depth_complexity),
+        "depth complexity (front-face fragments per covered pixel)",
     )?;
     let report = markdown(&rows, size, reps);
     let path = args.out.join("report.md");
@@ -392,7 +394,23 @@ mod plot {
     }
 
     /// Writes a log–log plot of the series to `path`.
-    pub(super) fn write(path: &Path, series: &[(&'static str, Vec<(f64, f64)>)]) -> Result<()> {
+    /// A decade's label: 1, 10, 100, 1k, …, 1M; 0.1, 0.01 below one.
+    fn decade(d: i64) -> String {
+        match d {
+            ..0 => format!("{}", 10f64.powi(d as i32)),
+            0..=2 => format!("{}", 10i64.pow(d as u32)),
+            3..=5 => format!("{}k", 10i64.pow(d as u32 - 3)),
+            _ => format!("{}M", 10i64.pow((d - 6) as u32)),
+        }
+    }
+
+    /// Writes a log–log plot of the series to `path`, visibility-pass milliseconds against
+    /// `x_title`, with labelled decades and a legend.
+    pub(super) fn write(
+        path: &Path,
+        series: &[(&'static str, Vec<(f64, f64)>)],
+        x_title: &str,
+    ) -> Result<()> {
         let mut cv = Canvas {
             data: vec![255; W * H * 3],
         };
@@ -464,9 +482,59 @@ mod plot {
                 cv.square(q, 4, c);
             }
             // Legend square per series, top left, in series order.
-            cv.square((left + 16 + 22 * i as i64, top + 14), 7, c);
+            cv.square((left + 16, top + 14 + 22 * i as i64), 7, c);
         }
-        prism::io::png::write_rgb8(path, W as u32, H as u32, &cv.data)
+        // Labels: decades, axis titles and the legend's names, in prism-color's font.
+        let mut img = prism::color::raster::Rgb8Image {
+            width: W as u32,
+            height: H as u32,
+            data: cv.data,
+        };
+        let at = |x: i64, y: i64| glam::Vec2::new(x as f32, y as f32);
+        for d in xlo as i64..=xhi as i64 {
+            let (x, _) = map((10f64.powi(d as i32), 10f64.powf(ylo)));
+            img.text(
+                &decade(d),
+                at(x, bottom + 9),
+                glam::Vec2::new(0.5, 0.0),
+                16,
+                black,
+            );
+        }
+        for d in ylo as i64..=yhi as i64 {
+            let (_, y) = map((10f64.powf(xlo), 10f64.powi(d as i32)));
+            img.text(
+                &decade(d),
+                at(left - 9, y),
+                glam::Vec2::new(1.0, 0.5),
+                16,
+                black,
+            );
+        }
+        img.text(
+            x_title,
+            at((left + right) / 2, H as i64 - 4),
+            glam::Vec2::new(0.5, 1.0),
+            16,
+            black,
+        );
+        img.text(
+            "visibility ms",
+            at(left, top - 8),
+            glam::Vec2::new(0.0, 1.0),
+            16,
+            black,
+        );
+        for (i, (name, _)) in series.iter().enumerate() {
+            img.text(
+                name,
+                at(left + 28, top + 14 + 22 * i as i64),
+                glam::Vec2::new(0.0, 0.5),
+                16,
+                black,
+            );
+        }
+        prism::io::png::write_rgb8(path, W as u32, H as u32, &img.data)
             .with_context(|| format!("writing {}", path.display()))
     }
 }

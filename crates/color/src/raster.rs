@@ -60,6 +60,27 @@ impl Rgb8Image {
         [self.data[i], self.data[i + 1], self.data[i + 2]]
     }
 
+    /// Draws `text` in Noto Sans Mono about `px` pixels tall (16, 20, 24 or 32; other sizes use
+    /// the largest of those not above it, at least 16), placing the point `anchor` of its box
+    /// (fractions: 0 = left/top, 1 = right/bottom) at `at`. Returns the box (min, max).
+    /// Characters outside Basic Latin are drawn as `?`.
+    pub fn text(
+        &mut self,
+        text: &str,
+        at: Vec2,
+        anchor: Vec2,
+        px: u32,
+        rgb: [u8; 3],
+    ) -> (Vec2, Vec2) {
+        let font = match px {
+            0..=19 => RasterHeight::Size16,
+            20..=23 => RasterHeight::Size20,
+            24..=31 => RasterHeight::Size24,
+            _ => RasterHeight::Size32,
+        };
+        draw_text(self, text, at, anchor, font, rgb)
+    }
+
     fn blend(&mut self, x: i32, y: i32, rgb: [u8; 3], alpha: f32) {
         if x < 0 || y < 0 || x >= self.width as i32 || y >= self.height as i32 || alpha <= 0.0 {
             return;
