@@ -11,7 +11,6 @@
 
 use std::sync::OnceLock;
 
-use rayon::prelude::*;
 
 /// The shape a dot grows through.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -150,17 +149,5 @@ pub fn screen_into(
             *o = f32::from(u8::from(cov > tex[ty * n + tx]));
         }
     };
-    if parallel {
-        coverage
-            .par_chunks(width)
-            .zip(dst.par_chunks_mut(width))
-            .enumerate()
-            .for_each(row);
-    } else {
-        coverage
-            .chunks(width)
-            .zip(dst.chunks_mut(width))
-            .enumerate()
-            .for_each(row);
-    }
+    super::for_each_row(coverage, dst, width, parallel, row);
 }

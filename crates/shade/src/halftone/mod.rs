@@ -484,3 +484,24 @@ pub fn halftone(image: &Image, config: &HalftoneConfig) -> Halftoned {
         separations,
     }
 }
+
+/// Runs `row` over the rows `(y, (coverage_row, dst_row))` of a `width`-wide plane, on rayon when
+/// `parallel` (each row is independent, so the result is the same either way).
+fn for_each_row<F>(coverage: &[f32], dst: &mut [f32], width: usize, parallel: bool, row: F)
+where
+    F: Fn((usize, (&[f32], &mut [f32]))) + Sync + Send,
+{
+    if parallel {
+        coverage
+            .par_chunks(width)
+            .zip(dst.par_chunks_mut(width))
+            .enumerate()
+            .for_each(row);
+    } else {
+        coverage
+            .chunks(width)
+            .zip(dst.chunks_mut(width))
+            .enumerate()
+            .for_each(row);
+    }
+}

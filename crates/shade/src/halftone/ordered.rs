@@ -1,7 +1,6 @@
 //! Ordered dither with a threshold array tiled over the plane: Bayer's recursive dispersed-dot
 //! matrices, or any other array (the blue-noise one from [`super::blue_noise`]).
 
-use rayon::prelude::*;
 
 /// Bayer's index matrix of side `2^order` (row-major), built recursively:
 /// `M₁ = [[0, 2], [3, 1]]`, `M₂ₙ = [[4Mₙ, 4Mₙ + 2], [4Mₙ + 3, 4Mₙ + 1]]`. Its entries are a
@@ -72,17 +71,5 @@ pub fn dither_into(
             }
         }
     };
-    if parallel {
-        coverage
-            .par_chunks(width)
-            .zip(dst.par_chunks_mut(width))
-            .enumerate()
-            .for_each(row);
-    } else {
-        coverage
-            .chunks(width)
-            .zip(dst.chunks_mut(width))
-            .enumerate()
-            .for_each(row);
-    }
+    super::for_each_row(coverage, dst, width, parallel, row);
 }
