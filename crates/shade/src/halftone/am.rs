@@ -11,7 +11,6 @@
 
 use std::sync::OnceLock;
 
-
 /// The shape a dot grows through.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Spot {

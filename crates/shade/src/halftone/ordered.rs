@@ -1,7 +1,6 @@
 //! Ordered dither with a threshold array tiled over the plane: Bayer's recursive dispersed-dot
 //! matrices, or any other array (the blue-noise one from [`super::blue_noise`]).
 
-
 /// Bayer's index matrix of side `2^order` (row-major), built recursively:
 /// `M₁ = [[0, 2], [3, 1]]`, `M₂ₙ = [[4Mₙ, 4Mₙ + 2], [4Mₙ + 3, 4Mₙ + 1]]`. Its entries are a
 /// permutation of `0..4^order`; `order = 0` gives `[0]`. `order` is clamped to 12 (4096 × 4096).
