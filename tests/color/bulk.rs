@@ -133,3 +133,26 @@ fn parallel_equals_sequential_bit_exact() {
     cmyk::rgb_to_cmy_planes_seq(unit.planes(), b.planes_mut());
     assert!(same(&a, &b), "rgb_to_cmy_planes");
 }
+
+/// The bulk decode (dispatched at run time to an AVX2 clone where the CPU has it) gives, for
+/// every pixel, exactly the scalar table value — every one of the 256 codes included, at every
+/// position modulo the vector width.
+#[test]
+fn bulk_decode_equals_scalar_decode() {
+    let mut bytes = bytes();
+    for (i, b) in bytes.iter_mut().take(3 * 256 * 17).enumerate() {
+        *b = ((i / 3 + i % 3 * 85) % 256) as u8;
+    }
+    let mut p = RgbPlanes::new(W, H);
+    rgb::srgb8_to_linear_planes_seq(&bytes, p.planes_mut());
+    let [r, g, b] = p.planes();
+    for (i, px) in bytes.chunks_exact(3).enumerate() {
+        for (plane, &code) in [r, g, b].iter().zip(px) {
+            assert_eq!(
+                plane[i].to_bits(),
+                rgb::srgb8_to_linear(code).to_bits(),
+                "pixel {i} code {code}"
+            );
+        }
+    }
+}

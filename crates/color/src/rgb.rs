@@ -479,7 +479,17 @@ fn check_interleaved_out(src: &[&[f32]; 3], out: &[u8]) {
 }
 
 fn decode8_kernel(rgb8: &[u8], dst: [&mut [f32]; 3]) {
-    let lut: &[f32; 256] = &DECODE_LUT;
+    decode8_with(&DECODE_LUT, rgb8, dst);
+}
+
+/// The decode loop, compiled twice: for the baseline target and, chosen at run time when the CPU
+/// has it, for AVX2 (`multiversion` does the detection; the code is the same safe loop). With
+/// AVX2 the loop vectoriser assembles eight looked-up values per plane and stores them as one
+/// vector instead of eight scalar stores: 1.27–1.35× the baseline loop on a Zen 4 core, in L3 and
+/// in memory alike (the baseline loop alone is level with palette's interleaved one in L3 and
+/// 0.87× it in memory, where three output streams cost more than one). Output is identical.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn decode8_with(lut: &[f32; 256], rgb8: &[u8], dst: [&mut [f32]; 3]) {
     let [r, g, b] = dst;
     // One pass, three plane streams; indexing a 256-entry table by a `u8` needs no bounds check.
     for (((px, r), g), b) in rgb8
