@@ -492,11 +492,16 @@ fn render(args: &RenderArgs) -> Result<()> {
         );
     }
     let t = Instant::now();
-    if args.halftone.method.is_some() {
-        frame.image = halftone_cmd::apply(&args.halftone, &frame.image)?;
+    if args.halftone.method.is_some() || args.overlay.is_some() {
+        // The overlay and the halftone change the linear image after the frame's own encode.
+        if args.halftone.method.is_some() {
+            frame.image = halftone_cmd::apply(&args.halftone, &frame.image)?;
+        }
+        prism::io::png::write_image(&args.output, &frame.image)?;
+    } else {
+        prism::io::png::write_rgb8(&args.output, size.width(), size.height(), &frame.rgb8)?;
     }
-    prism::io::png::write_image(&args.output, &frame.image)?;
-    let encode_ms = t.elapsed().as_secs_f64() * 1e3;
+    let write_ms = t.elapsed().as_secs_f64() * 1e3;
     if let Some(path) = &args.ids {
         prism::io::png::write_ids_raw(path, &frame.vis, &frame.screen.source)?;
     }
@@ -513,7 +518,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         println!(
             "{{\"triangles\":{},\"triangles_front\":{},\"triangles_clipped\":{},\"pixels_covered\":{},\
              \"width\":{},\"height\":{},\"frames\":{},\"hsr\":\"{}\",\
-             \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"encode\":{:.3},\"frame\":{:.3}}},\
+             \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"encode\":{:.3},\"frame\":{:.3},\"write\":{:.3}}},\
              \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"backface\":{},\"{}\":{}}}",
             last.triangles,
             last.triangles_front,
@@ -528,8 +533,9 @@ fn render(args: &RenderArgs) -> Result<()> {
             pick(|s| s.ms.backface),
             pick(|s| s.ms.hsr),
             pick(|s| s.ms.shade),
-            encode_ms,
+            pick(|s| s.ms.encode),
             pick(|s| s.ms.frame),
+            write_ms,
             last.geometry.outside,
             last.geometry.clipped,
             last.geometry.degenerate,

@@ -2,7 +2,11 @@
 //!
 //! ```text
 //! Scene ─geometry─▶ ScreenTriangles ─backface─▶ selection ─hsr─▶ VisibilityBuffer ─shade─▶ Image
+//!       ─encode─▶ 8-bit sRGB
 //! ```
+//!
+//! The last stage encodes the linear image to interleaved 8-bit sRGB ([`Frame::rgb8`], exact to
+//! the code, on rayon's pool), so a frame ends with what a display or a PNG takes.
 //!
 //! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once. The
 //! hidden-surface algorithm is picked with an enum matched once per frame, outside every loop.
@@ -228,6 +232,8 @@ pub struct PassTimes {
     pub hsr: f64,
     /// Shading.
     pub shade: f64,
+    /// Encoding the linear image to 8-bit sRGB.
+    pub encode: f64,
     /// The whole frame.
     pub frame: f64,
 }
@@ -275,6 +281,9 @@ pub struct Frame {
     pub vis: VisibilityBuffer,
     /// The shaded image (linear RGB).
     pub image: Image,
+    /// The shaded image encoded to interleaved 8-bit sRGB (`3 · width · height` bytes), written
+    /// by the last stage of [`render`].
+    pub rgb8: Vec<u8>,
     /// Overlay data (empty unless recorded).
     pub overlay: OverlayData,
     /// Buffers of the parallel geometry stage.
@@ -290,6 +299,7 @@ impl Frame {
             selection: Selection::default(),
             vis: VisibilityBuffer::new(camera.size),
             image: Image::new(camera.size, glam::Vec3::ZERO),
+            rgb8: Vec::new(),
             overlay: OverlayData::default(),
             geometry: GeometryScratch::default(),
         }
@@ -388,6 +398,12 @@ pub fn render(
         &mut frame.image,
     );
     ms.shade = ms_since(t);
+
+    let t = Instant::now();
+    let image = &frame.image;
+    frame.rgb8.resize(image.r.len() * 3, 0);
+    prism_color::rgb::linear_planes_to_srgb8([&image.r, &image.g, &image.b], &mut frame.rgb8);
+    ms.encode = ms_since(t);
     ms.frame = ms_since(start);
 
     if config.record_overlay {
@@ -494,6 +510,31 @@ mod tests {
             }
             assert_eq!(stats, rs);
             assert_eq!(whole, reference);
+        }
+    }
+
+    /// The frame ends with its image encoded: every byte is the exact code of its linear
+    /// sample, at two frame sizes.
+    #[test]
+    fn frame_ends_with_the_exact_srgb8_encoding() {
+        let scene = scene();
+        for (w, h) in [(160, 120), (97, 31)] {
+            let camera = Camera::fit(
+                &scene.bounds().unwrap(),
+                Projection::perspective_default(),
+                FrameSize::new(w, h).unwrap(),
+            );
+            let mut frame = Frame::new(&camera);
+            let stats = render(&scene, &camera, &FrameConfig::new(), &mut frame);
+            assert!(stats.pixels_covered > 0);
+            let image = &frame.image;
+            assert_eq!(frame.rgb8.len(), 3 * image.r.len());
+            for (i, px) in frame.rgb8.chunks_exact(3).enumerate() {
+                let want =
+                    [image.r[i], image.g[i], image.b[i]].map(prism_color::rgb::linear_to_srgb8);
+                assert_eq!(px, want, "pixel {i}");
+            }
+            assert!(stats.ms.encode >= 0.0 && stats.ms.encode <= stats.ms.frame);
         }
     }
 }
