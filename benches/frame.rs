@@ -3,7 +3,10 @@
 //! the same triangles with the same camera and a Blinn-Phong fragment shader, in one group so
 //! the report reads Prism's time over euc's from one run.
 //!
-//! Group `frame/<scene>/<width>x<height>`: `prism-<algorithm>` and `euc`. Throughput is pixels.
+//! Group `frame/<scene>/<width>x<height>`: `prism-<algorithm>` (rayon's global pool),
+//! `prism-zbuffer-1thread` (the z-buffer frame on a one-thread pool: euc draws on one thread) and
+//! `euc`. Every Prism frame ends with the exact 8-bit sRGB encode; euc's fragment shader clamps
+//! and packs its colour. Throughput is pixels.
 //! Run: `cargo bench --bench frame` (`PRISM_BENCH_FULL=1` for the huge cases).
 #![allow(missing_docs)]
 
@@ -104,6 +107,24 @@ fn frame_benches(c: &mut Criterion) {
                     },
                 );
             }
+            // Like for like with euc, which draws on one thread: the z-buffer frame on a pool of one.
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .expect("a one-thread pool");
+            let config = FrameConfig {
+                shade: ShadeConfig {
+                    shading: Shading::Phong,
+                    lighting: Lighting::Blinn,
+                    ..ShadeConfig::default()
+                },
+                ..FrameConfig::new()
+            };
+            group.bench_function(BenchmarkId::from_parameter("prism-zbuffer-1thread"), |b| {
+                one.install(|| {
+                    b.iter(|| black_box(pipeline::render(scene, &camera, &config, &mut frame)));
+                });
+            });
             let euc = EucBlinn {
                 view_projection: camera.view_projection(),
                 positions: &scene.vertices.position,
