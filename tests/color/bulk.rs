@@ -156,3 +156,45 @@ fn bulk_decode_equals_scalar_decode() {
         }
     }
 }
+
+/// The bulk encode takes a shortcut for blocks of one colour; every pixel still gets the exact
+/// scalar code — on flat runs of awkward values (NaN, −0, above 1, a threshold), on runs broken by
+/// one sample in one plane, and on the random pixels between them.
+#[test]
+fn bulk_encode_of_flat_runs_equals_scalar_encode() {
+    let mut p = floats(11);
+    let n = p.r.len();
+    let specials = [
+        f32::NAN,
+        -0.0,
+        0.0,
+        1.5,
+        0.5,
+        rgb::srgb8_to_linear(77),
+        1e-7,
+    ];
+    let mut s = 5u64;
+    let mut start = 0;
+    while start < n {
+        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        let len = 1 + (s >> 33) as usize % 90;
+        let end = (start + len).min(n);
+        if (s >> 20) % 3 != 0 {
+            let c = [0, 1, 2].map(|k| specials[((s >> (40 + 4 * k)) % 7) as usize]);
+            for (plane, v) in p.planes_mut().into_iter().zip(c) {
+                plane[start..end].fill(v);
+            }
+            if (s >> 60) % 2 == 0 {
+                // One plane breaks the run at one sample.
+                p.b[(start + end) / 2] = 0.25;
+            }
+        }
+        start = end;
+    }
+    let mut out = vec![0u8; 3 * n];
+    rgb::linear_planes_to_srgb8_seq(p.planes(), &mut out);
+    for i in 0..n {
+        let want = [p.r[i], p.g[i], p.b[i]].map(rgb::linear_to_srgb8);
+        assert_eq!(out[3 * i..3 * i + 3], want, "pixel {i}");
+    }
+}

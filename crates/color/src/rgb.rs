@@ -512,6 +512,14 @@ fn unit8_kernel(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     deinterleave_with(rgb8, dst, |c| f32::from(c) * K);
 }
 
+/// Whether every value of the block has the first one's bits (a branch-free fold the compiler
+/// vectorises).
+#[inline(always)]
+fn uniform(v: &[f32; BLOCK]) -> bool {
+    let first = v[0].to_bits();
+    v.iter().fold(0, |d, x| d | (x.to_bits() ^ first)) == 0
+}
+
 /// Clamps a block of linear values and computes their bucket indices: straight-line arithmetic
 /// over fixed-size arrays, which the compiler vectorises (the table look-ups that follow cannot
 /// be).
@@ -531,7 +539,9 @@ fn encode8_kernel(src: [&[f32]; 3], out: &mut [u8]) {
 
 /// The encode loop, with an AVX2 clone chosen at run time like [`decode8_with`]'s (identical
 /// output: no fused or reordered arithmetic). The clone and the bounds-check-free index make it
-/// 1.2× the previous loop on a Zen 4 core (1920 × 1080: 4.75 → 3.95 ms on one thread).
+/// 1.2× the previous loop on a Zen 4 core (1920 × 1080: 4.75 → 3.95 ms on one thread). Blocks of
+/// one colour are encoded once: ~2 % slower on random pixels, 1.35× faster on an image whose
+/// right half is flat background, as a render's is.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn encode8_with(t: &EncodeTables, src: [&[f32]; 3], out: &mut [u8]) {
     let mut os = out.chunks_exact_mut(3 * BLOCK);
@@ -542,8 +552,17 @@ fn encode8_with(t: &EncodeTables, src: [&[f32]; 3], out: &mut [u8]) {
     let mut idx = [[0u32; BLOCK]; 3];
     for (((o, r), g), b) in (&mut os).zip(&mut rs).zip(&mut gs).zip(&mut bs) {
         let o: &mut [u8; 3 * BLOCK] = o.try_into().expect("block");
-        for (c, plane) in [r, g, b].into_iter().enumerate() {
-            let plane: &[f32; BLOCK] = plane.try_into().expect("block");
+        let planes: [&[f32; BLOCK]; 3] = [r, g, b].map(|p| p.try_into().expect("block"));
+        // A block of one colour (a rendered background, a flat fill) is encoded once: the same
+        // bits give the same code, so the bytes are those of the look-up path.
+        if planes.iter().all(|p| uniform(p)) {
+            let px = planes.map(|p| encode_with(t, p[0]));
+            for o in o.chunks_exact_mut(3) {
+                o.copy_from_slice(&px);
+            }
+            continue;
+        }
+        for (c, plane) in planes.into_iter().enumerate() {
             encode_prepare(plane, &mut x[c], &mut idx[c]);
         }
         for i in 0..BLOCK {
