@@ -36,10 +36,7 @@ pub enum MethodArg {
 
 /// Screen parameters shared by `prism halftone` and `prism render --halftone`.
 #[derive(clap::Args, Clone, Debug, PartialEq, Default)]
-pub struct HalftoneOptions {
-    /// Halftone the image with this method (off when absent).
-    #[arg(long = "halftone", value_enum, value_name = "METHOD")]
-    pub method: Option<MethodArg>,
+pub struct ScreenOptions {
     /// Separate into cyan, magenta, yellow and black inks (default: one black ink).
     #[arg(long)]
     pub cmyk: bool,
@@ -57,6 +54,17 @@ pub struct HalftoneOptions {
     pub dpi: f32,
 }
 
+/// The halftone options of `prism render`: a method (off when absent) and its screen.
+#[derive(clap::Args, Clone, Debug, PartialEq, Default)]
+pub struct HalftoneOptions {
+    /// Halftone the image with this method (off when absent).
+    #[arg(long = "halftone", value_enum, value_name = "METHOD")]
+    pub method: Option<MethodArg>,
+    /// The screen.
+    #[command(flatten)]
+    pub screen: ScreenOptions,
+}
+
 impl HalftoneOptions {
     /// The library configuration, or `None` when no method was asked for.
     ///
@@ -66,15 +74,16 @@ impl HalftoneOptions {
         let Some(method) = self.method else {
             return Ok(None);
         };
-        if !self.angle.is_finite() {
+        let screen = &self.screen;
+        if !screen.angle.is_finite() {
             return Err(anyhow!("--angle must be a finite number of degrees"));
         }
-        let mut cell = self.cell.unwrap_or(8.0);
-        if let Some(lpi) = self.lpi {
-            if !(lpi > 0.0 && lpi.is_finite() && self.dpi > 0.0 && self.dpi.is_finite()) {
+        let mut cell = screen.cell.unwrap_or(8.0);
+        if let Some(lpi) = screen.lpi {
+            if !(lpi > 0.0 && lpi.is_finite() && screen.dpi > 0.0 && screen.dpi.is_finite()) {
                 return Err(anyhow!("--lpi and --dpi must be positive"));
             }
-            cell = halftone::cell_from_lpi(lpi, self.dpi);
+            cell = halftone::cell_from_lpi(lpi, screen.dpi);
         }
         if !(cell.is_finite() && (1.0..=4096.0).contains(&cell)) {
             return Err(anyhow!(
@@ -110,11 +119,11 @@ impl HalftoneOptions {
             MethodArg::Stucki => ed(Kernel::Stucki),
             MethodArg::BlueNoise => Method::BlueNoise,
         };
-        let inks = if self.cmyk { Inks::Cmyk } else { Inks::Grey };
+        let inks = if screen.cmyk { Inks::Cmyk } else { Inks::Grey };
         Ok(Some(HalftoneConfig {
             method,
             inks,
-            angle: self.angle,
+            angle: screen.angle,
             ..HalftoneConfig::default()
         }))
     }
@@ -143,21 +152,9 @@ pub struct HalftoneArgs {
     /// The method.
     #[arg(long, value_enum, default_value_t = MethodArg::Am)]
     pub method: MethodArg,
-    /// Separate into cyan, magenta, yellow and black inks (default: one black ink).
-    #[arg(long)]
-    pub cmyk: bool,
-    /// AM cell size in pixels (default 8), or the Bayer matrix side (a power of two, default 8).
-    #[arg(long, value_name = "N")]
-    pub cell: Option<f32>,
-    /// Screen angle of the black (or only) ink in degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 45.0)]
-    pub angle: f32,
-    /// AM screen ruling in lines per inch (overrides `--cell`: cell = dpi / lpi).
-    #[arg(long, value_name = "LPI")]
-    pub lpi: Option<f32>,
-    /// Output resolution in dots per inch for `--lpi`.
-    #[arg(long, value_name = "DPI", default_value_t = 300.0)]
-    pub dpi: f32,
+    /// The screen.
+    #[command(flatten)]
+    pub screen: ScreenOptions,
     /// Also write each ink on white as `DIR/<ink>.png`.
     #[arg(long, value_name = "DIR")]
     pub separations: Option<PathBuf>,
@@ -172,11 +169,7 @@ impl HalftoneArgs {
     pub fn options(&self) -> HalftoneOptions {
         HalftoneOptions {
             method: Some(self.method),
-            cmyk: self.cmyk,
-            cell: self.cell,
-            angle: self.angle,
-            lpi: self.lpi,
-            dpi: self.dpi,
+            screen: self.screen.clone(),
         }
     }
 }
