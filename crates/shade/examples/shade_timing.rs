@@ -51,6 +51,30 @@ fn time(iters: usize, mut f: impl FnMut()) -> (f64, f64) {
     (t[0], t[t.len() / 2])
 }
 
+/// Nanoseconds the calling thread has run on a CPU (Linux `schedstat`; 0 elsewhere).
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Min and median CPU time (all threads of `pool` together) of `f` run in `pool`: unlike the
+/// wall clock, it does not count the time other processes hold the CPUs.
+fn cpu_time(pool: &rayon::ThreadPool, iters: usize, mut f: impl FnMut() + Send) -> (f64, f64) {
+    let busy = || pool.broadcast(|_| thread_cpu_ns()).iter().sum::<u64>();
+    pool.install(&mut f);
+    let mut t: Vec<f64> = (0..iters)
+        .map(|_| {
+            let c = busy();
+            pool.install(&mut f);
+            (busy() - c) as f64 * 1e-6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    (t[0], t[t.len() / 2])
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let which = args.get(1).map_or("bench", String::as_str);
@@ -128,6 +152,16 @@ fn main() {
                 name,
                 s1 / s2,
                 size.pixels() as f64 / s2 / 1e3
+            );
+            let (c1, cm1) = cpu_time(&one, iters, || {
+                prism_shade::shade_into(&scene, &screen, &vis, &camera, &config, &mut image)
+            });
+            let (c2, cm2) = cpu_time(&two, iters, || {
+                prism_shade::shade_into(&scene, &screen, &vis, &camera, &config, &mut image)
+            });
+            println!(
+                "{:<18} CPU time: 1 thread {c1:7.2} ms (median {cm1:7.2})  2 threads {c2:7.2} ms (median {cm2:7.2}, both threads)",
+                name
             );
         }
     }

@@ -17,9 +17,12 @@ pub(crate) const BAND_ROWS: usize = 16;
 /// The direction to the viewer, with the camera's inverse computed once.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Viewer {
-    parallel: bool,
-    eye: Vec3,
-    back: Vec3,
+    /// A parallel (orthographic) view: the direction to the viewer is `back` everywhere.
+    pub(crate) parallel: bool,
+    /// The eye point (perspective views).
+    pub(crate) eye: Vec3,
+    /// The unit vector opposite the view direction.
+    pub(crate) back: Vec3,
 }
 
 impl Viewer {
@@ -123,12 +126,17 @@ impl RowWeights {
                 c: (dx * (half - f64::from(pj.y)) - dy * (half - f64::from(pj.x))) * k,
             };
         }
-        let bary = screen.bary[row].map(|b| b.as_dvec3().to_array());
-        let w = [0, 1, 2].map(|j| Plane {
-            a: bary[0][j] * e[0].a + bary[1][j] * e[1].a + bary[2][j] * e[2].a,
-            b: bary[0][j] * e[0].b + bary[1][j] * e[1].b + bary[2][j] * e[2].b,
-            c: bary[0][j] * e[0].c + bary[1][j] * e[1].c + bary[2][j] * e[2].c,
-        });
+        let [b0, b1, b2] = screen.bary[row];
+        let bary = [b0.as_dvec3(), b1.as_dvec3(), b2.as_dvec3()];
+        let mut w = [Plane::default(); 3];
+        for (j, w) in w.iter_mut().enumerate() {
+            let (b0, b1, b2) = (bary[0][j], bary[1][j], bary[2][j]);
+            *w = Plane {
+                a: b0 * e[0].a + b1 * e[1].a + b2 * e[2].a,
+                b: b0 * e[0].b + b1 * e[1].b + b2 * e[2].b,
+                c: b0 * e[0].c + b1 * e[1].c + b2 * e[2].c,
+            };
+        }
         Some(RowWeights { w })
     }
 
@@ -152,6 +160,17 @@ impl RowWeights {
         ))
     }
 
+    /// The weights along scanline `y`: the `y` terms of the planes summed once.
+    #[inline(always)]
+    pub(crate) fn line(&self, y: i32) -> LineWeights {
+        let y = f64::from(y);
+        let [p, q, r] = self.w;
+        LineWeights {
+            a: [p.a, q.a, r.a],
+            c: [p.b * y + p.c, q.b * y + q.c, r.b * y + r.c],
+        }
+    }
+
     /// [`RowWeights::at`], falling back to the shared [`source_barycentrics`] where it fails.
     #[inline(always)]
     pub(crate) fn at_or_reference(
@@ -168,9 +187,39 @@ impl RowWeights {
     }
 }
 
+/// [`RowWeights`] along one scanline `y`: `w_j(x) = a_j·x + (b_j·y + c_j)` with the bracket
+/// summed once per scanline — the same sums as [`RowWeights::at`] in the same order (so the
+/// same bits).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LineWeights {
+    a: [f64; 3],
+    c: [f64; 3],
+}
+
+impl LineWeights {
+    /// As [`RowWeights::at`] at `(x, y)`.
+    #[inline(always)]
+    pub(crate) fn at(&self, x: i32) -> Option<Vec3> {
+        let x = f64::from(x);
+        let w0 = self.a[0] * x + self.c[0];
+        let w1 = self.a[1] * x + self.c[1];
+        let w2 = self.a[2] * x + self.c[2];
+        let d = w0 + w1 + w2;
+        if d == 0.0 || !d.is_finite() {
+            return None;
+        }
+        let inv = 1.0 / d;
+        Some(Vec3::new(
+            (w0 * inv) as f32,
+            (w1 * inv) as f32,
+            (w2 * inv) as f32,
+        ))
+    }
+}
+
 /// The shared weights of the core crate, for the rare pixels [`RowWeights::at`] cannot do.
 #[cold]
-fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y: i32) -> Vec3 {
+pub(crate) fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y: i32) -> Vec3 {
     match TriangleSetup::new(screen, row) {
         Some(setup) => weights(screen, row, &setup, x, y),
         None => Vec3::ZERO,
@@ -206,6 +255,26 @@ impl<T: Clone> RowCache<T> {
             self.value[slot] = f();
         }
         slot
+    }
+
+    /// Marks `id` as cached ahead of computing its value (see [`RowCache::fill`]); `true` when
+    /// it was not, so the caller must compute it.
+    #[inline]
+    pub(crate) fn claim(&mut self, id: u32) -> bool {
+        let slot = id as usize & (CACHE - 1);
+        let new = self.tag[slot] != id;
+        self.tag[slot] = id;
+        new
+    }
+
+    /// Stores the value of a claimed `id` unless another id has claimed its slot since (which
+    /// then computes its own; a later look-up of `id` recomputes it).
+    #[inline]
+    pub(crate) fn fill(&mut self, id: u32, f: impl FnOnce() -> Option<T>) {
+        let slot = id as usize & (CACHE - 1);
+        if self.tag[slot] == id {
+            self.value[slot] = f();
+        }
     }
 
     /// The value in `slot`.
@@ -278,7 +347,7 @@ pub(crate) fn shade_rows<T, S, P>(
 /// The end of the run of `id` that starts at `ids[x]`: whole blocks of 16 are compared without
 /// early exit (vectorised), the rest one by one.
 #[inline]
-fn run_end(ids: &[u32], mut x: usize, id: u32) -> usize {
+pub(crate) fn run_end(ids: &[u32], mut x: usize, id: u32) -> usize {
     const RUN_BLOCK: usize = 16;
     while let Some(block) = ids.get(x..x + RUN_BLOCK) {
         if !block.iter().fold(true, |all, &i| all & (i == id)) {

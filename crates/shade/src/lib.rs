@@ -33,7 +33,9 @@
 //! every pixel depends only on its own visibility entry and on per-row values that are pure
 //! functions of the row (cached per task, see `frame::RowCache`). Per pixel the weights of the
 //! source triangle's vertices come from planes set up once per screen row (three plane
-//! evaluations and a reciprocal), and runs of background pixels are plain fills.
+//! evaluations and a reciprocal), and runs of background pixels are plain fills. Phong shading
+//! gathers each scanline's covered pixels into columns and lights them with vectorised loops
+//! (see the `phong` module).
 //!
 //! ```
 //! use glam::Vec3;
@@ -175,15 +177,7 @@ fn shade_with<const BLINN: bool>(
     let viewer = frame::Viewer::new(camera);
     let bg = config.background;
     if config.shading == Shading::Phong {
-        let pass = phong::Pass::new(scene, screen, viewer);
-        frame::shade_rows(
-            vis,
-            image,
-            parallel,
-            bg,
-            |row| pass.row_setup(row),
-            |s, x, y, row| pass.pixel::<BLINN>(s, x, y, row),
-        );
+        phong::Pass::new(scene, screen, viewer).shade::<BLINN>(vis, image, parallel, bg);
         return;
     }
     match config.shading {

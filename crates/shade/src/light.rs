@@ -226,7 +226,7 @@ const MAX_INT_EXPONENT: f32 = 65_536.0;
 
 /// An exponent (specular shininess, Warn concentration), classified once so the per-pixel power
 /// avoids `powf` for the usual integer values.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Exponent {
     /// A non-negative integer: repeated squaring.
     Int(u32),
@@ -262,6 +262,45 @@ impl Exponent {
                 acc
             }
             Exponent::Real(n) => x.powf(n),
+        }
+    }
+
+    /// [`Exponent::pow`] of every value of `x`, in place: the same products in the same order
+    /// per value (so bit-identical to it), with the loop over the exponent's bits outside the
+    /// loop over the values so the compiler vectorises the latter.
+    #[inline]
+    pub(crate) fn pow_slice(self, x: &mut [f32]) {
+        match self {
+            Exponent::Int(1) => {
+                // `1 · x`, exactly `x`.
+            }
+            Exponent::Int(n) => {
+                let mut base = [0.0f32; 64];
+                for x in x.chunks_mut(64) {
+                    let base = &mut base[..x.len()];
+                    base.copy_from_slice(x);
+                    x.fill(1.0);
+                    let mut n = n;
+                    while n > 0 {
+                        if n & 1 == 1 {
+                            for (a, b) in x.iter_mut().zip(&*base) {
+                                *a *= *b;
+                            }
+                        }
+                        n >>= 1;
+                        if n > 0 {
+                            for b in base.iter_mut() {
+                                *b *= *b;
+                            }
+                        }
+                    }
+                }
+            }
+            Exponent::Real(n) => {
+                for x in x {
+                    *x = x.powf(n);
+                }
+            }
         }
     }
 }

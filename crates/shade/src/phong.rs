@@ -8,18 +8,179 @@
 //! Each screen row is set up once — the perspective weight planes of its source triangle
 //! ([`RowWeights`]), the three vertices' positions, normals and colours gathered, the material,
 //! the double-sided flip and the exponent law folded in — in a small per-task cache keyed by the
-//! row ([`crate::frame::RowCache`]). A pixel then costs three plane evaluations and a reciprocal
-//! for its weights, the three blends, one normalisation and the light loop, whose per-light
-//! constants (cone cosines, flap frames) are computed once per frame
-//! ([`crate::light::Prepared`]). Integer exponents (the usual case) are raised by repeated
-//! squaring instead of `powf`. The setup is cheap on purpose: on dense meshes most triangles
-//! cover a handful of pixels.
+//! row ([`crate::frame::RowCache`]). The setup is cheap on purpose: on dense meshes most
+//! triangles cover a handful of pixels (FlightHelmet at 1080p: about 13 000 visible rows, 17
+//! pixels and 4-pixel runs on average), so it is bound by the cache misses on the row and vertex
+//! tables. Per band of rows, a first scan therefore lists the rows the cache lacks and loads their
+//! table entries all at once ([`Pass::touch`]: independent loads, so the misses overlap) before
+//! they are set up.
+//!
+//! The pixels are then done in two steps per scanline:
+//! 1. **Gather** (scalar, per run of one row): the weights (three plane evaluations along the
+//!    scanline and a reciprocal) and the three blends of position, normal and colour, written as
+//!    columns of a [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows).
+//! 2. **Light** (vectorised, per batch): each step is a loop over the batch's columns —
+//!    normalise the normals, the directions to the viewer, then per directional light `N·L`, the
+//!    specular cosine, the power, and the sum as a select — so the compiler evaluates 4 pixels
+//!    per instruction instead of one `Vec3` at a time. Positional and spot lights (per-pixel
+//!    directions, cones, flaps) keep a scalar loop over the batch. The per-light constants are
+//!    computed once per frame ([`crate::light::Prepared`]); integer exponents (the usual case)
+//!    are raised by repeated squaring instead of `powf`, for a batch with one exponent with the
+//!    loop over the exponent's bits outside the loop over the pixels.
+//!
+//! Every pixel gets exactly the operations of the one-pixel reference (`Pass::pixel`, kept for
+//! the tests), in the same order: only the order in which pixels are done changes, so the image
+//! is the same bits — and the same for any thread count.
 
 use glam::Vec3;
-use prism_core::{Scene, ScreenTriangles};
+use prism_core::{Image, Scene, ScreenTriangles, VisibilityBuffer};
 
-use crate::frame::{RowWeights, Viewer, face};
+use crate::frame::{RowCache, RowWeights, Viewer, face, for_each_band, reference_weights, run_end};
 use crate::light::{Exponent, Prepared};
+
+/// Covered pixels of a scanline lit as one batch at most: a batch's columns stay in the
+/// first-level cache.
+const BATCH: usize = 256;
+
+/// Up to [`BATCH`] covered pixels of one scanline as columns (structure of arrays): what the
+/// interpolation gathered per pixel, before any normalisation or lighting.
+pub(crate) struct Batch {
+    len: usize,
+    /// Column of each pixel in its scanline.
+    x: [u32; BATCH],
+    /// Interpolated position.
+    p: [[f32; BATCH]; 3],
+    /// Interpolated normal, flipped for double-sided back faces, not yet normalised.
+    n: [[f32; BATCH]; 3],
+    /// `Kd` times the interpolated vertex colour.
+    kd: [[f32; BATCH]; 3],
+    /// `Ks`.
+    ks: [[f32; BATCH]; 3],
+    /// `Ka · Ia`: where the light sum starts.
+    ambient: [[f32; BATCH]; 3],
+    /// The specular exponent of each pixel.
+    exponent: [Exponent; BATCH],
+    /// Whether the exponents of the batch differ.
+    mixed: bool,
+    /// Scratch: the direction to the viewer.
+    v: [[f32; BATCH]; 3],
+    /// Scratch: `N·L` of one light.
+    ndotl: [f32; BATCH],
+    /// Scratch: the specular cosine, then its power.
+    spec: [f32; BATCH],
+}
+
+impl Batch {
+    pub(crate) fn new() -> Box<Self> {
+        Box::new(Batch {
+            len: 0,
+            x: [0; BATCH],
+            p: [[0.0; BATCH]; 3],
+            n: [[0.0; BATCH]; 3],
+            kd: [[0.0; BATCH]; 3],
+            ks: [[0.0; BATCH]; 3],
+            ambient: [[0.0; BATCH]; 3],
+            exponent: [Exponent::Int(0); BATCH],
+            mixed: false,
+            v: [[0.0; BATCH]; 3],
+            ndotl: [0.0; BATCH],
+            spec: [0.0; BATCH],
+        })
+    }
+
+    #[inline(always)]
+    fn put(c: &mut [[f32; BATCH]; 3], j: usize, v: Vec3) {
+        c[0][j] = v.x;
+        c[1][j] = v.y;
+        c[2][j] = v.z;
+    }
+}
+
+/// Normalises the vectors `(x[j], y[j], z[j])` in place, to zero where that fails (as
+/// [`Vec3::normalize_or_zero`]). The columns are separate arguments so the compiler knows they
+/// do not overlap and vectorises the loop; so are the other column loops below.
+fn normalize_columns(x: &mut [f32], y: &mut [f32], z: &mut [f32]) {
+    let m = x.len();
+    let (y, z) = (&mut y[..m], &mut z[..m]);
+    for j in 0..m {
+        [x[j], y[j], z[j]] = normalize_or(x[j], y[j], z[j], [0.0; 3]);
+    }
+}
+
+/// The unit vectors from the points `p` to `eye`, `back` where that fails (as
+/// [`Viewer::to_viewer`] for a perspective view).
+fn view_columns(
+    eye: Vec3,
+    back: [f32; 3],
+    [px, py, pz]: [&[f32]; 3],
+    vx: &mut [f32],
+    vy: &mut [f32],
+    vz: &mut [f32],
+) {
+    let m = vx.len();
+    let (px, py, pz, vy, vz) = (&px[..m], &py[..m], &pz[..m], &mut vy[..m], &mut vz[..m]);
+    for j in 0..m {
+        [vx[j], vy[j], vz[j]] = normalize_or(eye.x - px[j], eye.y - py[j], eye.z - pz[j], back);
+    }
+}
+
+/// For a light in direction `l`: `N·L` into `ndotl`, and the specular cosine clamped at zero
+/// (Blinn's `N·H` or Phong's `R·V`) into `spec`.
+fn cosines<const BLINN: bool>(
+    l: Vec3,
+    [nx, ny, nz]: [&[f32]; 3],
+    [vx, vy, vz]: [&[f32]; 3],
+    ndotl: &mut [f32],
+    spec: &mut [f32],
+) {
+    let m = ndotl.len();
+    let (nx, ny, nz) = (&nx[..m], &ny[..m], &nz[..m]);
+    let (vx, vy, vz, spec) = (&vx[..m], &vy[..m], &vz[..m], &mut spec[..m]);
+    for j in 0..m {
+        let d = (nx[j] * l.x) + (ny[j] * l.y) + (nz[j] * l.z);
+        ndotl[j] = d;
+        let c = if BLINN {
+            let h = normalize_or(l.x + vx[j], l.y + vy[j], l.z + vz[j], [0.0; 3]);
+            (nx[j] * h[0]) + (ny[j] * h[1]) + (nz[j] * h[2])
+        } else {
+            let k = 2.0 * d;
+            let r = [nx[j] * k - l.x, ny[j] * k - l.y, nz[j] * k - l.z];
+            (r[0] * vx[j]) + (r[1] * vy[j]) + (r[2] * vz[j])
+        };
+        spec[j] = c.max(0.0);
+    }
+}
+
+/// One channel of one light's term: `sum += e·(kd·(N·L) + ks·spec)` where `N·L > 0` (a
+/// select, not a branch: an unlit pixel keeps its sum).
+fn accumulate(e: f32, ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32], sum: &mut [f32]) {
+    let m = sum.len();
+    let (ndotl, spec, kd, ks) = (&ndotl[..m], &spec[..m], &kd[..m], &ks[..m]);
+    for j in 0..m {
+        let d = ndotl[j];
+        let lit = sum[j] + e * ((kd[j] * d) + (ks[j] * spec[j]));
+        sum[j] = if d > 0.0 { lit } else { sum[j] };
+    }
+}
+
+/// A run of one id on a scanline of a band.
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    line: u32,
+    start: u32,
+    end: u32,
+    id: u32,
+}
+
+/// Per-task scratch of [`Pass::shade`].
+pub(crate) struct Scratch {
+    cache: RowCache<RowSetup>,
+    batch: Box<Batch>,
+    /// The covered runs of the band being shaded, scanline by scanline.
+    runs: Vec<Run>,
+    /// Rows of the band claimed in the cache, to set up.
+    pending: Vec<u32>,
+}
 
 /// Everything a pixel of one screen row needs.
 #[derive(Clone, Copy, Debug)]
@@ -45,16 +206,41 @@ pub(crate) struct Pass<'a> {
     screen: &'a ScreenTriangles,
     viewer: Viewer,
     lights: Vec<Prepared>,
+    /// Per material: `Ka · Ia`, `Ks` and the classified exponent, computed once per frame.
+    materials: Vec<(Vec3, Vec3, Exponent)>,
+}
+
+/// `v` normalised, or `fallback` where that fails: [`Vec3::normalize_or`] written out per
+/// component (the same operations, so the same bits), in a form the compiler vectorises.
+#[inline(always)]
+fn normalize_or(x: f32, y: f32, z: f32, fallback: [f32; 3]) -> [f32; 3] {
+    let rcp = 1.0 / ((x * x) + (y * y) + (z * z)).sqrt();
+    if rcp.is_finite() && rcp > 0.0 {
+        [x * rcp, y * rcp, z * rcp]
+    } else {
+        fallback
+    }
 }
 
 impl<'a> Pass<'a> {
     pub(crate) fn new(scene: &'a Scene, screen: &'a ScreenTriangles, viewer: Viewer) -> Self {
         let lights = Prepared::all(&scene.lights);
+        let mats = &scene.materials;
+        let materials = (0..mats.len())
+            .map(|m| {
+                (
+                    mats.ambient[m] * scene.lights.ambient,
+                    mats.specular[m],
+                    Exponent::new(mats.shininess[m]),
+                )
+            })
+            .collect();
         Pass {
             scene,
             screen,
             viewer,
             lights,
+            materials,
         }
     }
 
@@ -64,31 +250,300 @@ impl<'a> Pass<'a> {
         let scene = self.scene;
         let t = self.screen.source[row].index();
         let vx = &scene.vertices;
-        let vs = scene.triangles.vertices[t].map(|v| v as usize);
-        let cols = vs.map(|v| vx.color[v]);
+        let [a, b, c] = scene.triangles.vertices[t];
+        let (a, b, c) = (a as usize, b as usize, c as usize);
+        let cols = [vx.color[a], vx.color[b], vx.color[c]];
         let uniform = cols[0] == cols[1] && cols[1] == cols[2];
         let m = scene.triangles.material[t].index();
-        let mats = &scene.materials;
+        let diffuse = scene.materials.diffuse[m];
+        let (ambient, specular, exponent) = self.materials[m];
         let flip = scene.triangles.double_sided[t] && face(scene, &self.viewer, t).2;
         Some(RowSetup {
             weights,
-            position: vs.map(|v| vx.position[v]),
-            normal: vs.map(|v| vx.normal[v]),
+            position: [vx.position[a], vx.position[b], vx.position[c]],
+            normal: [vx.normal[a], vx.normal[b], vx.normal[c]],
             color: (!uniform).then_some(cols),
-            diffuse: if uniform {
-                mats.diffuse[m] * cols[0]
-            } else {
-                mats.diffuse[m]
-            },
+            diffuse: if uniform { diffuse * cols[0] } else { diffuse },
             flip,
-            ambient: mats.ambient[m] * scene.lights.ambient,
-            specular: mats.specular[m],
-            exponent: Exponent::new(mats.shininess[m]),
+            ambient,
+            specular,
+            exponent,
         })
     }
 
-    /// The colour of pixel `(x, y)` of screen row `row` set up as `s`.
+    /// Shades every pixel of `vis` into `image`. Per band: a first scan splits each scanline
+    /// into runs of one id, fills the background runs, and lists the rows the cache lacks;
+    /// their table entries are touched all at once (independent loads, so the misses overlap)
+    /// before their setups are computed; then, per scanline, the covered pixels are
+    /// interpolated run by run into a [`Batch`], which is normalised and lit column by column
+    /// (vectorised loops). Every pixel gets exactly the operations of [`Pass::pixel`], in the
+    /// same order, so the image is the same bits.
+    pub(crate) fn shade<const BLINN: bool>(
+        &self,
+        vis: &VisibilityBuffer,
+        image: &mut Image,
+        parallel: bool,
+        background: Vec3,
+    ) {
+        let width = vis.width() as usize;
+        let init = || Scratch {
+            cache: RowCache::new(),
+            batch: Batch::new(),
+            runs: Vec::new(),
+            pending: Vec::new(),
+        };
+        for_each_band(vis, image, parallel, init, |st, px| {
+            let y0 = px.start / width.max(1);
+            st.runs.clear();
+            st.pending.clear();
+            let mut warm = 0u32;
+            let lines = px
+                .id
+                .chunks(width)
+                .zip(px.r.chunks_mut(width))
+                .zip(px.g.chunks_mut(width))
+                .zip(px.b.chunks_mut(width));
+            for (line, (((ids, r), g), b)) in lines.enumerate() {
+                let mut x = 0;
+                while x < ids.len() {
+                    let id = ids[x];
+                    let end = run_end(ids, x, id);
+                    if id == VisibilityBuffer::NONE {
+                        r[x..end].fill(background.x);
+                        g[x..end].fill(background.y);
+                        b[x..end].fill(background.z);
+                    } else {
+                        st.runs.push(Run {
+                            line: line as u32,
+                            start: x as u32,
+                            end: end as u32,
+                            id,
+                        });
+                        if st.cache.claim(id) {
+                            st.pending.push(id);
+                        }
+                        // Load the run's pixels (a value per cache line) so that writing
+                        // them later hits the cache.
+                        for k in (x..end).step_by(16).chain([end - 1]) {
+                            warm ^= r[k].to_bits() ^ g[k].to_bits() ^ b[k].to_bits();
+                        }
+                    }
+                    x = end;
+                }
+            }
+            std::hint::black_box(warm);
+            self.touch(&st.pending);
+            for &id in &st.pending {
+                st.cache.fill(id, || self.row_setup(id as usize));
+            }
+            let Scratch {
+                cache, batch, runs, ..
+            } = st;
+            let mut i = 0;
+            while i < runs.len() {
+                let line = runs[i].line as usize;
+                let o = line * width;
+                let y = (y0 + line) as i32;
+                let mut out = [
+                    &mut px.r[o..o + width],
+                    &mut px.g[o..o + width],
+                    &mut px.b[o..o + width],
+                ];
+                batch.len = 0;
+                while let Some(run) = runs.get(i).filter(|r| r.line as usize == line) {
+                    i += 1;
+                    let (id, mut x, end) = (run.id, run.start as usize, run.end as usize);
+                    let slot = cache.slot(id, || self.row_setup(id as usize));
+                    let Some(s) = cache.get(slot) else {
+                        out[0][x..end].fill(background.x);
+                        out[1][x..end].fill(background.y);
+                        out[2][x..end].fill(background.z);
+                        continue;
+                    };
+                    while x < end {
+                        if batch.len == BATCH {
+                            self.light::<BLINN>(&mut *batch, &mut out);
+                            batch.len = 0;
+                        }
+                        let to = end.min(x + BATCH - batch.len);
+                        self.gather(s, batch, x, to, y, id as usize);
+                        x = to;
+                    }
+                }
+                if batch.len > 0 {
+                    self.light::<BLINN>(&mut *batch, &mut out);
+                }
+            }
+        });
+    }
+
+    /// Loads the table entries the setups of `rows` will read, stage by stage (each stage's
+    /// loads are independent of each other, so their cache misses overlap instead of queueing
+    /// behind the setup arithmetic one row at a time). Changes nothing.
+    fn touch(&self, rows: &[u32]) {
+        let (sc, tr) = (self.screen, &self.scene.triangles);
+        let vx = &self.scene.vertices;
+        let mut acc = 0u32;
+        for &r in rows {
+            let r = r as usize;
+            acc ^= sc.xy[r][0].x as u32 ^ sc.xy[r][2].y as u32;
+            acc ^= sc.inv_w[r][0].to_bits() ^ sc.inv_w[r][2].to_bits();
+            acc ^= sc.bary[r][0].x.to_bits() ^ sc.bary[r][2].z.to_bits();
+            acc ^= sc.source[r].get();
+        }
+        for &r in rows {
+            let t = sc.source[r as usize].index();
+            acc ^= tr.vertices[t][0] ^ tr.vertices[t][2];
+            acc ^= tr.material[t].get() ^ u32::from(tr.double_sided[t]);
+        }
+        for &r in rows {
+            let t = sc.source[r as usize].index();
+            for v in tr.vertices[t] {
+                let v = v as usize;
+                acc ^= vx.position[v].x.to_bits() ^ vx.position[v].z.to_bits();
+                acc ^= vx.normal[v].x.to_bits() ^ vx.normal[v].z.to_bits();
+                acc ^= vx.color[v].x.to_bits() ^ vx.color[v].z.to_bits();
+            }
+        }
+        std::hint::black_box(acc);
+    }
+
+    /// Interpolates pixels `x0..x1` of scanline `y` of screen row `row` set up as `s` into the
+    /// next entries of `batch` (which must have room).
     #[inline(always)]
+    fn gather(&self, s: &RowSetup, batch: &mut Batch, x0: usize, x1: usize, y: i32, row: usize) {
+        let j0 = batch.len;
+        let j1 = j0 + (x1 - x0);
+        assert!(j1 <= BATCH);
+        if j0 == 0 {
+            batch.mixed = false;
+        } else if batch.exponent[0] != s.exponent {
+            batch.mixed = true;
+        }
+        let line = s.weights.line(y);
+        // Per pixel, even the row's constants: runs are a few pixels long on dense meshes,
+        // where a store per pixel beats a fill loop per run.
+        for (j, x) in (j0..j1).zip(x0..x1) {
+            let w = match line.at(x as i32) {
+                Some(w) => w,
+                None => reference_weights(self.screen, row, x as i32, y),
+            };
+            let blend = |a: &[Vec3; 3]| a[0] * w.x + a[1] * w.y + a[2] * w.z;
+            let n = blend(&s.normal);
+            // Flipping before the normalisation gives the same bits as after it.
+            let n = if s.flip { -n } else { n };
+            let kd = match &s.color {
+                Some(c) => s.diffuse * blend(c),
+                None => s.diffuse,
+            };
+            batch.x[j] = x as u32;
+            Batch::put(&mut batch.p, j, blend(&s.position));
+            Batch::put(&mut batch.n, j, n);
+            Batch::put(&mut batch.kd, j, kd);
+            Batch::put(&mut batch.ks, j, s.specular);
+            Batch::put(&mut batch.ambient, j, s.ambient);
+            batch.exponent[j] = s.exponent;
+        }
+        batch.len = j1;
+    }
+
+    /// Normalises and lights the pixels of `batch` and writes them to their columns of the
+    /// scanline planes `out`. Each step is a loop over the batch's columns (structure of
+    /// arrays) that the compiler vectorises; the batch's normals are normalised in place.
+    fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut [&mut [f32]; 3]) {
+        let m = batch.len;
+        let viewer = self.viewer;
+        let [nx, ny, nz] = &mut batch.n;
+        let (nx, ny, nz) = (&mut nx[..m], &mut ny[..m], &mut nz[..m]);
+        normalize_columns(nx, ny, nz);
+        let [px, py, pz] = &batch.p;
+        let (px, py, pz) = (&px[..m], &py[..m], &pz[..m]);
+        let [vx, vy, vz] = &mut batch.v;
+        let (vx, vy, vz) = (&mut vx[..m], &mut vy[..m], &mut vz[..m]);
+        let back = viewer.back.to_array();
+        if viewer.parallel {
+            vx.fill(back[0]);
+            vy.fill(back[1]);
+            vz.fill(back[2]);
+        } else {
+            view_columns(viewer.eye, back, [px, py, pz], vx, vy, vz);
+        }
+        let (nx, ny, nz) = (&*nx, &*ny, &*nz);
+        let (vx, vy, vz) = (&*vx, &*vy, &*vz);
+        let [kr, kg, kb] = &batch.kd;
+        let (kr, kg, kb) = (&kr[..m], &kg[..m], &kb[..m]);
+        let [sr, sg, sb] = &batch.ks;
+        let (sr, sg, sb) = (&sr[..m], &sg[..m], &sb[..m]);
+        let [ar, ag, ab] = &mut batch.ambient;
+        let (ar, ag, ab) = (&mut ar[..m], &mut ag[..m], &mut ab[..m]);
+
+        let ndotl = &mut batch.ndotl[..m];
+        let spec = &mut batch.spec[..m];
+        let exponent = &batch.exponent[..m];
+        for light in &self.lights {
+            match *light {
+                Prepared::Directional {
+                    to_light,
+                    intensity,
+                } => {
+                    if intensity == Vec3::ZERO {
+                        continue;
+                    }
+                    cosines::<BLINN>(to_light, [nx, ny, nz], [vx, vy, vz], ndotl, spec);
+                    if batch.mixed {
+                        for (s, e) in spec.iter_mut().zip(exponent) {
+                            *s = e.pow(*s);
+                        }
+                    } else {
+                        exponent[0].pow_slice(spec);
+                    }
+                    let (ndotl, spec) = (&*ndotl, &*spec);
+                    accumulate(intensity.x, ndotl, spec, kr, sr, ar);
+                    accumulate(intensity.y, ndotl, spec, kg, sg, ag);
+                    accumulate(intensity.z, ndotl, spec, kb, sb, ab);
+                }
+                Prepared::Positional { .. } => {
+                    for j in 0..m {
+                        let p = Vec3::new(px[j], py[j], pz[j]);
+                        let n = Vec3::new(nx[j], ny[j], nz[j]);
+                        let v = Vec3::new(vx[j], vy[j], vz[j]);
+                        let (l, intensity) = light.incident(p);
+                        if intensity == Vec3::ZERO {
+                            continue;
+                        }
+                        let ndotl = n.dot(l);
+                        if ndotl <= 0.0 {
+                            continue;
+                        }
+                        let cos = if BLINN {
+                            n.dot((l + v).normalize_or_zero())
+                        } else {
+                            (n * (2.0 * ndotl) - l).dot(v)
+                        };
+                        let spec = exponent[j].pow(cos.max(0.0));
+                        let kd = Vec3::new(kr[j], kg[j], kb[j]);
+                        let ks = Vec3::new(sr[j], sg[j], sb[j]);
+                        let add = intensity * (kd * ndotl + ks * spec);
+                        ar[j] += add.x;
+                        ag[j] += add.y;
+                        ab[j] += add.z;
+                    }
+                }
+            }
+        }
+        let xs = &batch.x[..m];
+        let [r, g, b] = out;
+        for (j, &x) in xs.iter().enumerate() {
+            let x = x as usize;
+            r[x] = ar[j];
+            g[x] = ag[j];
+            b[x] = ab[j];
+        }
+    }
+
+    /// The colour of pixel `(x, y)` of screen row `row` set up as `s`, one pixel at a time: the
+    /// reference the batched path of [`Pass::shade`] must match bit for bit.
+    #[cfg(test)]
     pub(crate) fn pixel<const BLINN: bool>(
         &self,
         s: &RowSetup,
@@ -125,5 +580,101 @@ impl<'a> Pass<'a> {
             sum += intensity * (diffuse * ndotl + s.specular * spec);
         }
         sum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use prism_core::{Camera, FrameSize, Lights, Projection, geometry, procedural};
+
+    /// The batched pass against [`Pass::pixel`], bit for bit, at every pixel of a frame wide
+    /// enough for a scanline to fill more than one batch.
+    fn check(scene: &Scene, projection: Projection) {
+        let (w, h) = (900, 400);
+        let size = FrameSize::new(w, h).unwrap();
+        let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
+        let screen = geometry::transform(scene, &camera);
+        let rows: Vec<u32> = (0..screen.len() as u32).collect();
+        let vis = prism_hsr::zbuffer::render(&screen, &rows);
+        let widest = vis
+            .id
+            .chunks(w as usize)
+            .map(|l| l.iter().filter(|&&i| i != VisibilityBuffer::NONE).count())
+            .max();
+        assert!(widest > Some(BATCH), "{widest:?}");
+        let pass = Pass::new(scene, &screen, Viewer::new(&camera));
+        let bg = Vec3::new(0.25, 0.5, 0.75);
+        for blinn in [false, true] {
+            // Stale colours where the frame is background, the background elsewhere: every
+            // pixel must be written (or already hold its value).
+            let mut image = Image::new(size, bg);
+            for (i, &id) in vis.id.iter().enumerate() {
+                if id == VisibilityBuffer::NONE && i % 3 == 0 {
+                    image.r[i] = 9.0;
+                    image.b[i] = -0.0;
+                }
+            }
+            if blinn {
+                pass.shade::<true>(&vis, &mut image, false, bg);
+            } else {
+                pass.shade::<false>(&vis, &mut image, false, bg);
+            }
+            for (i, &id) in vis.id.iter().enumerate() {
+                let (x, y) = ((i % w as usize) as i32, (i / w as usize) as i32);
+                let setup = (id != VisibilityBuffer::NONE)
+                    .then(|| pass.row_setup(id as usize))
+                    .flatten();
+                let expected = match setup {
+                    None => bg,
+                    Some(s) if blinn => pass.pixel::<true>(&s, x, y, id as usize),
+                    Some(s) => pass.pixel::<false>(&s, x, y, id as usize),
+                };
+                assert_eq!(
+                    image.get(i).to_array().map(f32::to_bits),
+                    expected.to_array().map(f32::to_bits),
+                    "blinn {blinn}, pixel ({x}, {y}): {} vs {expected}",
+                    image.get(i)
+                );
+            }
+        }
+    }
+
+    fn cloud() -> Scene {
+        procedural::lit_cloud_scene(procedural::CloudDetail::TEST)
+    }
+
+    #[test]
+    fn batched_pass_matches_the_pixel_reference_bit_for_bit() {
+        // Two materials (mixed exponents in a batch), a double-sided field, directional,
+        // point and spot lights.
+        let mut scene = cloud();
+        check(&scene, Projection::perspective_default());
+        check(&scene, Projection::parallel_default());
+        // Varying vertex colours, a fractional exponent, more double-sided triangles.
+        for (i, c) in scene.vertices.color.iter_mut().enumerate() {
+            *c = Vec3::new(1.0, (i % 7) as f32 / 7.0, (i % 3) as f32 / 3.0);
+        }
+        scene.materials.shininess[0] = 12.5;
+        for (i, d) in scene.triangles.double_sided.iter_mut().enumerate() {
+            *d |= i % 5 == 0;
+        }
+        check(&scene, Projection::perspective_default());
+    }
+
+    #[test]
+    fn directional_only_matches_the_pixel_reference_bit_for_bit() {
+        let mut scene = cloud();
+        let mut lights = Lights {
+            ambient: Vec3::splat(0.1),
+            ..Default::default()
+        };
+        lights.push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::new(1.0, 0.9, 0.8));
+        lights.push_directional(Vec3::new(0.5, 0.2, -1.0), Vec3::ZERO);
+        lights.push_directional(Vec3::new(0.5, -0.2, 1.0), Vec3::splat(0.3));
+        scene.lights = lights;
+        check(&scene, Projection::perspective_default());
+        scene.materials.shininess = vec![1.0; scene.materials.shininess.len()];
+        check(&scene, Projection::perspective_default());
     }
 }
