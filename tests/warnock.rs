@@ -161,9 +161,10 @@ fn decisions_cover_every_kind_on_a_cloud() {
         .into_iter()
         .find(|c| c.name == "sphere_cloud_medium")
         .unwrap();
-    // Large enough that surrounding triangles outgrow the pixel-level windows.
-    // Front faces only, so a window inside one triangle can have it alone ("surround fill").
-    let camera = case.cameras[0].with_size(FrameSize::new(800, 600).unwrap());
+    // Large enough that surrounding triangles outgrow the (default, 512-pixel) pixel-level
+    // windows. Front faces only, so a window inside one triangle can have it alone ("surround
+    // fill").
+    let camera = case.cameras[0].with_size(FrameSize::new(3200, 2400).unwrap());
     let tris = geometry::transform(&case.scene, &camera);
     let sel: Vec<u32> = all_rows(&tris)
         .into_iter()
@@ -432,8 +433,8 @@ fn bvh_and_list_identical_on_large_scenes() {
     }
 }
 
-/// `pixel_window = 1` (the classic descent to single pixels) and the default 64 give identical
-/// buffers, for both candidate sources, on the built cases and a sphere cloud.
+/// `pixel_window = 1` (the classic descent to single pixels), 64, 256, the default 512 and 1024
+/// give identical buffers, for both candidate sources, on the built cases and a sphere cloud.
 #[test]
 fn pixel_window_one_equals_sixty_four() {
     let mut frames = Vec::new();
@@ -478,8 +479,15 @@ fn pixel_window_one_equals_sixty_four() {
                 s1.windows_visited() >= s64.windows_visited(),
                 "{name}: a larger pixel window visits more windows"
             );
-            // Zero counts as one.
+            // Zero counts as one; 256, the default (512) and a larger window agree too.
             assert_eq!(at(0).0, one, "{name} {candidates:?}: pixel_window 0");
+            for pixel_window in [256, 512, 1024] {
+                assert_eq!(
+                    at(pixel_window).0,
+                    one,
+                    "{name} {candidates:?}: pixel_window 1 vs {pixel_window} differ"
+                );
+            }
         }
     }
 }

@@ -9,7 +9,10 @@
 //! `WARNOCK_STATS=1` also prints each variant's statistics; `WARNOCK_ONLY=bvh|list` runs one
 //! variant `reps` times without timing (for `perf record` / `perf stat`). `WARNOCK_BUILD=1` also
 //! times obvhs builds alone over the selected rows' screen boxes (x, y in pixels, z the depth
-//! range), for a few build settings.
+//! range), for a few build settings. `WARNOCK_PIXEL_WINDOW=64,256` times both variants with each
+//! of the given pixel windows in the same repetitions (one line each). Each line gives the
+//! medians and their ratios, then the minima and the BVH/list and BVH/z-buffer ratios of minima
+//! (steadier on a loaded machine).
 
 use std::path::Path;
 use std::time::Instant;
@@ -85,44 +88,73 @@ fn main() {
             build_times(&tris, &sel, reps);
         }
         let mut vis = VisibilityBuffer::new(size);
-        let (bvh, list) = (WarnockConfig::default(), WarnockConfig::list());
-        let (mut tz, mut tb, mut tl) = (Vec::new(), Vec::new(), Vec::new());
+        // (label, BVH config, list config) per pixel window asked for.
+        let windows: Vec<Option<u32>> = match std::env::var("WARNOCK_PIXEL_WINDOW") {
+            Ok(v) => v.split(',').map(|p| p.trim().parse().ok()).collect(),
+            Err(_) => vec![None],
+        };
+        let variants: Vec<(String, WarnockConfig, WarnockConfig)> = windows
+            .iter()
+            .map(|pw| {
+                let (mut bvh, mut list) = (WarnockConfig::default(), WarnockConfig::list());
+                if let Some(pw) = *pw {
+                    (bvh.pixel_window, list.pixel_window) = (pw, pw);
+                }
+                let label = pw.map_or(String::new(), |pw| format!(" [pixel_window {pw}]"));
+                (label, bvh, list)
+            })
+            .collect();
         let reference = zbuffer::render(&tris, &sel);
-        let mut sb = String::new();
-        let mut sl = String::new();
         if let Ok(only) = std::env::var("WARNOCK_ONLY") {
             // Profiling aid: one variant only, no timing.
+            let (_, bvh, list) = variants[0];
             let config = if only == "list" { list } else { bvh };
             for _ in 0..reps {
                 let _ = warnock::render_into(&tris, &sel, &mut vis, &config);
             }
             continue;
         }
+        let mut tz = Vec::new();
+        let mut tv = vec![(Vec::new(), Vec::new()); variants.len()];
+        let mut sv = vec![(String::new(), String::new()); variants.len()];
         for _ in 0..reps {
             let t = Instant::now();
             let _ = zbuffer::render_into(&tris, &sel, &mut vis);
             tz.push(t.elapsed().as_secs_f64() * 1e3);
-            let t = Instant::now();
-            let s = warnock::render_into(&tris, &sel, &mut vis, &bvh);
-            tb.push(t.elapsed().as_secs_f64() * 1e3);
-            assert!(vis == reference, "{name}: BVH differs from the z-buffer");
-            sb = s.json();
-            let t = Instant::now();
-            let s = warnock::render_into(&tris, &sel, &mut vis, &list);
-            tl.push(t.elapsed().as_secs_f64() * 1e3);
-            assert!(vis == reference, "{name}: list differs from the z-buffer");
-            sl = s.json();
+            for (k, (_, bvh, list)) in variants.iter().enumerate() {
+                let t = Instant::now();
+                let s = warnock::render_into(&tris, &sel, &mut vis, bvh);
+                tv[k].0.push(t.elapsed().as_secs_f64() * 1e3);
+                assert!(vis == reference, "{name}: BVH differs from the z-buffer");
+                sv[k].0 = s.json();
+                let t = Instant::now();
+                let s = warnock::render_into(&tris, &sel, &mut vis, list);
+                tv[k].1.push(t.elapsed().as_secs_f64() * 1e3);
+                assert!(vis == reference, "{name}: list differs from the z-buffer");
+                sv[k].1 = s.json();
+            }
         }
-        let (z, b, l) = (median(&mut tz), median(&mut tb), median(&mut tl));
-        println!(
-            "{name} {w}x{h} ({} selected): zbuffer {z:.2} ms, warnock {b:.2} ms, warnock-list {l:.2} ms; BVH/list {:.2}, BVH/zbuffer {:.2}, list/zbuffer {:.2}",
-            sel.len(),
-            b / l,
-            b / z,
-            l / z
-        );
-        if std::env::var("WARNOCK_STATS").is_ok() {
-            println!("  bvh:  {sb}\n  list: {sl}");
+        let zmin = tz.iter().copied().fold(f64::INFINITY, f64::min);
+        let z = median(&mut tz);
+        for (k, (label, _, _)) in variants.iter().enumerate() {
+            let (tb, tl) = &mut tv[k];
+            let (bmin, lmin) = (
+                tb.iter().copied().fold(f64::INFINITY, f64::min),
+                tl.iter().copied().fold(f64::INFINITY, f64::min),
+            );
+            let (b, l) = (median(tb), median(tl));
+            println!(
+                "{name} {w}x{h} ({} selected){label}: zbuffer {z:.2} ms, warnock {b:.2} ms, warnock-list {l:.2} ms; BVH/list {:.2}, BVH/zbuffer {:.2}, list/zbuffer {:.2} (minima: {zmin:.2}, {bmin:.2}, {lmin:.2} ms; {:.2}, {:.2})",
+                sel.len(),
+                b / l,
+                b / z,
+                l / z,
+                bmin / lmin,
+                bmin / zmin,
+            );
+            if std::env::var("WARNOCK_STATS").is_ok() {
+                println!("  bvh:  {}\n  list: {}", sv[k].0, sv[k].1);
+            }
         }
     }
 }

@@ -12,6 +12,9 @@
 //! - **contained** — the triangle's bbox lies within the window (counted on its own for the stats);
 //! - **intersecting** — the rest. Contained and intersecting are treated alike by the decisions.
 //!
+//! A triangle whose bbox has at most `TINY_BOX` (8) pixels, none of whose centres it covers, is
+//! no candidate anywhere (it could never win a pixel): it is dropped at setup.
+//!
 //! # Depth bounds, exactly
 //! [`DepthPlane::at`](prism_core::raster::DepthPlane::at) computes
 //! `(z0 + dzdx·(x − x0)) + dzdy·(y − y0)` in `f32`. Every operation there is monotonic in its
@@ -28,7 +31,7 @@
 //!   alone, "in-front fill" if it hid others);
 //! - nothing remains → background; exactly one non-surrounding candidate remains → rasterise it
 //!   clipped to the window ("single");
-//! - otherwise a window of at most [`WarnockConfig::pixel_window`] pixels (64 by default) is a
+//! - otherwise a window of at most [`WarnockConfig::pixel_window`] pixels (512 by default) is a
 //!   *pixel-level* window ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of
 //!   its pixels — the nearest candidate at the pixel centre with [`VisibilityBuffer::closer`]
 //!   against the cleared background, exactly as the z-buffer does. Here the candidates are
@@ -50,8 +53,8 @@
 //! background). Taking that nearest over `L(W)` directly is the same minimum over a superset
 //! whose extra members lose at `p` strictly or do not cover it: the same id and depth, for each
 //! pixel, without the up to 85 windows per 8×8 block (each classifying its parent's survivors
-//! again) that the descent visits. The tests check `pixel_window` 1 and 64 give identical
-//! buffers.
+//! again) that the descent visits. The tests check `pixel_window` 1, 64, 256, 512 and 1024 give
+//! identical buffers.
 //!
 //! Every written depth is `setup.depth_at(x, y)` and every written pixel passes the same
 //! `closer(depth, row, 1.0, NONE)` test that a cleared z-buffer applies, so the result equals the
@@ -61,18 +64,22 @@
 //! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors,
 //! all classified, since the children need the whole list.
 //!
-//! [`Candidates::Bvh`] builds a BVH per frame with obvhs over the triangles' screen-space boxes
-//! (x, y the pixel bbox, z the depth range), with its cheapest settings (`fastest_build`: PLOC
-//! with the minimum search radius, no reinsertion, no collapse; the build's buffers are kept
-//! between frames, see `BUILDER`). The tree is converted into a flat layout for the traversal:
-//! subtrees of at most four triangles become leaves, the triangles are set up in the leaf
-//! order (a leaf's triangles are contiguous), and each node holds an integer rect refitted from
-//! the set-up bboxes and the smallest depth bound below it. Its
-//! advantage is that a window need not look at everything:
+//! [`Candidates::Bvh`] builds a BVH per frame with obvhs over *groups* of `GROUP` (4)
+//! consecutive selected rows: each group's screen-space box (x, y the pixel bboxes, z the depth
+//! ranges, united) is one obvhs primitive, so the build handles a quarter of the triangles (rows
+//! that follow each other in a mesh are mostly neighbours on screen, so a group's box is barely
+//! larger than a leaf of four triangles would be). obvhs runs with its cheapest settings
+//! (`fastest_build`: PLOC with the minimum search radius, no reinsertion, no collapse; its
+//! buffers are kept between frames, see `BUILDER`), on one thread while the triangles are set
+//! up on the others, in selection order. The tree is laid out depth first in 16-byte nodes (a
+//! leaf is one group: contiguous prims), each holding an `i16` rect refitted from the set-up
+//! bboxes and the smallest depth bound below it. Its advantage is that a window
+//! need not look at everything:
 //! - *phase A*: only a triangle whose bbox contains the window can surround it, and then every
 //!   ancestor's box contains the window too, so walking the few nodes that contain the window
 //!   finds every surrounding triangle and the exact nearest surrounding depth first;
-//! - *phase B*: the nodes overlapping the window are walked nearer child first, subtrees whose
+//! - *phase B*: the nodes overlapping the window are walked nearer child first (a node is tested
+//!   before it is pushed), subtrees whose
 //!   smallest depth bound lies behind the nearest surrounding polygon (the window's or the
 //!   parent's) are skipped whole, and — in windows larger than `BVH_FULL_PIXELS` (1024), which
 //!   will be split whatever else they hold — the walk stops at the second survivor. Profiling
@@ -89,12 +96,16 @@
 //! still offers a window).
 //!
 //! # Parallelism and bounds
-//! Triangle setup runs on rayon; the obvhs build is sequential (its `parallel` feature is off
-//! in the workspace, and measured no faster on two cores). Windows with more than
-//! [`WarnockConfig::task_pixels`] pixels are processed sequentially from the viewport down; smaller
-//! windows become tasks that rayon runs into private buffers, copied back row by row (tasks are
-//! disjoint). The quadtree and every decision are the same for any thread count, so the
-//! result is bit-identical. Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
+//! Triangle setup runs on rayon, alongside the obvhs build (`rayon::join`; the build itself is
+//! sequential: over a quarter of the rows it is a few per cent of a frame's work and hidden
+//! behind the setup, so obvhs's `parallel` feature, which below 100k primitives parallelises
+//! only its sort, is left off). Windows with more than [`WarnockConfig::task_pixels`] pixels
+//! are processed sequentially from the viewport down; smaller windows become tasks that rayon
+//! runs, each writing straight into its own row segments of the frame (tasks are disjoint; the
+//! segments are split off the frame's rows). The frame is not cleared beforehand: every final
+//! window clears (or fills) its own pixels, so each pixel is written about once. The quadtree
+//! and every decision are the same for any thread count, so the result is bit-identical.
+//! Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
 //! for the largest frame); each window does work linear in its candidate count.
 
 use std::cell::RefCell;
@@ -149,7 +160,7 @@ impl Default for WarnockConfig {
             record_windows: false,
             parallel: true,
             task_pixels: 4096,
-            pixel_window: 64,
+            pixel_window: 512,
         }
     }
 }
@@ -355,50 +366,78 @@ pub fn render_into(
     vis: &mut VisibilityBuffer,
     config: &WarnockConfig,
 ) -> WarnockStats {
-    vis.clear(tris.size);
-    let (prims, mut bvh) = match config.candidates {
-        Candidates::Bvh => {
-            // obvhs builds over the rows' screen-space boxes; the triangles are then set up
-            // straight in its leaf order (`primitive_indices`), so a leaf's triangles are
-            // contiguous in memory and no table is reordered afterwards.
-            let aabb = |&row: &u32| screen_aabb(tris, row);
-            let aabbs: Vec<Aabb> = if config.parallel {
-                selection.par_iter().with_min_len(4096).map(aabb).collect()
-            } else {
-                selection.iter().map(aabb).collect()
-            };
-            let (rows, nodes) = BUILDER.with_borrow_mut(|(builder, bvh2)| {
-                builder.build_with_bvh(
-                    bvh2,
-                    BVH_BUILD.ploc_search_distance,
-                    &aabbs,
-                    (0..aabbs.len() as u32).collect(),
-                    BVH_BUILD.sort_precision,
-                    BVH_BUILD.search_depth_threshold,
-                );
-                let flat = flatten(bvh2, selection);
-                if bvh2.nodes.len() > 2 * BUILDER_KEEP {
-                    // Do not hold on to a very large frame's buffers.
-                    *builder = PlocBuilder::new();
-                    *bvh2 = Bvh2::default();
-                }
-                flat
-            });
-            (setup_prims(tris, &rows, config.parallel), Some(nodes))
-        }
-        Candidates::List => (setup_prims(tris, selection, config.parallel), None),
-    };
-    let boxes: Vec<PixelRect>;
-    if let Some(nodes) = &mut bvh {
-        let zlo: Vec<f32>;
-        (boxes, zlo) = prims.iter().map(|p| (p.setup.bbox, p.zlo)).unzip();
-        refit(nodes, &boxes, &zlo);
-    } else {
-        boxes = prims.iter().map(|p| p.setup.bbox).collect();
+    // Every pixel is rewritten: the windows decided in phase 1 are cleared one by one and the
+    // tasks' buffers copied over the rest, so only a size change needs the buffers rebuilt.
+    let size = tris.size;
+    if vis.size() != size || vis.id.len() != size.pixels() || vis.depth.len() != size.pixels() {
+        vis.clear(size);
     }
+    let tables = TABLES.with_borrow_mut(std::mem::take);
+    let (tables, bvh) = match config.candidates {
+        Candidates::Bvh => {
+            // obvhs builds over groups of `GROUP` consecutive selected rows (their screen-space
+            // boxes, united); the triangles are set up in selection order meanwhile, and each
+            // obvhs leaf (one group) becomes a flat leaf over its contiguous rows.
+            let build = || {
+                let groups = selection.chunks(GROUP);
+                let aabb = |rows: &[u32]| {
+                    let mut b = screen_aabb(tris, rows[0]);
+                    for &row in &rows[1..] {
+                        b = b.union(&screen_aabb(tris, row));
+                    }
+                    b
+                };
+                let aabbs: Vec<Aabb> = if config.parallel {
+                    selection
+                        .par_chunks(GROUP)
+                        .with_min_len(1024)
+                        .map(aabb)
+                        .collect()
+                } else {
+                    groups.map(aabb).collect()
+                };
+                BUILDER.with_borrow_mut(|(builder, bvh2)| {
+                    builder.build_with_bvh(
+                        bvh2,
+                        BVH_BUILD.ploc_search_distance,
+                        &aabbs,
+                        (0..aabbs.len() as u32).collect(),
+                        BVH_BUILD.sort_precision,
+                        BVH_BUILD.search_depth_threshold,
+                    );
+                    let nodes = flatten(bvh2);
+                    if bvh2.nodes.len() > 2 * BUILDER_KEEP {
+                        // Do not hold on to a very large frame's buffers.
+                        *builder = PlocBuilder::new();
+                        *bvh2 = Bvh2::default();
+                    }
+                    nodes
+                })
+            };
+            let setup = || {
+                let mut t = tables;
+                t.fill(tris, selection, config.parallel);
+                t.pad(GROUP);
+                t
+            };
+            let (tables, mut nodes) = if config.parallel {
+                rayon::join(setup, build)
+            } else {
+                (setup(), build())
+            };
+            refit(&mut nodes, &tables.boxes, &tables.zlo, config.parallel);
+            (tables, Some(nodes))
+        }
+        Candidates::List => {
+            let mut t = tables;
+            t.fill(tris, selection, config.parallel);
+            (t, None)
+        }
+    };
+    let (prims, boxes) = (&tables.prims[..], &tables.boxes[..]);
     let ctx = Ctx {
-        prims: &prims,
-        boxes: &boxes,
+        prims,
+        boxes,
         bvh: bvh.as_deref(),
         config,
     };
@@ -414,7 +453,7 @@ pub fn render_into(
         Some(_) => Start::Bvh(Vec::new()),
         None => Start::List(
             (0..prims.len() as u32)
-                .filter(|&p| !prims[p as usize].setup.bbox.is_empty())
+                .filter(|&p| !boxes[p as usize].is_empty())
                 .map(|prim| Entry {
                     prim,
                     surround: false,
@@ -422,6 +461,7 @@ pub fn render_into(
                 .collect(),
         ),
     };
+    let width = size.width() as usize;
     let mut tasks = Vec::new();
     let root = Task {
         rect: frame,
@@ -434,71 +474,58 @@ pub fn render_into(
     } else {
         // Phase 1: the large windows, sequentially, straight into the frame.
         let (mut worker, from) = Worker::new(&ctx, root.start);
-        let (id, depth) = (&mut vis.id[..], &mut vis.depth[..]);
         let mut canvas = Canvas {
             rect: frame,
-            id,
-            depth,
+            rows: frame_rows(vis, width).collect(),
         };
         worker.window(&mut canvas, frame, 0, from, f32::INFINITY, Some(&mut tasks));
         stats.add(&worker.stats);
     }
 
-    // Phase 2: the small windows, in parallel, into private buffers.
-    let run = |task: Task| -> TaskOut {
-        let (mut worker, from) = Worker::new(&ctx, task.start);
-        let n = pixels(&task.rect) as usize;
-        let (mut id, mut depth) = (vec![VisibilityBuffer::NONE; n], vec![1.0f32; n]);
-        let mut canvas = Canvas {
-            rect: task.rect,
-            id: &mut id,
-            depth: &mut depth,
-        };
-        worker.window(&mut canvas, task.rect, task.level, from, task.cull, None);
-        TaskOut {
-            rect: task.rect,
-            id,
-            depth,
-            stats: worker.stats,
-        }
-    };
-    let outs: Vec<TaskOut> = if config.parallel {
-        tasks.into_par_iter().map(run).collect()
-    } else {
-        tasks.into_iter().map(run).collect()
-    };
-
-    // Phase 3: copy back (tasks are disjoint, so rows can be filled in parallel) and add up the
-    // statistics in task order.
-    let width = tris.size.width() as usize;
-    let copy_row = |y: usize, id: &mut [u32], depth: &mut [f32]| {
-        let y = y as i32;
-        for out in outs.iter().filter(|o| o.rect.y0 <= y && y < o.rect.y1) {
-            let r = out.rect;
-            let (w, k) = (r.width() as usize, (y - r.y0) as usize);
-            let x0 = r.x0 as usize;
-            id[x0..x0 + w].copy_from_slice(&out.id[k * w..(k + 1) * w]);
-            depth[x0..x0 + w].copy_from_slice(&out.depth[k * w..(k + 1) * w]);
-        }
-    };
-    if config.parallel {
-        vis.id
-            .par_chunks_mut(width)
-            .zip(vis.depth.par_chunks_mut(width))
-            .enumerate()
-            .for_each(|(y, (id, depth))| copy_row(y, id, depth));
-    } else {
-        for (y, (id, depth)) in vis
-            .id
-            .chunks_mut(width)
-            .zip(vis.depth.chunks_mut(width))
-            .enumerate()
-        {
-            copy_row(y, id, depth);
+    // Phase 2: the small windows, in parallel, each straight into its own rows of the frame (the
+    // tasks are disjoint; each gets its row segments, split off the frame's rows left to right).
+    let mut segments: Vec<Vec<Row<'_>>> = tasks
+        .iter()
+        .map(|t| Vec::with_capacity(t.rect.height() as usize))
+        .collect();
+    let mut order: Vec<(i32, i32, usize)> = tasks
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| (t.rect.y0..t.rect.y1).map(move |y| (y, t.rect.x0, k)))
+        .collect();
+    order.sort_unstable();
+    let mut next = order.iter().peekable();
+    for (y, (mut id, mut depth)) in frame_rows(vis, width).enumerate() {
+        let mut at = 0;
+        while let Some(&(_, x0, k)) = next.next_if(|e| e.0 == y as i32) {
+            let (x0, x1) = (x0 as usize, tasks[k].rect.x1 as usize);
+            let (seg_id, rest_id) = std::mem::take(&mut id)[x0 - at..].split_at_mut(x1 - x0);
+            let (seg_depth, rest_depth) =
+                std::mem::take(&mut depth)[x0 - at..].split_at_mut(x1 - x0);
+            (id, depth, at) = (rest_id, rest_depth, x1);
+            segments[k].push((seg_id, seg_depth));
         }
     }
+    let run = |(task, rows): (Task, Vec<Row<'_>>)| -> WarnockStats {
+        let (mut worker, from) = Worker::new(&ctx, task.start);
+        let mut canvas = Canvas {
+            rect: task.rect,
+            rows,
+        };
+        worker.window(&mut canvas, task.rect, task.level, from, task.cull, None);
+        worker.stats
+    };
+    let outs: Vec<WarnockStats> = if config.parallel {
+        tasks.into_par_iter().zip(segments).map(run).collect()
+    } else {
+        tasks.into_iter().zip(segments).map(run).collect()
+    };
+    // The statistics, added up in task order.
     for out in &outs {
-        stats.add(&out.stats);
+        stats.add(out);
+    }
+    if tables.prims.capacity() <= BUILDER_KEEP {
+        TABLES.with_borrow_mut(|t| *t = tables);
     }
     stats
 }
@@ -573,6 +600,20 @@ impl Prim {
             row,
             zlo: zlo.max(-f32::MAX),
         })
+    }
+
+    /// The box a candidate is looked for in: its bbox, or an empty one (outside every window)
+    /// when the bbox is tiny and no pixel centre in it is covered. Such a triangle could never
+    /// win a pixel; dropping it changes no picture, only which windows need splitting.
+    #[inline]
+    fn candidate_box(&self) -> PixelRect {
+        let b = self.setup.bbox;
+        if pixels(&b) <= TINY_BOX
+            && !(b.y0..b.y1).any(|y| (b.x0..b.x1).any(|x| self.setup.covers(x, y)))
+        {
+            return PixelRect::default();
+        }
+        b
     }
 
     /// An entry for a row that covers no pixel centre: empty bbox, outside every window.
@@ -675,6 +716,10 @@ impl Prim {
     }
 }
 
+/// Bboxes of at most this many pixels are tested pixel by pixel for coverage
+/// ([`Prim::candidate_box`]).
+const TINY_BOX: u64 = 8;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Class {
     Outside,
@@ -684,18 +729,21 @@ enum Class {
 }
 
 /// The obvhs build settings: `fastest_build` — PLOC with the minimum search radius, no
-/// reinsertion, one triangle per leaf and no collapse. The windows' queries are 2D overlaps whose
-/// cost is dominated by the triangles they classify, which barely depends on the tree's quality
-/// (see the example `warnock_timing`), so the cheapest build wins; [`flatten`] merges the small
-/// subtrees into leaves.
+/// reinsertion, one primitive (group of [`GROUP`] rows) per leaf and no collapse. The windows'
+/// queries are 2D overlaps whose cost is dominated by the triangles they classify, which barely
+/// depends on the tree's quality (see the example `warnock_timing`), so the cheapest build wins.
 const BVH_BUILD: BvhBuildParams = BvhBuildParams::fastest_build();
 
-/// Frames up to this many triangles leave obvhs's buffers in [`BUILDER`] for the next one.
+/// Frames up to this many triangles (or groups) leave their buffers in [`BUILDER`] and
+/// [`TABLES`] for the next one.
 const BUILDER_KEEP: usize = 1 << 18;
 
 thread_local! {
+    /// The per-triangle tables, kept between frames on each thread (up to [`BUILDER_KEEP`]
+    /// triangles): fresh allocations this large are new pages the kernel faults in and clears.
+    static TABLES: RefCell<Tables> = RefCell::new(Tables::default());
     /// obvhs's PLOC builder and tree, kept between frames on each thread (up to
-    /// [`BUILDER_KEEP`] triangles, about 250 bytes each): allocated afresh every frame, their
+    /// [`BUILDER_KEEP`] groups, about 250 bytes each): allocated afresh every frame, their
     /// buffers are new pages the kernel faults in and clears, which profiling showed costing
     /// about as much as the build itself. Only the buffers are reused; every build starts over.
     static BUILDER: RefCell<(PlocBuilder, Bvh2)> =
@@ -731,175 +779,260 @@ fn screen_aabb(tris: &ScreenTriangles, row: u32) -> Aabb {
     )
 }
 
-/// The flat traversal layout of an obvhs tree, and the rows in its leaf order.
-///
-/// The obvhs nodes are walked depth first from the root; a subtree with at most [`LEAF_SIZE`]
-/// triangles (or an obvhs leaf) becomes one flat leaf whose rows are appended to the order
-/// (`selection[primitive_indices[..]]` of its obvhs leaves, left to right), so a flat leaf's
-/// triangles are `first..first + count` of that order. An inner node's two children are
-/// allocated next to each other, after it. This merges the bottom levels of the obvhs tree the
-/// way its collapse pass would (which costs more than the whole PLOC build here) without
-/// changing its topology above them. The rects and depth bounds are filled in by [`refit`].
-/// Returns no nodes for an empty tree.
-fn flatten(bvh: &Bvh2, selection: &[u32]) -> (Vec<u32>, Vec<Node>) {
-    let mut rows = Vec::with_capacity(selection.len());
-    let mut nodes = Vec::new();
-    if bvh.nodes.is_empty() || selection.is_empty() {
-        return (rows, nodes);
+/// The flat traversal layout of an obvhs tree built over the groups of [`GROUP`] consecutive
+/// selected rows: a leaf holds one group ([`Node::rows`] of the selection, hence of the prims),
+/// an inner node's two children follow each other, after it. The nodes are laid out depth first
+/// (a subtree is contiguous, so a query walks memory mostly forwards: measured ~5% faster than
+/// obvhs's own PLOC order); a leaf of several groups (reinsertion, collapse) becomes a small
+/// subtree. The rects and depth bounds are filled in by [`refit`]. Returns no nodes for an
+/// empty tree.
+fn flatten(bvh: &Bvh2) -> Vec<Node> {
+    if bvh.nodes.is_empty() || bvh.primitive_indices.is_empty() {
+        return Vec::new();
     }
-    // Triangles below each reachable node, children before parents: PLOC places children after
-    // their parent, so a backwards pass over the array does; otherwise a pre-order of the
-    // reachable nodes walked backwards. Bounded: a well-formed tree reaches each node once.
-    let mut count = vec![0u32; bvh.nodes.len()];
-    let mut count_node = |n: u32| {
-        let b = &bvh.nodes[n as usize];
-        count[n as usize] = if b.prim_count > 0 {
-            b.prim_count
-        } else {
-            count[b.first_index as usize].saturating_add(count[b.first_index as usize + 1])
-        };
-    };
-    if bvh.children_are_ordered_after_parents {
-        (0..bvh.nodes.len() as u32).rev().for_each(&mut count_node);
-    } else {
-        let mut order = Vec::with_capacity(bvh.nodes.len());
-        let mut stack = vec![0u32];
-        while let Some(n) = stack.pop() {
-            if order.len() >= bvh.nodes.len() {
-                debug_assert!(false, "malformed obvhs tree");
-                break;
-            }
-            order.push(n);
-            let b = &bvh.nodes[n as usize];
-            if b.prim_count == 0 {
-                stack.push(b.first_index);
-                stack.push(b.first_index + 1);
-            }
+    let leaf = Node::leaf;
+    // (work, flat node): an obvhs node, or a run of primitive indices of an obvhs leaf.
+    enum Work {
+        Node(u32),
+        Prims(usize, usize),
+    }
+    let mut nodes = vec![Node::EMPTY];
+    let mut todo = vec![(Work::Node(0), 0usize)];
+    let mut budget = 2 * bvh.nodes.len() + 2 * bvh.primitive_indices.len();
+    while let Some((work, at)) = todo.pop() {
+        if budget == 0 {
+            debug_assert!(false, "malformed obvhs tree");
+            break;
         }
-        order.into_iter().rev().for_each(&mut count_node);
-    }
-    // (obvhs node, flat node); the right child is pushed first so rows follow the tree left to
-    // right.
-    nodes.push(Node::EMPTY);
-    let mut todo = vec![(0u32, 0usize)];
-    let mut below = Vec::new();
-    while let Some((n, at)) = todo.pop() {
-        let b = &bvh.nodes[n as usize];
-        if b.prim_count > 0 || count[n as usize] as usize <= LEAF_SIZE {
-            let first = rows.len() as u32;
-            below.clear();
-            below.push(n);
-            while let Some(m) = below.pop() {
-                let c = &bvh.nodes[m as usize];
-                if c.prim_count > 0 {
-                    let (f, k) = (c.first_index as usize, c.prim_count as usize);
-                    rows.extend(
-                        bvh.primitive_indices[f..f + k]
-                            .iter()
-                            .map(|&i| selection[i as usize]),
-                    );
+        budget -= 1;
+        let (l, r) = match work {
+            Work::Node(n) => {
+                let b = &bvh.nodes[n as usize];
+                if b.prim_count == 0 {
+                    (Work::Node(b.first_index), Work::Node(b.first_index + 1))
+                } else if b.prim_count == 1 {
+                    nodes[at] = leaf(bvh.primitive_indices[b.first_index as usize]);
+                    continue;
                 } else {
-                    below.push(c.first_index + 1);
-                    below.push(c.first_index);
+                    let (f, k) = (b.first_index as usize, b.prim_count as usize);
+                    (Work::Prims(f, k / 2), Work::Prims(f + k / 2, k - k / 2))
                 }
             }
-            nodes[at].first = first;
-            nodes[at].count = rows.len() as u32 - first;
-        } else {
-            let left = nodes.len();
-            nodes.push(Node::EMPTY);
-            nodes.push(Node::EMPTY);
-            nodes[at].first = left as u32;
-            nodes[at].count = 0;
-            todo.push((b.first_index + 1, left + 1));
-            todo.push((b.first_index, left));
-        }
+            Work::Prims(f, 1) => {
+                nodes[at] = leaf(bvh.primitive_indices[f]);
+                continue;
+            }
+            Work::Prims(f, k) => (Work::Prims(f, k / 2), Work::Prims(f + k / 2, k - k / 2)),
+        };
+        let left = nodes.len();
+        nodes.push(Node::EMPTY);
+        nodes.push(Node::EMPTY);
+        nodes[at] = Node::inner(left as u32);
+        todo.push((r, left + 1));
+        todo.push((l, left));
     }
-    (rows, nodes)
+    nodes
 }
 
 /// Fills in the flat nodes' integer rects (inclusive) and smallest `zlo` from the set-up
-/// triangles (`boxes` and `zlo` of the prims in the leaf order of [`flatten`], packed so the pass
-/// streams 20 bytes a triangle; dead rows add nothing to a box). Children come after their
-/// parent, so a backwards pass refits children first.
-fn refit(nodes: &mut [Node], boxes: &[PixelRect], zlo: &[f32]) {
+/// triangles (`boxes` are their bboxes; dead rows add nothing to a box): the leaves in parallel,
+/// then the inner nodes in one backwards pass (children come after their parent).
+fn refit(nodes: &mut [Node], boxes: &[PixelRect], zlo: &[f32], parallel: bool) {
+    // Every group's leaf, fitted in one streaming pass over the tables (the tree visits the
+    // groups in no memory order, and the small table of leaves stays in cache where the boxes
+    // would not).
+    let fit = |(g, (boxes, zlo)): (usize, (&[PixelRect], &[f32]))| {
+        let (mut x0, mut y0, mut x1, mut y1, mut zmin) =
+            (i32::MAX, i32::MAX, i32::MIN, i32::MIN, f32::INFINITY);
+        for (r, &z) in boxes.iter().zip(zlo) {
+            if r.is_empty() {
+                continue;
+            }
+            x0 = x0.min(r.x0);
+            y0 = y0.min(r.y0);
+            x1 = x1.max(r.x1 - 1);
+            y1 = y1.max(r.y1 - 1);
+            zmin = zmin.min(z);
+        }
+        let mut n = Node::leaf(g as u32);
+        if x0 <= x1 {
+            // Inside the frame, whose sides fit `i16`.
+            (n.x0, n.y0, n.x1, n.y1) = (x0 as i16, y0 as i16, x1 as i16, y1 as i16);
+            n.zmin = zmin;
+        }
+        n
+    };
+    let leaves: Vec<Node> = if parallel {
+        boxes
+            .par_chunks(GROUP)
+            .zip(zlo.par_chunks(GROUP))
+            .enumerate()
+            .with_min_len(1024)
+            .map(fit)
+            .collect()
+    } else {
+        boxes
+            .chunks(GROUP)
+            .zip(zlo.chunks(GROUP))
+            .enumerate()
+            .map(fit)
+            .collect()
+    };
+    let fit_leaf = |n: &mut Node| {
+        if n.is_leaf() {
+            *n = leaves[(n.link & !LEAF) as usize];
+        }
+    };
+    if parallel {
+        nodes.par_iter_mut().with_min_len(4096).for_each(fit_leaf);
+    } else {
+        nodes.iter_mut().for_each(fit_leaf);
+    }
     for i in (0..nodes.len()).rev() {
         let n = nodes[i];
-        let (first, count) = (n.first as usize, n.count as usize);
-        nodes[i] = if count > 0 {
-            let mut node = Node {
-                first: n.first,
-                count: n.count,
-                ..Node::EMPTY
-            };
-            for (r, &z) in boxes[first..first + count]
-                .iter()
-                .zip(&zlo[first..first + count])
-            {
-                if r.is_empty() {
-                    continue;
-                }
-                node.x0 = node.x0.min(r.x0);
-                node.y0 = node.y0.min(r.y0);
-                node.x1 = node.x1.max(r.x1 - 1);
-                node.y1 = node.y1.max(r.y1 - 1);
-                node.zmin = node.zmin.min(z);
-            }
-            node
-        } else {
-            let (l, r) = (nodes[first], nodes[first + 1]);
-            Node {
+        if !n.is_leaf() {
+            let (l, r) = (nodes[n.link as usize], nodes[n.link as usize + 1]);
+            nodes[i] = Node {
                 x0: l.x0.min(r.x0),
                 y0: l.y0.min(r.y0),
                 x1: l.x1.max(r.x1),
                 y1: l.y1.max(r.y1),
                 zmin: l.zmin.min(r.zmin),
-                first: n.first,
-                count: 0,
-            }
+                link: n.link,
+            };
+        }
+    }
+}
+
+/// Consecutive selected rows per obvhs primitive (and per flat leaf). Rows that follow each other
+/// in a mesh are mostly neighbours on screen, so a group's box is barely larger than its
+/// triangles', and the build handles a quarter of the primitives.
+const GROUP: usize = 4;
+
+/// The per-triangle tables of a frame, in selection order. Kept between frames on each thread
+/// (see [`TABLES`]): written afresh every frame, but into memory already mapped.
+#[derive(Default)]
+struct Tables {
+    prims: Vec<Prim>,
+    /// `prims[i].setup.bbox`, packed (see [`Ctx::boxes`]).
+    boxes: Vec<PixelRect>,
+    /// `prims[i].zlo`, packed (for [`refit`]).
+    zlo: Vec<f32>,
+    /// Scratch: the boxes and `zlo` side by side.
+    packed: Vec<(PixelRect, f32)>,
+}
+
+impl Tables {
+    /// Appends dead entries up to a multiple of `group` (whole BVH leaves).
+    fn pad(&mut self, group: usize) {
+        while self.prims.len() % group != 0 {
+            let dead = Prim::dead(VisibilityBuffer::NONE);
+            self.boxes.push(dead.setup.bbox);
+            self.zlo.push(dead.zlo);
+            self.prims.push(dead);
+        }
+    }
+
+    /// Sets up `rows` of `tris`, in order (in parallel when allowed). A row that covers no pixel
+    /// centre becomes a dead entry with an empty bbox — outside every window, in no list and in
+    /// no BVH box — so the tables are written in place, without filtering.
+    fn fill(&mut self, tris: &ScreenTriangles, rows: &[u32], parallel: bool) {
+        // One pass over the rows writes all three tables (the prims are too large to read again
+        // from cache).
+        let make = |&row: &u32| {
+            let p = Prim::new(tris, row).unwrap_or_else(|| Prim::dead(row));
+            let b = p.candidate_box();
+            (p, (b, p.zlo))
         };
+        if parallel {
+            rows.par_iter()
+                .with_min_len(1024)
+                .map(make)
+                .unzip_into_vecs(&mut self.prims, &mut self.packed);
+            self.packed
+                .par_iter()
+                .with_min_len(4096)
+                .copied()
+                .unzip_into_vecs(&mut self.boxes, &mut self.zlo);
+        } else {
+            self.prims.clear();
+            self.boxes.clear();
+            self.zlo.clear();
+            for (p, (b, z)) in rows.iter().map(make) {
+                self.prims.push(p);
+                self.boxes.push(b);
+                self.zlo.push(z);
+            }
+        }
     }
 }
 
-/// Triangles per flat BVH leaf, at most (unless an obvhs leaf holds more).
-const LEAF_SIZE: usize = 4;
-
-/// Sets up `rows` of `tris`, in order (in parallel when allowed; `collect` keeps the order). A
-/// row that covers no pixel centre becomes a dead entry with an empty bbox — outside every
-/// window, in no list and in no BVH box — so the table is written in place, without filtering.
-fn setup_prims(tris: &ScreenTriangles, rows: &[u32], parallel: bool) -> Vec<Prim> {
-    let make = |&row: &u32| Prim::new(tris, row).unwrap_or(Prim::dead(row));
-    if parallel {
-        rows.par_iter().with_min_len(1024).map(make).collect()
-    } else {
-        rows.iter().map(make).collect()
-    }
-}
-
-/// A flat binary BVH node: inclusive pixel rect, smallest `zlo` below it; a leaf holds `count > 0`
-/// triangles from `first` (in leaf order), an inner node has children `first` and `first + 1`.
+/// A flat binary BVH node, 16 bytes: inclusive pixel rect (frame sides fit `i16`), smallest
+/// `zlo` below it, and a link: [`LEAF`] and a group index (the node holds that group's
+/// [`GROUP`] rows, see [`Node::rows`]), or the index of the first of its two children (`link`
+/// and `link + 1`).
 #[derive(Clone, Copy, Debug)]
 struct Node {
-    x0: i32,
-    y0: i32,
-    x1: i32,
-    y1: i32,
+    x0: i16,
+    y0: i16,
+    x1: i16,
+    y1: i16,
     zmin: f32,
-    first: u32,
-    count: u32,
+    link: u32,
 }
 
+/// The leaf flag of [`Node::link`].
+const LEAF: u32 = 1 << 31;
+
 impl Node {
-    /// An empty box (min > max) with no triangles.
+    /// An empty box (min > max).
     const EMPTY: Node = Node {
-        x0: i32::MAX,
-        y0: i32::MAX,
-        x1: i32::MIN,
-        y1: i32::MIN,
+        x0: i16::MAX,
+        y0: i16::MAX,
+        x1: i16::MIN,
+        y1: i16::MIN,
         zmin: f32::INFINITY,
-        first: 0,
-        count: 0,
+        link: 0,
     };
+
+    /// A leaf over group `group`, its box still empty.
+    fn leaf(group: u32) -> Node {
+        Node {
+            link: LEAF | group,
+            ..Node::EMPTY
+        }
+    }
+
+    /// An inner node whose children are `child` and `child + 1`, its box still empty.
+    fn inner(child: u32) -> Node {
+        Node {
+            link: child,
+            ..Node::EMPTY
+        }
+    }
+
+    #[inline]
+    fn is_leaf(&self) -> bool {
+        self.link & LEAF != 0
+    }
+
+    /// A leaf's prims (the tables are padded to whole groups).
+    #[inline]
+    fn rows(&self) -> Range<usize> {
+        let first = (self.link & !LEAF) as usize * GROUP;
+        first..first + GROUP
+    }
+
+    /// The rect, inclusive: `(x0, y0, x1, y1)`.
+    #[inline]
+    fn rect(&self) -> (i32, i32, i32, i32) {
+        (
+            i32::from(self.x0),
+            i32::from(self.y0),
+            i32::from(self.x1),
+            i32::from(self.y1),
+        )
+    }
 }
 
 struct Ctx<'a> {
@@ -949,29 +1082,68 @@ struct Task {
     cull: f32,
 }
 
-struct TaskOut {
-    rect: PixelRect,
-    id: Vec<u32>,
-    depth: Vec<f32>,
-    stats: WarnockStats,
+/// Writes a pixel of a cleared window if `depth` passes the test a cleared z-buffer applies:
+/// depth ≤ 1.0 (and not NaN) wins over background.
+#[inline]
+fn put(id: &mut u32, depth: &mut f32, row: u32, d: f32) {
+    if VisibilityBuffer::closer(d, row, 1.0, VisibilityBuffer::NONE) {
+        *id = row;
+        *depth = d;
+    }
 }
 
-/// Pixels a worker writes: `rect` of the frame, row-major.
+/// The largest of `depths` (never NaN: canvas depths are the background or won a strict
+/// comparison), in eight independent lanes so the loop vectorises; `-∞` for none.
+#[inline]
+fn row_max(depths: &[f32]) -> f32 {
+    let mut lanes = [f32::NEG_INFINITY; 8];
+    let mut chunks = depths.chunks_exact(8);
+    for c in &mut chunks {
+        for (m, &d) in lanes.iter_mut().zip(c) {
+            *m = if d > *m { d } else { *m };
+        }
+    }
+    let mut far = chunks
+        .remainder()
+        .iter()
+        .fold(f32::NEG_INFINITY, |m, &d| m.max(d));
+    for m in lanes {
+        far = far.max(m);
+    }
+    far
+}
+
+/// One row of pixels a worker writes: ids and depths, the same columns.
+type Row<'a> = (&'a mut [u32], &'a mut [f32]);
+
+/// The frame's rows.
+fn frame_rows(vis: &mut VisibilityBuffer, width: usize) -> impl Iterator<Item = Row<'_>> {
+    vis.id.chunks_mut(width).zip(vis.depth.chunks_mut(width))
+}
+
+/// Pixels a worker writes: `rect` of the frame, one row slice (columns `rect.x0..rect.x1`) per
+/// frame row from `rect.y0`. Windows are written only once decided, each cleared first: the
+/// frame may hold an earlier picture.
 struct Canvas<'a> {
     rect: PixelRect,
-    id: &'a mut [u32],
-    depth: &'a mut [f32],
+    rows: Vec<Row<'a>>,
 }
 
 impl Canvas<'_> {
+    /// Columns `x0..x1` of frame row `y`.
     #[inline]
-    fn put(&mut self, x: i32, y: i32, row: u32, depth: f32) {
-        // The test a cleared z-buffer applies: depth ≤ 1.0 (and not NaN) wins over background.
-        if VisibilityBuffer::closer(depth, row, 1.0, VisibilityBuffer::NONE) {
-            let i = (y - self.rect.y0) as usize * self.rect.width() as usize
-                + (x - self.rect.x0) as usize;
-            self.id[i] = row;
-            self.depth[i] = depth;
+    fn row(&mut self, y: i32, x0: i32, x1: i32) -> (&mut [u32], &mut [f32]) {
+        let (id, depth) = &mut self.rows[(y - self.rect.y0) as usize];
+        let (a, b) = ((x0 - self.rect.x0) as usize, (x1 - self.rect.x0) as usize);
+        (&mut id[a..b], &mut depth[a..b])
+    }
+
+    /// Resets window `r` to the background.
+    fn clear(&mut self, r: &PixelRect) {
+        for y in r.y0..r.y1 {
+            let (id, depth) = self.row(y, r.x0, r.x1);
+            id.fill(VisibilityBuffer::NONE);
+            depth.fill(1.0);
         }
     }
 }
@@ -1096,29 +1268,41 @@ impl<'a> Worker<'a> {
         let mut stack = std::mem::take(&mut self.stack);
 
         // Phase A: the triangles whose bbox contains the window (all surrounding ones among them).
+        // A node is tested before it is pushed (its children when its parent is expanded).
+        let mut hidden = 0u64;
+        let contains = |node: &Node, hidden: &mut u64| {
+            let (nx0, ny0, nx1, ny1) = node.rect();
+            if nx0 > wx0 || nx1 < wx1 || ny0 > wy0 || ny1 < wy1 {
+                return false;
+            }
+            if cull_in < node.zmin {
+                *hidden += 1;
+                return false;
+            }
+            true
+        };
         stack.clear();
-        stack.extend(self.frontier[parent.clone()].iter().map(|&n| (n, false)));
+        for &n in &self.frontier[parent.clone()] {
+            if contains(&nodes[n as usize], &mut hidden) {
+                stack.push((n, false));
+            }
+        }
         while let Some((n, _)) = stack.pop() {
             visited += 1;
             let node = nodes[n as usize];
-            if node.x0 > wx0 || node.x1 < wx1 || node.y0 > wy0 || node.y1 < wy1 {
-                continue;
-            }
-            if cull_in < node.zmin {
-                self.stats.bvh_nodes_hidden += 1;
-                continue;
-            }
-            if node.count > 0 {
-                let first = node.first as usize;
-                let leaf = &boxes[first..first + node.count as usize];
-                for (k, b) in (first..).zip(leaf) {
+            if node.is_leaf() {
+                let rows = node.rows();
+                for (k, b) in rows.clone().zip(&boxes[rows]) {
                     if bbox_contains(b) {
                         self.consider(k as u32, w, best);
                     }
                 }
             } else {
-                stack.push((node.first, false));
-                stack.push((node.first + 1, false));
+                for c in [node.link, node.link + 1] {
+                    if contains(&nodes[c as usize], &mut hidden) {
+                        stack.push((c, false));
+                    }
+                }
             }
         }
         let mut found = self.arena.len() - start;
@@ -1141,7 +1325,22 @@ impl<'a> Worker<'a> {
         let mut complete = true;
         stack.clear();
         // (node, whether an ancestor on its path is already in the new frontier)
-        stack.extend(self.frontier[parent].iter().rev().map(|&n| (n, false)));
+        let admit = |node: &Node, hidden: &mut u64| {
+            let (nx0, ny0, nx1, ny1) = node.rect();
+            if nx1 < wx0 || nx0 > wx1 || ny1 < wy0 || ny0 > wy1 {
+                return false;
+            }
+            if cull < node.zmin {
+                *hidden += 1;
+                return false;
+            }
+            true
+        };
+        for &n in self.frontier[parent].iter().rev() {
+            if admit(&nodes[n as usize], &mut hidden) {
+                stack.push((n, false));
+            }
+        }
         while let Some((n, recorded)) = stack.pop() {
             if !full && survivors >= 2 {
                 complete = false;
@@ -1152,22 +1351,15 @@ impl<'a> Worker<'a> {
             }
             visited += 1;
             let node = nodes[n as usize];
-            if node.x1 < wx0 || node.x0 > wx1 || node.y1 < wy0 || node.y0 > wy1 {
-                continue;
-            }
-            if cull < node.zmin {
-                self.stats.bvh_nodes_hidden += 1;
-                continue;
-            }
-            let small = node.x1 - node.x0 < ww && node.y1 - node.y0 < wh;
-            let leaf = node.count > 0;
+            let (nx0, ny0, nx1, ny1) = node.rect();
+            let small = nx1 - nx0 < ww && ny1 - ny0 < wh;
+            let leaf = node.is_leaf();
             let record = !recorded && (small || leaf);
             if record {
                 self.frontier.push(n);
             }
             if leaf {
-                let first = node.first as usize;
-                for k in first..first + node.count as usize {
+                for k in node.rows() {
                     let b = &boxes[k];
                     if bbox_contains(b) {
                         continue; // phase A's
@@ -1200,19 +1392,25 @@ impl<'a> Worker<'a> {
                     survivors += 1;
                 }
             } else {
-                let (l, r) = (node.first, node.first + 1);
+                let (l, r) = (node.link, node.link + 1);
+                let (ln, rn) = (nodes[l as usize], nodes[r as usize]);
                 let below = recorded || record;
+                let (lo, ro) = (admit(&ln, &mut hidden), admit(&rn, &mut hidden));
                 // Pop the nearer child first: its triangles are the likelier survivors.
-                if nodes[l as usize].zmin <= nodes[r as usize].zmin {
-                    stack.push((r, below));
-                    stack.push((l, below));
+                let order = if ln.zmin <= rn.zmin {
+                    [(r, ro), (l, lo)]
                 } else {
-                    stack.push((l, below));
-                    stack.push((r, below));
+                    [(l, lo), (r, ro)]
+                };
+                for (c, ok) in order {
+                    if ok {
+                        stack.push((c, below));
+                    }
                 }
             }
         }
         self.stats.bvh_nodes_visited += visited;
+        self.stats.bvh_nodes_hidden += hidden;
         self.stack = stack;
         (found, complete)
     }
@@ -1223,7 +1421,6 @@ impl<'a> Worker<'a> {
     /// another into the (still cleared) window of the canvas; `closer` is a strict total order on
     /// the candidates that can win, so the order of the scan does not matter.
     fn resolve_pixels(&mut self, canvas: &mut Canvas<'_>, w: &PixelRect, survivors: Range<usize>) {
-        let stride = canvas.rect.width() as usize;
         let mut tests = 0u64;
         // The largest depth now in the window (background counts as 1.0): a candidate whose
         // depth lower bound exceeds it cannot be the nearest at any pixel, so it is skipped.
@@ -1232,11 +1429,6 @@ impl<'a> Worker<'a> {
         // it covers is at least its bound, strictly more than the depth there, so it would lose
         // `closer` (no tie on equal depths) — the result is the same as scanning everything.
         let (mut far, mut dirty) = (f32::INFINITY, 0u32);
-        let (cx0, cy0) = (
-            (w.x0 - canvas.rect.x0) as usize,
-            (w.y0 - canvas.rect.y0) as usize,
-        );
-        let (ww, wh) = (w.width() as usize, w.height() as usize);
         // Nearest lower bound first, so the far test can end the scan.
         let mut order = std::mem::take(&mut self.order);
         order.clear();
@@ -1248,9 +1440,10 @@ impl<'a> Worker<'a> {
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.prim.cmp(&b.1.prim)));
         for (k, &(zlo, e)) in order.iter().enumerate() {
             if dirty >= 4 {
-                far = (cy0..cy0 + wh)
-                    .flat_map(|y| &canvas.depth[y * stride + cx0..y * stride + cx0 + ww])
-                    .fold(f32::NEG_INFINITY, |m, &d| m.max(d));
+                far = f32::NEG_INFINITY;
+                for y in w.y0..w.y1 {
+                    far = far.max(row_max(canvas.row(y, w.x0, w.x1).1));
+                }
                 dirty = 0;
             }
             if zlo > far {
@@ -1264,22 +1457,22 @@ impl<'a> Worker<'a> {
             let r = intersect(&s.bbox, w);
             let [e0, e1, e2] = s.edge;
             for y in r.y0..r.y1 {
-                let base = (y - canvas.rect.y0) as usize * stride;
+                let (ids, depths) = canvas.row(y, r.x0, r.x1);
                 // The exact edge values, stepped along the row (`EdgeFn::eval` is `a·x + b·y + c`).
                 let (mut v0, mut v1, mut v2) =
                     (e0.eval(r.x0, y), e1.eval(r.x0, y), e2.eval(r.x0, y));
-                for x in r.x0..r.x1 {
+                let depths = &mut depths[..ids.len()];
+                for i in 0..ids.len() {
                     let inside = e.surround || (v0 >= e0.bias && v1 >= e1.bias && v2 >= e2.bias);
                     v0 += e0.a;
                     v1 += e1.a;
                     v2 += e2.a;
                     if inside {
-                        let d = s.depth_at(x, y);
+                        let d = s.depth_at(r.x0 + i as i32, y);
                         tests += 1;
-                        let i = base + (x - canvas.rect.x0) as usize;
-                        if VisibilityBuffer::closer(d, prim.row, canvas.depth[i], canvas.id[i]) {
-                            canvas.depth[i] = d;
-                            canvas.id[i] = prim.row;
+                        if VisibilityBuffer::closer(d, prim.row, depths[i], ids[i]) {
+                            depths[i] = d;
+                            ids[i] = prim.row;
                         }
                     }
                 }
@@ -1341,6 +1534,14 @@ impl<'a> Worker<'a> {
             self.arena.truncate(keep);
         }
         let n = keep - start;
+        if n == 0
+            || (n == 1 && !self.arena[start].surround)
+            || (n > 1 && pixels(&w) <= pixel_window)
+        {
+            // A final window: the canvas may hold an earlier picture there (a fill rewrites
+            // every pixel itself).
+            canvas.clear(&w);
+        }
 
         if n == 0 {
             self.record(w, Decision::Background);
@@ -1349,8 +1550,19 @@ impl<'a> Worker<'a> {
             let prim = self.ctx.prims[e.prim as usize];
             if e.surround {
                 for y in w.y0..w.y1 {
-                    for x in w.x0..w.x1 {
-                        canvas.put(x, y, prim.row, prim.setup.depth_at(x, y));
+                    let (ids, depths) = canvas.row(y, w.x0, w.x1);
+                    let depths = &mut depths[..ids.len()];
+                    for i in 0..ids.len() {
+                        let d = prim.setup.depth_at(w.x0 + i as i32, y);
+                        // The test a cleared z-buffer applies, against the background.
+                        let win =
+                            VisibilityBuffer::closer(d, prim.row, 1.0, VisibilityBuffer::NONE);
+                        ids[i] = if win {
+                            prim.row
+                        } else {
+                            VisibilityBuffer::NONE
+                        };
+                        depths[i] = if win { d } else { 1.0 };
                     }
                 }
                 self.record(
@@ -1364,9 +1576,17 @@ impl<'a> Worker<'a> {
             } else {
                 let r = intersect(&prim.setup.bbox, &w);
                 for y in r.y0..r.y1 {
-                    for x in r.x0..r.x1 {
+                    let (ids, depths) = canvas.row(y, r.x0, r.x1);
+                    let depths = &mut depths[..ids.len()];
+                    for i in 0..ids.len() {
+                        let x = r.x0 + i as i32;
                         if prim.setup.covers(x, y) {
-                            canvas.put(x, y, prim.row, prim.setup.depth_at(x, y));
+                            put(
+                                &mut ids[i],
+                                &mut depths[i],
+                                prim.row,
+                                prim.setup.depth_at(x, y),
+                            );
                         }
                     }
                 }
@@ -1440,16 +1660,15 @@ mod tests {
     use std::time::Duration;
 
     /// Whatever layout obvhs returns (PLOC order, or reordered by reinsertion and collapse), the
-    /// flat tree's leaves partition the rows and children follow their parent.
+    /// flat tree's leaves are the groups, each once, and children follow their parent.
     #[test]
-    fn flatten_partitions_the_rows_for_any_obvhs_layout() {
+    fn flatten_partitions_the_groups_for_any_obvhs_layout() {
         let aabbs: Vec<Aabb> = (0..1000)
             .map(|i| {
                 let (x, y) = ((i * 37 % 500) as f32, (i * 91 % 300) as f32);
                 Aabb::new(Vec3A::new(x, y, 0.0), Vec3A::new(x + 3.0, y + 2.0, 1.0))
             })
             .collect();
-        let selection: Vec<u32> = (0..1000).map(|i| 2 * i + 1).collect();
         let mut layouts = Vec::new();
         for params in [
             BVH_BUILD,
@@ -1457,31 +1676,29 @@ mod tests {
             BvhBuildParams::very_fast_build(),
         ] {
             let bvh = build_bvh2(&aabbs, params, &mut Duration::default());
-            layouts.push(bvh.children_are_ordered_after_parents);
-            let (rows, nodes) = flatten(&bvh, &selection);
-            let mut sorted = rows.clone();
-            sorted.sort_unstable();
-            assert_eq!(sorted, selection);
-            let mut seen = vec![0u8; rows.len()];
-            for (i, n) in nodes.iter().enumerate() {
-                if n.count > 0 {
-                    for k in n.first..n.first + n.count {
-                        seen[k as usize] += 1;
+            layouts.push((
+                bvh.children_are_ordered_after_parents,
+                bvh.nodes.iter().any(|n| n.prim_count > 1),
+            ));
+            {
+                let nodes = flatten(&bvh);
+                let mut seen = vec![0u8; aabbs.len() * GROUP];
+                for (i, n) in nodes.iter().enumerate() {
+                    if n.is_leaf() {
+                        assert_eq!(n.rows().len(), GROUP);
+                        for k in n.rows() {
+                            seen[k] += 1;
+                        }
+                    } else {
+                        assert!(n.link as usize > i && (n.link as usize) < nodes.len() - 1);
                     }
-                } else {
-                    assert!(n.first as usize > i && (n.first as usize) < nodes.len() - 1);
                 }
+                assert!(seen.iter().all(|&c| c == 1));
             }
-            assert!(seen.iter().all(|&c| c == 1));
         }
-        assert!(layouts.contains(&true) && layouts.contains(&false));
-        assert!(
-            flatten(
-                &build_bvh2(&aabbs[..0], BVH_BUILD, &mut Duration::default()),
-                &[]
-            )
-            .1
-            .is_empty()
-        );
+        assert!(layouts.contains(&(true, false)));
+        assert!(layouts.iter().any(|&(ordered, multi)| !ordered && multi));
+        let empty = build_bvh2(&aabbs[..0], BVH_BUILD, &mut Duration::default());
+        assert!(flatten(&empty).is_empty());
     }
 }
