@@ -198,3 +198,51 @@ fn bulk_encode_of_flat_runs_equals_scalar_encode() {
         assert_eq!(out[3 * i..3 * i + 3], want, "pixel {i}");
     }
 }
+
+/// The bulk HSV conversions (dispatched at run time to AVX2 clones where the CPU has them) give
+/// the scalar functions' bits for every pixel, both ways, NaN and signed zeros included.
+#[test]
+fn bulk_hsv_equals_scalar_hsv() {
+    let src = floats(13);
+    let n = src.r.len();
+    let mut hsvp = RgbPlanes::new(W, H);
+    hsv::rgb_to_hsv_planes_seq(src.planes(), hsvp.planes_mut());
+    let bits = |v: glam::Vec3| v.to_array().map(f32::to_bits);
+    for i in 0..n {
+        assert_eq!(
+            bits(hsvp.get(i)),
+            bits(hsv::rgb_to_hsv(src.get(i))),
+            "rgb → hsv {i}"
+        );
+    }
+    // Hues in [0, 360) as the planes take them (the scalar function wraps a NaN hue to 0, the
+    // planes do not), S and V over and beyond [0, 1], NaN included.
+    let mut h = floats(17);
+    for v in h.r.iter_mut() {
+        *v = if v.is_nan() {
+            123.0
+        } else {
+            (v.abs() * 299.0) % 360.0
+        };
+    }
+    let mut back = RgbPlanes::new(W, H);
+    hsv::hsv_to_rgb_planes_seq(h.planes(), back.planes_mut());
+    for i in 0..n {
+        assert_eq!(
+            bits(back.get(i)),
+            bits(hsv::hsv_to_rgb(h.get(i))),
+            "hsv → rgb {i}"
+        );
+    }
+    let bytes = bytes();
+    hsv::srgb8_to_hsv_planes_seq(&bytes, hsvp.planes_mut());
+    for (i, px) in bytes.chunks_exact(3).enumerate() {
+        let unit =
+            glam::Vec3::from_array([px[0], px[1], px[2]].map(|c| f32::from(c) * (1.0 / 255.0)));
+        assert_eq!(
+            bits(hsvp.get(i)),
+            bits(hsv::rgb_to_hsv(unit)),
+            "srgb8 → hsv {i}"
+        );
+    }
+}

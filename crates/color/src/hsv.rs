@@ -83,6 +83,7 @@ pub fn hsv_to_rgb(hsv: Vec3) -> Vec3 {
 ///
 /// # Panics
 /// If the planes differ in length.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn rgb_to_hsv_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     let n = src[0].len();
     let [d0, d1, d2] = dst;
@@ -104,6 +105,7 @@ pub fn rgb_to_hsv_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
 ///
 /// # Panics
 /// If `rgb8.len()` is not a multiple of 3 or a plane's length is not `rgb8.len() / 3`.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn srgb8_to_hsv_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     const BLOCK: usize = 64;
     const K: f32 = 1.0 / 255.0;
@@ -140,6 +142,7 @@ pub fn srgb8_to_hsv_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
 ///
 /// # Panics
 /// If the planes differ in length.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn hsv_to_rgb_planes_seq(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
     let n = src[0].len();
     let [d0, d1, d2] = dst;
