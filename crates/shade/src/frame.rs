@@ -148,16 +148,7 @@ impl RowWeights {
         let w0 = self.w[0].at(x, y);
         let w1 = self.w[1].at(x, y);
         let w2 = self.w[2].at(x, y);
-        let d = w0 + w1 + w2;
-        if d == 0.0 || !d.is_finite() {
-            return None;
-        }
-        let inv = 1.0 / d;
-        Some(Vec3::new(
-            (w0 * inv) as f32,
-            (w1 * inv) as f32,
-            (w2 * inv) as f32,
-        ))
+        normalized(w0, w1, w2)
     }
 
     /// The weights along scanline `y`: the `y` terms of the planes summed once.
@@ -187,6 +178,22 @@ impl RowWeights {
     }
 }
 
+/// The plane values `w0, w1, w2` divided by their sum (the perspective-correct weights), `None`
+/// where the sum is zero or not finite.
+#[inline(always)]
+fn normalized(w0: f64, w1: f64, w2: f64) -> Option<Vec3> {
+    let d = w0 + w1 + w2;
+    if d == 0.0 || !d.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / d;
+    Some(Vec3::new(
+        (w0 * inv) as f32,
+        (w1 * inv) as f32,
+        (w2 * inv) as f32,
+    ))
+}
+
 /// [`RowWeights`] along one scanline `y`: `w_j(x) = a_j·x + (b_j·y + c_j)` with the bracket
 /// summed once per scanline — the same sums as [`RowWeights::at`] in the same order (so the
 /// same bits).
@@ -204,16 +211,7 @@ impl LineWeights {
         let w0 = self.a[0] * x + self.c[0];
         let w1 = self.a[1] * x + self.c[1];
         let w2 = self.a[2] * x + self.c[2];
-        let d = w0 + w1 + w2;
-        if d == 0.0 || !d.is_finite() {
-            return None;
-        }
-        let inv = 1.0 / d;
-        Some(Vec3::new(
-            (w0 * inv) as f32,
-            (w1 * inv) as f32,
-            (w2 * inv) as f32,
-        ))
+        normalized(w0, w1, w2)
     }
 }
 

@@ -243,6 +243,35 @@ fn accumulate_at(e: &[f32], ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32],
     }
 }
 
+/// One light's term at a point with unit normal `n` and unit view direction `v`, for the light's
+/// `(L, intensity)` there: `intensity·(kd·(N·L) + ks·spec)`, or `None` when it adds nothing (no
+/// light arrives, or the point faces away from it). The one-pixel path and the scalar loop of
+/// the batched one share it.
+#[inline(always)]
+fn light_term<const BLINN: bool>(
+    n: Vec3,
+    v: Vec3,
+    (l, intensity): (Vec3, Vec3),
+    kd: Vec3,
+    ks: Vec3,
+    exponent: Exponent,
+) -> Option<Vec3> {
+    if intensity == Vec3::ZERO {
+        return None;
+    }
+    let ndotl = n.dot(l);
+    if ndotl <= 0.0 {
+        return None;
+    }
+    let cos = if BLINN {
+        n.dot((l + v).normalize_or_zero())
+    } else {
+        (n * (2.0 * ndotl) - l).dot(v)
+    };
+    let spec = exponent.pow(cos.max(0.0));
+    Some(intensity * (kd * ndotl + ks * spec))
+}
+
 /// A run of one id on a scanline of a band.
 #[derive(Clone, Copy, Debug)]
 struct Run {
@@ -618,25 +647,15 @@ impl<'a> Pass<'a> {
                         let n = Vec3::new(nx[j], ny[j], nz[j]);
                         let v = Vec3::new(vx[j], vy[j], vz[j]);
                         let (l, intensity) = light.incident(p);
-                        if intensity == Vec3::ZERO {
-                            continue;
-                        }
-                        let ndotl = n.dot(l);
-                        if ndotl <= 0.0 {
-                            continue;
-                        }
-                        let cos = if BLINN {
-                            n.dot((l + v).normalize_or_zero())
-                        } else {
-                            (n * (2.0 * ndotl) - l).dot(v)
-                        };
-                        let spec = exponent[j].pow(cos.max(0.0));
                         let kd = Vec3::new(kr[j], kg[j], kb[j]);
                         let ks = Vec3::new(sr[j], sg[j], sb[j]);
-                        let add = intensity * (kd * ndotl + ks * spec);
-                        ar[j] += add.x;
-                        ag[j] += add.y;
-                        ab[j] += add.z;
+                        if let Some(add) =
+                            light_term::<BLINN>(n, v, (l, intensity), kd, ks, exponent[j])
+                        {
+                            ar[j] += add.x;
+                            ag[j] += add.y;
+                            ab[j] += add.z;
+                        }
                     }
                 }
             }
@@ -673,21 +692,11 @@ impl<'a> Pass<'a> {
         let v = self.viewer.to_viewer(p);
         let mut sum = s.ambient;
         for light in &self.lights {
-            let (l, intensity) = light.incident(p);
-            if intensity == Vec3::ZERO {
-                continue;
+            let incident = light.incident(p);
+            if let Some(add) = light_term::<BLINN>(n, v, incident, diffuse, s.specular, s.exponent)
+            {
+                sum += add;
             }
-            let ndotl = n.dot(l);
-            if ndotl <= 0.0 {
-                continue;
-            }
-            let cos = if BLINN {
-                n.dot((l + v).normalize_or_zero())
-            } else {
-                (n * (2.0 * ndotl) - l).dot(v)
-            };
-            let spec = s.exponent.pow(cos.max(0.0));
-            sum += intensity * (diffuse * ndotl + s.specular * spec);
         }
         sum
     }
