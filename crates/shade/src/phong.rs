@@ -136,6 +136,30 @@ fn view_columns(
     }
 }
 
+/// The specular cosine clamped at zero for unit normal `n`, view direction `v`, light direction
+/// `l` and `d = N·L`: Blinn's `N·H` or Phong's `R·V`, in the operation order of
+/// [`light_term`]'s `Vec3` form (so the same bits).
+#[inline(always)]
+fn specular_cosine<const BLINN: bool>(l: Vec3, d: f32, n: [f32; 3], v: [f32; 3]) -> f32 {
+    let c = if BLINN {
+        let h = normalize_or(l.x + v[0], l.y + v[1], l.z + v[2], [0.0; 3]);
+        (n[0] * h[0]) + (n[1] * h[1]) + (n[2] * h[2])
+    } else {
+        let k = 2.0 * d;
+        let r = [n[0] * k - l.x, n[1] * k - l.y, n[2] * k - l.z];
+        (r[0] * v[0]) + (r[1] * v[1]) + (r[2] * v[2])
+    };
+    c.max(0.0)
+}
+
+/// One channel of one light's term added to `sum` where `d = N·L > 0` (a select, not a branch:
+/// an unlit pixel keeps its sum): `sum + e·(kd·d + ks·spec)`.
+#[inline(always)]
+fn lit(sum: f32, e: f32, d: f32, kd: f32, ks: f32, spec: f32) -> f32 {
+    let lit = sum + e * ((kd * d) + (ks * spec));
+    if d > 0.0 { lit } else { sum }
+}
+
 /// For a light in direction `l`: `N·L` into `ndotl`, and the specular cosine clamped at zero
 /// (Blinn's `N·H` or Phong's `R·V`) into `spec`.
 fn cosines<const BLINN: bool>(
@@ -151,15 +175,7 @@ fn cosines<const BLINN: bool>(
     for j in 0..m {
         let d = (nx[j] * l.x) + (ny[j] * l.y) + (nz[j] * l.z);
         ndotl[j] = d;
-        let c = if BLINN {
-            let h = normalize_or(l.x + vx[j], l.y + vy[j], l.z + vz[j], [0.0; 3]);
-            (nx[j] * h[0]) + (ny[j] * h[1]) + (nz[j] * h[2])
-        } else {
-            let k = 2.0 * d;
-            let r = [nx[j] * k - l.x, ny[j] * k - l.y, nz[j] * k - l.z];
-            (r[0] * vx[j]) + (r[1] * vy[j]) + (r[2] * vz[j])
-        };
-        spec[j] = c.max(0.0);
+        spec[j] = specular_cosine::<BLINN>(l, d, [nx[j], ny[j], nz[j]], [vx[j], vy[j], vz[j]]);
     }
 }
 
@@ -169,9 +185,7 @@ fn accumulate(e: f32, ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32], sum: 
     let m = sum.len();
     let (ndotl, spec, kd, ks) = (&ndotl[..m], &spec[..m], &kd[..m], &ks[..m]);
     for j in 0..m {
-        let d = ndotl[j];
-        let lit = sum[j] + e * ((kd[j] * d) + (ks[j] * spec[j]));
-        sum[j] = if d > 0.0 { lit } else { sum[j] };
+        sum[j] = lit(sum[j], e, ndotl[j], kd[j], ks[j], spec[j]);
     }
 }
 
@@ -220,15 +234,7 @@ fn cosines_at<const BLINN: bool>(
         let l = Vec3::new(lx[j], ly[j], lz[j]);
         let d = (nx[j] * l.x) + (ny[j] * l.y) + (nz[j] * l.z);
         ndotl[j] = if ok[j] { d } else { 0.0 };
-        let c = if BLINN {
-            let h = normalize_or(l.x + vx[j], l.y + vy[j], l.z + vz[j], [0.0; 3]);
-            (nx[j] * h[0]) + (ny[j] * h[1]) + (nz[j] * h[2])
-        } else {
-            let k = 2.0 * d;
-            let r = [nx[j] * k - l.x, ny[j] * k - l.y, nz[j] * k - l.z];
-            (r[0] * vx[j]) + (r[1] * vy[j]) + (r[2] * vz[j])
-        };
-        spec[j] = c.max(0.0);
+        spec[j] = specular_cosine::<BLINN>(l, d, [nx[j], ny[j], nz[j]], [vx[j], vy[j], vz[j]]);
     }
 }
 
@@ -237,9 +243,7 @@ fn accumulate_at(e: &[f32], ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32],
     let m = sum.len();
     let (e, ndotl, spec, kd, ks) = (&e[..m], &ndotl[..m], &spec[..m], &kd[..m], &ks[..m]);
     for j in 0..m {
-        let d = ndotl[j];
-        let lit = sum[j] + e[j] * ((kd[j] * d) + (ks[j] * spec[j]));
-        sum[j] = if d > 0.0 { lit } else { sum[j] };
+        sum[j] = lit(sum[j], e[j], ndotl[j], kd[j], ks[j], spec[j]);
     }
 }
 
