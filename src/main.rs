@@ -379,6 +379,8 @@ fn frame_config(args: &RenderArgs, hsr: HsrAlgorithm) -> FrameConfig {
     let mut config = FrameConfig::with_hsr(hsr);
     config.backface.cull = !args.no_cull;
     config.record_overlay = args.overlay.is_some();
+    // The overlay and the halftone work on the linear image.
+    config.linear = args.overlay.is_some() || args.halftone.method.is_some();
     config.shade.shading = match args.shading {
         ShadingArg::Flat => prism::shade::Shading::Flat,
         ShadingArg::Gouraud => prism::shade::Shading::Gouraud,
@@ -518,7 +520,7 @@ fn render(args: &RenderArgs) -> Result<()> {
         println!(
             "{{\"triangles\":{},\"triangles_front\":{},\"triangles_clipped\":{},\"pixels_covered\":{},\
              \"width\":{},\"height\":{},\"frames\":{},\"hsr\":\"{}\",\
-             \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"encode\":{:.3},\"frame\":{:.3},\"write\":{:.3}}},\
+             \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"frame\":{:.3},\"write\":{:.3}}},\
              \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"backface\":{},\"{}\":{}}}",
             last.triangles,
             last.triangles_front,
@@ -533,7 +535,6 @@ fn render(args: &RenderArgs) -> Result<()> {
             pick(|s| s.ms.backface),
             pick(|s| s.ms.hsr),
             pick(|s| s.ms.shade),
-            pick(|s| s.ms.encode),
             pick(|s| s.ms.frame),
             write_ms,
             last.geometry.outside,

@@ -1,12 +1,15 @@
 //! The frame pipeline: the only place that chains passes (DESIGN.md).
 //!
 //! ```text
-//! Scene ─geometry─▶ ScreenTriangles ─backface─▶ selection ─hsr─▶ VisibilityBuffer ─shade─▶ Image
-//!       ─encode─▶ 8-bit sRGB
+//! Scene ─geometry─▶ ScreenTriangles ─backface─▶ selection ─hsr─▶ VisibilityBuffer
+//!       ─shade + encode─▶ 8-bit sRGB (and, when asked, the linear Image)
 //! ```
 //!
-//! The last stage encodes the linear image to interleaved 8-bit sRGB ([`Frame::rgb8`], exact to
-//! the code, on rayon's pool), so a frame ends with what a display or a PNG takes.
+//! The last stage shades and encodes to interleaved 8-bit sRGB ([`Frame::rgb8`], exact to the
+//! code), so a frame ends with what a display or a PNG takes. The encode is fused into the
+//! shading pass band by band ([`prism_shade::Target`]): a band of rows is shaded into a small
+//! per-task buffer and encoded while it is in the cache, so the linear planes (12 bytes a pixel)
+//! are written only when [`FrameConfig::linear`] asks for them.
 //!
 //! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once. The
 //! hidden-surface algorithm is picked with an enum matched once per frame, outside every loop.
@@ -191,6 +194,9 @@ pub struct FrameConfig {
     pub shade: ShadeConfig,
     /// Keep what overlays need: Warnock's final windows, the painter's order, the culled rows.
     pub record_overlay: bool,
+    /// Also write the linear image into [`Frame::image`] (for halftoning, overlays or colour
+    /// measurements); without it the frame writes only [`Frame::rgb8`], which is faster.
+    pub linear: bool,
 }
 
 impl Default for FrameConfig {
@@ -200,6 +206,7 @@ impl Default for FrameConfig {
             backface: BackfaceConfig::default(),
             shade: ShadeConfig::default(),
             record_overlay: false,
+            linear: false,
         }
     }
 }
@@ -230,10 +237,8 @@ pub struct PassTimes {
     pub backface: f64,
     /// Hidden-surface removal.
     pub hsr: f64,
-    /// Shading.
+    /// Shading, and the 8-bit sRGB encode fused into it.
     pub shade: f64,
-    /// Encoding the linear image to 8-bit sRGB.
-    pub encode: f64,
     /// The whole frame.
     pub frame: f64,
 }
@@ -279,10 +284,11 @@ pub struct Frame {
     pub selection: Selection,
     /// The visibility buffer.
     pub vis: VisibilityBuffer,
-    /// The shaded image (linear RGB).
+    /// The shaded image in linear RGB, written only by frames rendered with
+    /// [`FrameConfig::linear`] (otherwise it keeps what an earlier frame left, 1 × 1 at first).
     pub image: Image,
-    /// The shaded image encoded to interleaved 8-bit sRGB (`3 · width · height` bytes), written
-    /// by the last stage of [`render`].
+    /// The shaded image as interleaved 8-bit sRGB (`3 · width · height` bytes), written by the
+    /// last stage of [`render`].
     pub rgb8: Vec<u8>,
     /// Overlay data (empty unless recorded).
     pub overlay: OverlayData,
@@ -298,7 +304,7 @@ impl Frame {
             screen: ScreenTriangles::default(),
             selection: Selection::default(),
             vis: VisibilityBuffer::new(camera.size),
-            image: Image::new(camera.size, glam::Vec3::ZERO),
+            image: Image::new(prism_core::FrameSize::MIN, glam::Vec3::ZERO),
             rgb8: Vec::new(),
             overlay: OverlayData::default(),
             geometry: GeometryScratch::default(),
@@ -389,21 +395,21 @@ pub fn render(
     ms.hsr = ms_since(t);
 
     let t = Instant::now();
-    prism_shade::shade_into(
+    frame.rgb8.resize(3 * frame.vis.id.len(), 0);
+    let target = if config.linear {
+        prism_shade::Target::Both(&mut frame.image, &mut frame.rgb8)
+    } else {
+        prism_shade::Target::Srgb8(&mut frame.rgb8)
+    };
+    prism_shade::shade_to(
         scene,
         &frame.screen,
         &frame.vis,
         camera,
         &config.shade,
-        &mut frame.image,
+        target,
     );
     ms.shade = ms_since(t);
-
-    let t = Instant::now();
-    let image = &frame.image;
-    frame.rgb8.resize(image.r.len() * 3, 0);
-    prism_color::rgb::linear_planes_to_srgb8([&image.r, &image.g, &image.b], &mut frame.rgb8);
-    ms.encode = ms_since(t);
     ms.frame = ms_since(start);
 
     if config.record_overlay {
@@ -514,7 +520,8 @@ mod tests {
     }
 
     /// The frame ends with its image encoded: every byte is the exact code of its linear
-    /// sample, at two frame sizes.
+    /// sample, at two frame sizes, and the 8-bit-only frame (fused encode, no linear image)
+    /// writes the same bytes.
     #[test]
     fn frame_ends_with_the_exact_srgb8_encoding() {
         let scene = scene();
@@ -524,17 +531,28 @@ mod tests {
                 Projection::perspective_default(),
                 FrameSize::new(w, h).unwrap(),
             );
+            let mut config = FrameConfig::new();
+            config.linear = true;
             let mut frame = Frame::new(&camera);
-            let stats = render(&scene, &camera, &FrameConfig::new(), &mut frame);
+            let stats = render(&scene, &camera, &config, &mut frame);
             assert!(stats.pixels_covered > 0);
             let image = &frame.image;
+            assert_eq!(image.size(), camera.size);
             assert_eq!(frame.rgb8.len(), 3 * image.r.len());
             for (i, px) in frame.rgb8.chunks_exact(3).enumerate() {
                 let want =
                     [image.r[i], image.g[i], image.b[i]].map(prism_color::rgb::linear_to_srgb8);
                 assert_eq!(px, want, "pixel {i}");
             }
-            assert!(stats.ms.encode >= 0.0 && stats.ms.encode <= stats.ms.frame);
+            assert!(stats.ms.shade >= 0.0 && stats.ms.shade <= stats.ms.frame);
+            let mut fast = Frame::new(&camera);
+            render(&scene, &camera, &FrameConfig::new(), &mut fast);
+            assert_eq!(fast.rgb8, frame.rgb8);
+            assert_eq!(
+                fast.image.size(),
+                FrameSize::MIN,
+                "no linear image was written"
+            );
         }
     }
 }

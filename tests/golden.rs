@@ -18,23 +18,14 @@ fn golden_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
 }
 
-fn encode(frame: &Frame) -> Vec<u8> {
-    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-        "golden-encode-{:?}.png",
-        std::thread::current().id()
-    ));
-    prism::io::png::write_image(&path, &frame.image).unwrap();
-    let (_, _, data) = prism::io::png::read_rgb8(&path).unwrap();
-    data
-}
-
 fn check(name: &str, config: &FrameConfig) {
     let size = FrameSize::new(240, 135).unwrap();
     let scene = prism::builtin::scene();
     let camera = prism::builtin::camera(size);
     let mut frame = Frame::new(&camera);
     pipeline::render(&scene, &camera, config, &mut frame);
-    let actual = encode(&frame);
+    // The frame's own 8-bit output (the exact code of each linear sample).
+    let actual = frame.rgb8.clone();
     let reference = golden_dir().join(format!("{name}.png"));
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
         prism::io::png::write_rgb8(&reference, size.width(), size.height(), &actual).unwrap();

@@ -10,7 +10,7 @@ use prism_core::{
 };
 use prism_shade::light::{self, Reflectance};
 use prism_shade::warn;
-use prism_shade::{Lighting, ShadeConfig, Shading, illuminate, shade};
+use prism_shade::{Lighting, ShadeConfig, Shading, Target, illuminate, shade, shade_to};
 
 const SIDE: u32 = 201;
 /// World units per pixel of the parallel camera below.
@@ -586,6 +586,85 @@ fn parallel_equals_sequential_bit_exact() {
             assert!(a.r.iter().all(|v| v.is_finite()));
             if lighting == Lighting::Blinn {
                 write_png(&format!("busy_{shading:?}.png").to_lowercase(), &a);
+            }
+        }
+    }
+}
+
+/// The 8-bit targets hold exactly the codes of the linear image, for every shading algorithm
+/// and law, with directional, point and spot lights, sequentially and on one or two threads,
+/// and at widths whose bands end part-way (a last band shorter than the others).
+#[test]
+fn srgb8_targets_are_the_exact_codes_of_the_linear_image() {
+    let mut scene = busy_scene();
+    scene.lights.push_spot(
+        Vec3::new(0.0, 3.0, 3.0),
+        Vec3::new(0.0, -1.0, -1.0),
+        Vec3::splat(0.6),
+        Attenuation::None,
+        8.0,
+        Some(Cone {
+            inner: 0.4,
+            outer: 0.5,
+        }),
+        None,
+    );
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let pools = [pool(1), pool(2)];
+    for (w, h) in [(160, 120), (1500, 37), (9, 90)] {
+        let size = FrameSize::new(w, h).unwrap();
+        let cam = Camera::fit(
+            &scene.bounds().unwrap(),
+            Projection::perspective_default(),
+            size,
+        );
+        let (screen, vis) = visibility(&scene, &cam);
+        assert!(vis.covered() > 0, "{w}x{h}");
+        assert!(vis.covered() < size.pixels(), "{w}x{h}: no background");
+        for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+            for lighting in [Lighting::Phong, Lighting::Blinn] {
+                let config = ShadeConfig {
+                    shading,
+                    lighting,
+                    background: Vec3::new(0.3, 0.02, 0.7),
+                    parallel: true,
+                };
+                let linear = shade(&scene, &screen, &vis, &cam, &config);
+                let mut want = vec![0u8; 3 * size.pixels()];
+                prism_color::rgb::linear_planes_to_srgb8_seq(
+                    [&linear.r, &linear.g, &linear.b],
+                    &mut want,
+                );
+                for parallel in [false, true] {
+                    let config = ShadeConfig { parallel, ..config };
+                    for pool in &pools {
+                        let mut only = vec![7u8; want.len()];
+                        pool.install(|| {
+                            shade_to(
+                                &scene,
+                                &screen,
+                                &vis,
+                                &cam,
+                                &config,
+                                Target::Srgb8(&mut only),
+                            )
+                        });
+                        assert!(only == want, "{w}x{h} {shading:?}/{lighting:?} 8-bit only");
+                        let mut image = Image::new(FrameSize::MIN, Vec3::ONE);
+                        let mut both = vec![7u8; want.len()];
+                        pool.install(|| {
+                            let target = Target::Both(&mut image, &mut both);
+                            shade_to(&scene, &screen, &vis, &cam, &config, target)
+                        });
+                        assert!(both == want, "{w}x{h} {shading:?}/{lighting:?} both");
+                        assert_eq!(image, linear, "{w}x{h} {shading:?}/{lighting:?} linear");
+                    }
+                }
             }
         }
     }

@@ -18,6 +18,12 @@ impl FrameSize {
     /// every edge-function product inside `i64`.
     pub const MAX_SIDE: u32 = 16384;
 
+    /// One pixel: the smallest frame.
+    pub const MIN: FrameSize = FrameSize {
+        width: 1,
+        height: 1,
+    };
+
     /// Bytes of frame buffers per pixel: visibility (id + depth), image (3 × f32), 8-bit output.
     pub const BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
 

@@ -7,6 +7,7 @@
 //! is bit-identical for any thread count and band size.
 
 use glam::Vec3;
+use prism_color::rgb::linear_to_srgb8;
 use prism_core::raster::{TriangleSetup, source_barycentrics};
 use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
 use rayon::prelude::*;
@@ -282,12 +283,13 @@ impl<T: Clone> RowCache<T> {
     }
 }
 
-/// Shades every pixel of `vis` into `image` (which must have `vis`'s size): the background where
-/// nothing is visible, and `pixel(value, x, y, row)` where screen row `row` is, with `value` the
-/// row's cached `setup(row)` (the background when that is `None`). Parallel over bands.
+/// Shades every pixel of `vis` into `target` (which must have `vis`'s size): the background
+/// where nothing is visible, and `pixel(value, x, y, row)` where screen row `row` is, with
+/// `value` the row's cached `setup(row)` (the background when that is `None`). Parallel over
+/// bands.
 pub(crate) fn shade_rows<T, S, P>(
     vis: &VisibilityBuffer,
-    image: &mut Image,
+    target: crate::Target<'_>,
     parallel: bool,
     background: Vec3,
     setup: S,
@@ -298,48 +300,41 @@ pub(crate) fn shade_rows<T, S, P>(
     P: Fn(&T, i32, i32, usize) -> Vec3 + Sync + Send,
 {
     let width = vis.width() as usize;
-    for_each_band(vis, image, parallel, RowCache::<T>::new, |cache, px| {
-        let y0 = px.start / width.max(1);
-        let lines = px
-            .id
-            .chunks(width)
-            .zip(px.r.chunks_mut(width))
-            .zip(px.g.chunks_mut(width))
-            .zip(px.b.chunks_mut(width));
-        for (line, (((ids, r), g), b)) in lines.enumerate() {
-            let y = (y0 + line) as i32;
-            let n = ids.len();
-            let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
-            // Runs of one id: the background is a fill, a row's value is looked up once.
-            let mut x = 0;
-            while x < n {
-                let id = ids[x];
-                let end = run_end(ids, x, id);
-                let value = if id == VisibilityBuffer::NONE {
-                    None
-                } else {
-                    let slot = cache.slot(id, || setup(id as usize));
-                    cache.get(slot)
-                };
-                match value {
-                    None => {
-                        r[x..end].fill(background.x);
-                        g[x..end].fill(background.y);
-                        b[x..end].fill(background.z);
-                    }
-                    Some(v) => {
-                        for k in x..end {
-                            let c = pixel(v, k as i32, y, id as usize);
-                            r[k] = c.x;
-                            g[k] = c.y;
-                            b[k] = c.z;
+    let code = background.to_array().map(linear_to_srgb8);
+    for_each_band(
+        vis,
+        target,
+        parallel,
+        RowCache::<T>::new,
+        |cache, mut px| {
+            let y0 = px.start / width.max(1);
+            for (line, ids) in px.id.chunks(width).enumerate() {
+                let y = (y0 + line) as i32;
+                let o = line * width;
+                // Runs of one id: the background is a fill, a row's value is looked up once.
+                let mut x = 0;
+                while x < ids.len() {
+                    let id = ids[x];
+                    let end = run_end(ids, x, id);
+                    let value = if id == VisibilityBuffer::NONE {
+                        None
+                    } else {
+                        let slot = cache.slot(id, || setup(id as usize));
+                        cache.get(slot)
+                    };
+                    match value {
+                        None => px.out.fill(o + x, o + end, background, code),
+                        Some(v) => {
+                            for k in x..end {
+                                px.out.set(o + k, pixel(v, k as i32, y, id as usize));
+                            }
                         }
                     }
+                    x = end;
                 }
-                x = end;
             }
-        }
-    });
+        },
+    );
 }
 
 /// The end of the run of `id` that starts at `ids[x]`: whole blocks of 16 are compared without
@@ -397,32 +392,143 @@ pub(crate) fn visible_triangles(
     triangles
 }
 
-/// One band of the three planes, numbered.
-type Band<'a> = (usize, ((&'a mut [f32], &'a mut [f32]), &'a mut [f32]));
+/// Where a band function writes its band: the band's three linear planes, or (when the target
+/// keeps no linear image) its interleaved 8-bit codes. Indices are pixels from the band's start.
+pub(crate) enum BandOut<'a> {
+    /// Linear planes (all the band's length).
+    Linear([&'a mut [f32]; 3]),
+    /// 8-bit sRGB, 3 bytes a pixel: each colour written as its exact code.
+    Srgb8(&'a mut [u8]),
+}
+
+/// Pixels of a repeated colour per pattern copy in [`BandOut::fill`].
+const FILL_PIXELS: usize = 16;
+
+impl BandOut<'_> {
+    /// Pixels `i0..i1` set to `c`, whose exact code is `code`.
+    #[inline]
+    pub(crate) fn fill(&mut self, i0: usize, i1: usize, c: Vec3, code: [u8; 3]) {
+        match self {
+            BandOut::Linear([r, g, b]) => {
+                r[i0..i1].fill(c.x);
+                g[i0..i1].fill(c.y);
+                b[i0..i1].fill(c.z);
+            }
+            BandOut::Srgb8(out) => {
+                let mut pattern = [0u8; 3 * FILL_PIXELS];
+                for px in pattern.chunks_exact_mut(3) {
+                    px.copy_from_slice(&code);
+                }
+                for chunk in out[3 * i0..3 * i1].chunks_mut(pattern.len()) {
+                    chunk.copy_from_slice(&pattern[..chunk.len()]);
+                }
+            }
+        }
+    }
+
+    /// Pixel `i` set to `c`.
+    #[inline(always)]
+    pub(crate) fn set(&mut self, i: usize, c: Vec3) {
+        match self {
+            BandOut::Linear([r, g, b]) => {
+                r[i] = c.x;
+                g[i] = c.y;
+                b[i] = c.z;
+            }
+            BandOut::Srgb8(out) => {
+                out[3 * i..3 * i + 3].copy_from_slice(&c.to_array().map(linear_to_srgb8));
+            }
+        }
+    }
+
+    /// Pixels `o + xs[j]` set to `(r[j], g[j], b[j])`; `codes` is scratch of at least
+    /// `3 · xs.len()` bytes for the 8-bit encoding (done for all of them in one bulk call).
+    #[inline]
+    pub(crate) fn scatter(
+        &mut self,
+        o: usize,
+        xs: &[u32],
+        [r, g, b]: [&[f32]; 3],
+        codes: &mut [u8],
+    ) {
+        let m = xs.len();
+        match self {
+            BandOut::Linear([pr, pg, pb]) => {
+                let (pr, pg, pb) = (&mut pr[o..], &mut pg[o..], &mut pb[o..]);
+                for (j, &x) in xs.iter().enumerate() {
+                    let x = x as usize;
+                    pr[x] = r[j];
+                    pg[x] = g[j];
+                    pb[x] = b[j];
+                }
+            }
+            BandOut::Srgb8(out) => {
+                let codes = &mut codes[..3 * m];
+                prism_color::rgb::linear_planes_to_srgb8_seq([&r[..m], &g[..m], &b[..m]], codes);
+                let out = &mut out[3 * o..];
+                for (&x, px) in xs.iter().zip(codes.chunks_exact(3)) {
+                    let x = 3 * x as usize;
+                    out[x..x + 3].copy_from_slice(px);
+                }
+            }
+        }
+    }
+
+    /// Some bits of pixel `i` (reading it brings its cache line in ahead of the writes).
+    #[inline(always)]
+    pub(crate) fn peek(&self, i: usize) -> u32 {
+        match self {
+            BandOut::Linear([r, g, b]) => r[i].to_bits() ^ g[i].to_bits() ^ b[i].to_bits(),
+            BandOut::Srgb8(out) => u32::from(out[3 * i]),
+        }
+    }
+}
 
 /// The pixels of one band handed to a band function: the index of its first pixel, its
-/// visibility ids and its three colour planes (all the same length).
+/// visibility ids and where its colours go.
 pub(crate) struct BandPixels<'a> {
     /// Index of the band's first pixel in the frame.
     pub(crate) start: usize,
     /// Visibility ids of the band.
     pub(crate) id: &'a [u32],
-    /// Red plane of the band.
-    pub(crate) r: &'a mut [f32],
-    /// Green plane of the band.
-    pub(crate) g: &'a mut [f32],
-    /// Blue plane of the band.
-    pub(crate) b: &'a mut [f32],
+    /// The band's colours.
+    pub(crate) out: BandOut<'a>,
 }
 
-/// Runs `band(state, pixels)` over bands of [`BAND_ROWS`] rows, sequentially or with rayon.
+/// Pixels per band at most, once a band has more than one row: a band's linear planes (12
+/// bytes a pixel), its ids and its encoded bytes then stay in a core's L2 cache between shading
+/// and encoding.
+const BAND_PIXELS: usize = 32 * 1024;
+
+/// Rows per band of a frame `width` pixels wide: up to [`BAND_ROWS`], fewer for wide frames.
+fn band_rows(width: usize) -> usize {
+    (BAND_PIXELS / width.max(1)).clamp(1, BAND_ROWS)
+}
+
+/// One band's share of a [`crate::Target`].
+struct Job<'a> {
+    start: usize,
+    len: usize,
+    planes: Option<[&'a mut [f32]; 3]>,
+    srgb8: Option<&'a mut [u8]>,
+}
+
+/// Runs `band(state, pixels)` over bands of whole rows (up to [`BAND_ROWS`]), sequentially or
+/// with rayon, into `target`. A target with a linear image gets the band's planes, which are
+/// then encoded right away if the target has an 8-bit buffer too (while the band is still in
+/// the cache); an 8-bit-only target gets the band's codes directly, so no linear plane is
+/// written anywhere.
+///
 /// `init` makes per-task scratch state (a cache, say), which the band function may keep across
 /// the bands it is given; the band function must write every pixel of its band, and what it
 /// writes must not depend on the state's history (a cache of pure values is fine), so the image
-/// is bit-identical for any thread count.
+/// is bit-identical for any thread count and band size.
+///
+/// # Panics
+/// If the target's buffers are not `vis`'s size (`3 · pixels` bytes for the 8-bit one).
 pub(crate) fn for_each_band<S, I, F>(
     vis: &VisibilityBuffer,
-    image: &mut Image,
+    target: crate::Target<'_>,
     parallel: bool,
     init: I,
     band: F,
@@ -431,34 +537,62 @@ pub(crate) fn for_each_band<S, I, F>(
     F: Fn(&mut S, BandPixels<'_>) + Sync + Send,
 {
     let width = vis.width() as usize;
-    let chunk = (width * BAND_ROWS).max(1);
-    let run = |state: &mut S, (b, ((r, g), bl)): Band<'_>| {
-        let start = b * chunk;
-        let id = &vis.id[start..start + r.len()];
-        band(
-            state,
-            BandPixels {
-                start,
-                id,
-                r,
-                g,
-                b: bl,
-            },
+    let n = vis.id.len();
+    let chunk = (width * band_rows(width)).max(1);
+    let (image, srgb8) = target.into_parts();
+    let mut jobs: Vec<Job<'_>> = (0..n.div_ceil(chunk))
+        .map(|k| Job {
+            start: k * chunk,
+            len: chunk.min(n - k * chunk),
+            planes: None,
+            srgb8: None,
+        })
+        .collect();
+    if let Some(image) = image {
+        assert_eq!(
+            image.size(),
+            vis.size(),
+            "image and visibility sizes differ"
         );
+        let Image { r, g, b, .. } = image;
+        let planes = r
+            .chunks_mut(chunk)
+            .zip(g.chunks_mut(chunk))
+            .zip(b.chunks_mut(chunk));
+        for (job, ((r, g), b)) in jobs.iter_mut().zip(planes) {
+            job.planes = Some([r, g, b]);
+        }
+    }
+    if let Some(out) = srgb8 {
+        assert_eq!(out.len(), 3 * n, "8-bit target is not 3 bytes a pixel");
+        for (job, out) in jobs.iter_mut().zip(out.chunks_mut(3 * chunk)) {
+            job.srgb8 = Some(out);
+        }
+    }
+    let run = |state: &mut S, job: Job<'_>| {
+        let id = &vis.id[job.start..job.start + job.len];
+        let start = job.start;
+        match (job.planes, job.srgb8) {
+            (Some([r, g, b]), srgb8) => {
+                let out = BandOut::Linear([&mut *r, &mut *g, &mut *b]);
+                band(state, BandPixels { start, id, out });
+                if let Some(srgb8) = srgb8 {
+                    prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], srgb8);
+                }
+            }
+            (None, Some(srgb8)) => {
+                let out = BandOut::Srgb8(srgb8);
+                band(state, BandPixels { start, id, out });
+            }
+            (None, None) => unreachable!("a target has a linear image or an 8-bit buffer"),
+        }
     };
-    let Image { r, g, b, .. } = image;
     if parallel {
-        r.par_chunks_mut(chunk)
-            .zip(g.par_chunks_mut(chunk))
-            .zip(b.par_chunks_mut(chunk))
-            .enumerate()
-            .for_each_init(init, run);
+        jobs.into_par_iter().for_each_init(init, run);
     } else {
         let mut state = init();
-        r.chunks_mut(chunk)
-            .zip(g.chunks_mut(chunk))
-            .zip(b.chunks_mut(chunk))
-            .enumerate()
-            .for_each(|item| run(&mut state, item));
+        for job in jobs {
+            run(&mut state, job);
+        }
     }
 }

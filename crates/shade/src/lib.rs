@@ -2,7 +2,9 @@
 //!
 //! Shading runs after visibility, once per visible pixel (deferred), over a
 //! [`prism_core::VisibilityBuffer`] filled by any hidden-surface algorithm, and writes linear RGB
-//! into an [`Image`]; only the final encode (prism-io) applies the sRGB transfer function.
+//! into an [`Image`], its exact 8-bit sRGB encoding, or both ([`Target`], [`shade_to`]): with an
+//! 8-bit target each band of rows is encoded as it is shaded, so a displayable frame never
+//! writes its linear planes to memory.
 //!
 //! - [`light`]: the illumination model as pure functions — ambient, Lambert diffuse, Phong and
 //!   Blinn-Phong specular, attenuation, the sum over lights ([`light::illuminate`]).
@@ -125,8 +127,44 @@ impl Default for ShadeConfig {
     }
 }
 
-/// Shades every visible pixel of `vis` into `image` (resized to `vis` and cleared to the
-/// background first).
+/// Where a shading pass writes.
+///
+/// A displayable frame needs only the 8-bit picture: with [`Target::Srgb8`] each band of rows
+/// is shaded into a small per-task buffer and encoded at once, so the frame's linear planes
+/// (12 bytes a pixel) are never written to memory or read back. Keep the linear image
+/// ([`Target::Linear`] or [`Target::Both`]) for whatever works on it afterwards: halftoning,
+/// overlays, colour measurements.
+#[derive(Debug)]
+pub enum Target<'a> {
+    /// The linear image (resized to the visibility buffer first).
+    Linear(&'a mut Image),
+    /// Interleaved 8-bit sRGB only, `3 · width · height` bytes: each pixel the exact code of its
+    /// linear colour ([`prism_color::rgb::linear_to_srgb8`]).
+    Srgb8(&'a mut [u8]),
+    /// The linear image and its 8-bit encoding.
+    Both(&'a mut Image, &'a mut [u8]),
+}
+
+impl<'a> Target<'a> {
+    fn into_parts(self) -> (Option<&'a mut Image>, Option<&'a mut [u8]>) {
+        match self {
+            Target::Linear(image) => (Some(image), None),
+            Target::Srgb8(out) => (None, Some(out)),
+            Target::Both(image, out) => (Some(image), Some(out)),
+        }
+    }
+
+    fn reborrow(&mut self) -> Target<'_> {
+        match self {
+            Target::Linear(image) => Target::Linear(image),
+            Target::Srgb8(out) => Target::Srgb8(out),
+            Target::Both(image, out) => Target::Both(image, out),
+        }
+    }
+}
+
+/// Shades every visible pixel of `vis` into `image` (resized to `vis` first); the background
+/// where nothing is visible. [`shade_to`] with [`Target::Linear`].
 ///
 /// `screen` must be the table `vis` was rendered from and `scene` the scene `screen` came from
 /// (validated, see [`Scene::validate`]); `camera` is the camera of the frame.
@@ -141,13 +179,35 @@ pub fn shade_into(
     config: &ShadeConfig,
     image: &mut Image,
 ) {
-    if image.size() != vis.size() {
-        image.clear(vis.size(), config.background);
+    shade_to(scene, screen, vis, camera, config, Target::Linear(image));
+}
+
+/// Shades every pixel of `vis` into `target`: the linear image (resized to `vis` first), its
+/// exact 8-bit sRGB encoding, or both. The pixels are the same whichever target and thread
+/// count: an 8-bit target holds exactly the codes of the linear image [`shade_into`] writes.
+///
+/// Inputs as [`shade_into`].
+///
+/// # Panics
+/// As [`shade_into`], and if an 8-bit target is not `3 · width · height` bytes.
+pub fn shade_to(
+    scene: &Scene,
+    screen: &ScreenTriangles,
+    vis: &VisibilityBuffer,
+    camera: &Camera,
+    config: &ShadeConfig,
+    mut target: Target<'_>,
+) {
+    if let Target::Linear(image) | Target::Both(image, _) = &mut target {
+        if image.size() != vis.size() {
+            image.clear(vis.size(), config.background);
+        }
     }
     // Every pass below writes every pixel (the background where nothing is visible), in parallel.
+    let target = target.reborrow();
     match config.lighting {
-        Lighting::Phong => shade_with::<false>(scene, screen, vis, camera, config, image),
-        Lighting::Blinn => shade_with::<true>(scene, screen, vis, camera, config, image),
+        Lighting::Phong => shade_with::<false>(scene, screen, vis, camera, config, target),
+        Lighting::Blinn => shade_with::<true>(scene, screen, vis, camera, config, target),
     }
 }
 
@@ -171,19 +231,19 @@ fn shade_with<const BLINN: bool>(
     vis: &VisibilityBuffer,
     camera: &Camera,
     config: &ShadeConfig,
-    image: &mut Image,
+    target: Target<'_>,
 ) {
     let parallel = config.parallel;
     let viewer = frame::Viewer::new(camera);
     let bg = config.background;
     if config.shading == Shading::Phong {
-        phong::Pass::new(scene, screen, viewer).shade::<BLINN>(vis, image, parallel, bg);
+        phong::Pass::new(scene, screen, viewer).shade::<BLINN>(vis, target, parallel, bg);
         return;
     }
     match config.shading {
         Shading::Flat => frame::shade_rows(
             vis,
-            image,
+            target,
             parallel,
             bg,
             |row| {
@@ -199,7 +259,7 @@ fn shade_with<const BLINN: bool>(
             let corners = gouraud::corner_colors::<BLINN>(scene, &triangles, &viewer, parallel);
             frame::shade_rows(
                 vis,
-                image,
+                target,
                 parallel,
                 bg,
                 |row| {

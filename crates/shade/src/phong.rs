@@ -35,9 +35,11 @@
 //! is the same bits — and the same for any thread count.
 
 use glam::Vec3;
-use prism_core::{Image, Scene, ScreenTriangles, VisibilityBuffer};
+use prism_core::{Scene, ScreenTriangles, VisibilityBuffer};
 
-use crate::frame::{RowCache, RowWeights, Viewer, face, for_each_band, reference_weights, run_end};
+use crate::frame::{
+    BandOut, RowCache, RowWeights, Viewer, face, for_each_band, reference_weights, run_end,
+};
 use crate::light::{self, Exponent, Prepared};
 use prism_core::Attenuation;
 
@@ -77,6 +79,8 @@ pub(crate) struct Batch {
     e: [[f32; BATCH]; 3],
     /// Scratch: whether the point light delivers anything.
     ok: [bool; BATCH],
+    /// Scratch: the batch's 8-bit codes, interleaved.
+    codes: [u8; 3 * BATCH],
 }
 
 impl Batch {
@@ -97,6 +101,7 @@ impl Batch {
             l: [[0.0; BATCH]; 3],
             e: [[0.0; BATCH]; 3],
             ok: [false; BATCH],
+            codes: [0; 3 * BATCH],
         })
     }
 
@@ -384,7 +389,7 @@ impl<'a> Pass<'a> {
         })
     }
 
-    /// Shades every pixel of `vis` into `image`. Per band: a first scan splits each scanline
+    /// Shades every pixel of `vis` into `target`. Per band: a first scan splits each scanline
     /// into runs of one id, fills the background runs, and lists the rows the cache lacks;
     /// their table entries are touched all at once (independent loads, so the misses overlap)
     /// before their setups are computed; then, per scanline, the covered pixels are
@@ -394,7 +399,7 @@ impl<'a> Pass<'a> {
     pub(crate) fn shade<const BLINN: bool>(
         &self,
         vis: &VisibilityBuffer,
-        image: &mut Image,
+        target: crate::Target<'_>,
         parallel: bool,
         background: Vec3,
     ) {
@@ -405,26 +410,20 @@ impl<'a> Pass<'a> {
             runs: Vec::new(),
             pending: Vec::new(),
         };
-        for_each_band(vis, image, parallel, init, |st, px| {
+        let code = background.to_array().map(prism_color::rgb::linear_to_srgb8);
+        for_each_band(vis, target, parallel, init, |st, mut px| {
             let y0 = px.start / width.max(1);
             st.runs.clear();
             st.pending.clear();
             let mut warm = 0u32;
-            let lines = px
-                .id
-                .chunks(width)
-                .zip(px.r.chunks_mut(width))
-                .zip(px.g.chunks_mut(width))
-                .zip(px.b.chunks_mut(width));
-            for (line, (((ids, r), g), b)) in lines.enumerate() {
+            for (line, ids) in px.id.chunks(width).enumerate() {
+                let o = line * width;
                 let mut x = 0;
                 while x < ids.len() {
                     let id = ids[x];
                     let end = run_end(ids, x, id);
                     if id == VisibilityBuffer::NONE {
-                        r[x..end].fill(background.x);
-                        g[x..end].fill(background.y);
-                        b[x..end].fill(background.z);
+                        px.out.fill(o + x, o + end, background, code);
                     } else {
                         st.runs.push(Run {
                             line: line as u32,
@@ -438,7 +437,7 @@ impl<'a> Pass<'a> {
                         // Load the run's pixels (a value per cache line) so that writing
                         // them later hits the cache.
                         for k in (x..end).step_by(16).chain([end - 1]) {
-                            warm ^= r[k].to_bits() ^ g[k].to_bits() ^ b[k].to_bits();
+                            warm ^= px.out.peek(o + k);
                         }
                     }
                     x = end;
@@ -452,30 +451,24 @@ impl<'a> Pass<'a> {
             let Scratch {
                 cache, batch, runs, ..
             } = st;
+            let out = &mut px.out;
             let mut i = 0;
             while i < runs.len() {
                 let line = runs[i].line as usize;
                 let o = line * width;
                 let y = (y0 + line) as i32;
-                let mut out = [
-                    &mut px.r[o..o + width],
-                    &mut px.g[o..o + width],
-                    &mut px.b[o..o + width],
-                ];
                 batch.len = 0;
                 while let Some(run) = runs.get(i).filter(|r| r.line as usize == line) {
                     i += 1;
                     let (id, mut x, end) = (run.id, run.start as usize, run.end as usize);
                     let slot = cache.slot(id, || self.row_setup(id as usize));
                     let Some(s) = cache.get(slot) else {
-                        out[0][x..end].fill(background.x);
-                        out[1][x..end].fill(background.y);
-                        out[2][x..end].fill(background.z);
+                        out.fill(o + x, o + end, background, code);
                         continue;
                     };
                     while x < end {
                         if batch.len == BATCH {
-                            self.light::<BLINN>(&mut *batch, &mut out);
+                            self.light::<BLINN>(&mut *batch, out, o);
                             batch.len = 0;
                         }
                         let to = end.min(x + BATCH - batch.len);
@@ -484,7 +477,7 @@ impl<'a> Pass<'a> {
                     }
                 }
                 if batch.len > 0 {
-                    self.light::<BLINN>(&mut *batch, &mut out);
+                    self.light::<BLINN>(&mut *batch, out, o);
                 }
             }
         });
@@ -561,9 +554,9 @@ impl<'a> Pass<'a> {
     }
 
     /// Normalises and lights the pixels of `batch` and writes them to their columns of the
-    /// scanline planes `out`. Each step is a loop over the batch's columns (structure of
+    /// scanline that starts at pixel `o` of `out`. Each step is a loop over the batch's columns (structure of
     /// arrays) that the compiler vectorises; the batch's normals are normalised in place.
-    fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut [&mut [f32]; 3]) {
+    fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut BandOut<'_>, o: usize) {
         let m = batch.len;
         let viewer = self.viewer;
         let [nx, ny, nz] = &mut batch.n;
@@ -664,14 +657,7 @@ impl<'a> Pass<'a> {
                 }
             }
         }
-        let xs = &batch.x[..m];
-        let [r, g, b] = out;
-        for (j, &x) in xs.iter().enumerate() {
-            let x = x as usize;
-            r[x] = ar[j];
-            g[x] = ag[j];
-            b[x] = ab[j];
-        }
+        out.scatter(o, &batch.x[..m], [ar, ag, ab], &mut batch.codes);
     }
 
     /// The colour of pixel `(x, y)` of screen row `row` set up as `s`, one pixel at a time: the
@@ -731,7 +717,7 @@ mod tests {
         for blinn in [false, true] {
             // Stale colours where the frame is background, the background elsewhere: every
             // pixel must be written (or already hold its value).
-            let mut image = Image::new(size, bg);
+            let mut image = prism_core::Image::new(size, bg);
             for (i, &id) in vis.id.iter().enumerate() {
                 if id == VisibilityBuffer::NONE && i % 3 == 0 {
                     image.r[i] = 9.0;
@@ -739,9 +725,9 @@ mod tests {
                 }
             }
             if blinn {
-                pass.shade::<true>(&vis, &mut image, false, bg);
+                pass.shade::<true>(&vis, crate::Target::Linear(&mut image), false, bg);
             } else {
-                pass.shade::<false>(&vis, &mut image, false, bg);
+                pass.shade::<false>(&vis, crate::Target::Linear(&mut image), false, bg);
             }
             for (i, &id) in vis.id.iter().enumerate() {
                 let (x, y) = ((i % w as usize) as i32, (i / w as usize) as i32);
