@@ -301,40 +301,88 @@ pub(crate) fn shade_rows<T, S, P>(
 {
     let width = vis.width() as usize;
     let code = background.to_array().map(linear_to_srgb8);
-    for_each_band(
-        vis,
-        target,
-        parallel,
-        RowCache::<T>::new,
-        |cache, mut px| {
-            let y0 = px.start / width.max(1);
-            for (line, ids) in px.id.chunks(width).enumerate() {
-                let y = (y0 + line) as i32;
-                let o = line * width;
-                // Runs of one id: the background is a fill, a row's value is looked up once.
-                let mut x = 0;
-                while x < ids.len() {
-                    let id = ids[x];
-                    let end = run_end(ids, x, id);
-                    let value = if id == VisibilityBuffer::NONE {
-                        None
-                    } else {
-                        let slot = cache.slot(id, || setup(id as usize));
-                        cache.get(slot)
-                    };
-                    match value {
-                        None => px.out.fill(o + x, o + end, background, code),
-                        Some(v) => {
-                            for k in x..end {
-                                px.out.set(o + k, pixel(v, k as i32, y, id as usize));
+    let init = || (RowCache::<T>::new(), Columns::new());
+    for_each_band(vis, target, parallel, init, |(cache, cols), mut px| {
+        let y0 = px.start / width.max(1);
+        for (line, ids) in px.id.chunks(width).enumerate() {
+            let y = (y0 + line) as i32;
+            let o = line * width;
+            // Runs of one id: the background is a fill, a row's value is looked up once; the
+            // covered pixels' colours are collected and written (encoded) a batch at a time.
+            let mut x = 0;
+            while x < ids.len() {
+                let id = ids[x];
+                let end = run_end(ids, x, id);
+                let value = if id == VisibilityBuffer::NONE {
+                    None
+                } else {
+                    let slot = cache.slot(id, || setup(id as usize));
+                    cache.get(slot)
+                };
+                match value {
+                    None => px.out.fill(o + x, o + end, background, code),
+                    Some(v) => {
+                        for k in x..end {
+                            if cols.len == COLUMNS {
+                                cols.flush(&mut px.out, o);
                             }
+                            cols.push(k, pixel(v, k as i32, y, id as usize));
                         }
                     }
-                    x = end;
                 }
+                x = end;
             }
-        },
-    );
+            cols.flush(&mut px.out, o);
+        }
+    });
+}
+
+/// Pixels per [`Columns`] batch.
+const COLUMNS: usize = 256;
+
+/// Colours of covered pixels of one scanline collected as columns, written to the band with one
+/// [`BandOut::scatter`] (one bulk encode for an 8-bit target).
+struct Columns {
+    len: usize,
+    x: [u32; COLUMNS],
+    c: [[f32; COLUMNS]; 3],
+    codes: [u8; 3 * COLUMNS],
+}
+
+impl Columns {
+    fn new() -> Box<Self> {
+        Box::new(Columns {
+            len: 0,
+            x: [0; COLUMNS],
+            c: [[0.0; COLUMNS]; 3],
+            codes: [0; 3 * COLUMNS],
+        })
+    }
+
+    #[inline(always)]
+    fn push(&mut self, x: usize, c: Vec3) {
+        let j = self.len;
+        self.x[j] = x as u32;
+        self.c[0][j] = c.x;
+        self.c[1][j] = c.y;
+        self.c[2][j] = c.z;
+        self.len = j + 1;
+    }
+
+    /// Writes the collected pixels to the scanline starting at pixel `o` of `out`.
+    fn flush(&mut self, out: &mut BandOut<'_>, o: usize) {
+        let m = self.len;
+        if m > 0 {
+            let [r, g, b] = &self.c;
+            out.scatter(
+                o,
+                &self.x[..m],
+                [&r[..m], &g[..m], &b[..m]],
+                &mut self.codes,
+            );
+            self.len = 0;
+        }
+    }
 }
 
 /// The end of the run of `id` that starts at `ids[x]`: whole blocks of 16 are compared without
@@ -383,10 +431,14 @@ pub(crate) fn visible_triangles(
         .filter(|(_, v)| v.load(Ordering::Relaxed))
         .map(|(row, _)| screen.source[row].get())
         .collect();
-    if parallel {
-        triangles.par_sort_unstable();
-    } else {
-        triangles.sort_unstable();
+    // Rows of the geometry stage come in source order (the pieces of a clipped triangle next
+    // to each other), so the list is usually sorted already.
+    if !triangles.is_sorted() {
+        if parallel {
+            triangles.par_sort_unstable();
+        } else {
+            triangles.sort_unstable();
+        }
     }
     triangles.dedup();
     triangles
@@ -419,24 +471,15 @@ impl BandOut<'_> {
                 for px in pattern.chunks_exact_mut(3) {
                     px.copy_from_slice(&code);
                 }
-                for chunk in out[3 * i0..3 * i1].chunks_mut(pattern.len()) {
-                    chunk.copy_from_slice(&pattern[..chunk.len()]);
+                // Whole patterns as fixed-size copies (plain stores, no memcpy call), then
+                // the tail pixel by pixel.
+                let mut chunks = out[3 * i0..3 * i1].chunks_exact_mut(pattern.len());
+                for chunk in &mut chunks {
+                    chunk.copy_from_slice(&pattern);
                 }
-            }
-        }
-    }
-
-    /// Pixel `i` set to `c`.
-    #[inline(always)]
-    pub(crate) fn set(&mut self, i: usize, c: Vec3) {
-        match self {
-            BandOut::Linear([r, g, b]) => {
-                r[i] = c.x;
-                g[i] = c.y;
-                b[i] = c.z;
-            }
-            BandOut::Srgb8(out) => {
-                out[3 * i..3 * i + 3].copy_from_slice(&c.to_array().map(linear_to_srgb8));
+                for px in chunks.into_remainder().chunks_exact_mut(3) {
+                    px.copy_from_slice(&code);
+                }
             }
         }
     }

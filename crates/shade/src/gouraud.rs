@@ -18,7 +18,16 @@ use rayon::prelude::*;
 use crate::frame::{Viewer, face};
 use crate::light::{Reflectance, illuminate_with};
 
+/// No key yet (in the per-vertex key table of [`corner_colors`]).
+const NO_KEY: u32 = u32::MAX;
+
 /// Corner colours per scene triangle (zero for triangles that are not visible).
+///
+/// The distinct `(vertex, material, flipped)` keys are numbered in one sequential pass over the
+/// visible triangles' corners: a vertex's first key sits in a per-vertex table, and the rare
+/// further keys of a vertex (other materials, the other side) in a small sorted side list. The
+/// numbering depends only on `triangles`, and each value only on its key, so the colours are the
+/// same for any thread count.
 pub(crate) fn corner_colors<const BLINN: bool>(
     scene: &Scene,
     triangles: &[u32],
@@ -32,19 +41,33 @@ pub(crate) fn corner_colors<const BLINN: bool>(
     } else {
         triangles.iter().map(flip).collect()
     };
-    let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(triangles.len() * 3);
+    let mut first = vec![NO_KEY; scene.vertices.len()];
+    let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(triangles.len());
+    let mut extra: Vec<((u32, u32, bool), u32)> = Vec::new();
+    let mut corner_keys: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     for (&t, &flip) in triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
-        for v in tris.vertices[t as usize] {
-            keys.push((v, m, flip));
-        }
+        corner_keys.push(tris.vertices[t as usize].map(|v| {
+            let key = (v, m, flip);
+            let k = first[v as usize];
+            if k == NO_KEY {
+                first[v as usize] = keys.len() as u32;
+                keys.push(key);
+                return keys.len() as u32 - 1;
+            }
+            if keys[k as usize] == key {
+                return k;
+            }
+            match extra.binary_search_by(|(e, _)| e.cmp(&key)) {
+                Ok(i) => extra[i].1,
+                Err(i) => {
+                    extra.insert(i, (key, keys.len() as u32));
+                    keys.push(key);
+                    keys.len() as u32 - 1
+                }
+            }
+        }));
     }
-    if parallel {
-        keys.par_sort_unstable();
-    } else {
-        keys.sort_unstable();
-    }
-    keys.dedup();
 
     let eval = |&(v, m, flip): &(u32, u32, bool)| {
         let vx = &scene.vertices;
@@ -64,13 +87,78 @@ pub(crate) fn corner_colors<const BLINN: bool>(
     };
 
     let mut corners = vec![[Vec3::ZERO; 3]; tris.len()];
-    for (&t, &flip) in triangles.iter().zip(&flips) {
-        let m = tris.material[t as usize].get();
-        let vs = tris.vertices[t as usize];
-        corners[t as usize] = vs.map(|v| {
-            keys.binary_search(&(v, m, flip))
-                .map_or(Vec3::ZERO, |k| values[k])
-        });
+    for (&t, ks) in triangles.iter().zip(&corner_keys) {
+        corners[t as usize] = ks.map(|k| values[k as usize]);
     }
     corners
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use prism_core::{Camera, Projection, SceneBuilder, procedural};
+
+    /// Each visible triangle's corners get exactly the model evaluated at that vertex with the
+    /// triangle's material and side, also where a vertex is shared by two materials and by
+    /// double-sided triangles seen from either side; hidden triangles get zero.
+    #[test]
+    fn corner_colors_are_the_model_per_vertex_material_and_side() {
+        let mut b = SceneBuilder::new();
+        let red = b.material(Vec3::splat(0.1), Vec3::new(0.9, 0.1, 0.1), Vec3::ONE, 20.0);
+        let blue = b.material(Vec3::ZERO, Vec3::new(0.1, 0.2, 0.9), Vec3::splat(0.3), 5.0);
+        b.add_mesh(&procedural::uv_sphere(Vec3::ZERO, 1.0, 12, 24), red, false);
+        b.lights()
+            .push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::ONE);
+        let mut scene = b.build().unwrap();
+        let n = scene.triangles.len();
+        for t in 0..n {
+            if t % 3 == 0 {
+                scene.triangles.material[t] = blue;
+            }
+            scene.triangles.double_sided[t] = t % 5 == 0;
+        }
+        let size = prism_core::FrameSize::new(64, 64).unwrap();
+        let camera = Camera::fit(
+            &scene.bounds().unwrap(),
+            Projection::perspective_default(),
+            size,
+        );
+        let viewer = Viewer::new(&camera);
+        // Every other triangle "visible", front and back faces alike.
+        let visible: Vec<u32> = (0..n as u32).filter(|t| t % 2 == 0).collect();
+        let flips: Vec<bool> = visible
+            .iter()
+            .map(|&t| {
+                scene.triangles.double_sided[t as usize] && face(&scene, &viewer, t as usize).2
+            })
+            .collect();
+        assert!(
+            flips.iter().any(|&f| f),
+            "some double-sided triangle is seen from its back"
+        );
+        for parallel in [false, true] {
+            let corners = corner_colors::<true>(&scene, &visible, &viewer, parallel);
+            for t in 0..n {
+                if t % 2 == 1 {
+                    assert_eq!(corners[t], [Vec3::ZERO; 3], "hidden triangle {t}");
+                    continue;
+                }
+                let flip = flips[t / 2];
+                let m = scene.triangles.material[t].index();
+                for (c, &v) in scene.triangles.vertices[t].iter().enumerate() {
+                    let vx = &scene.vertices;
+                    let p = vx.position[v as usize];
+                    let nrm = if flip {
+                        -vx.normal[v as usize]
+                    } else {
+                        vx.normal[v as usize]
+                    };
+                    let r = Reflectance::from_material(&scene.materials, m, vx.color[v as usize]);
+                    let want =
+                        illuminate_with::<true>(&scene.lights, &r, p, nrm, viewer.to_viewer(p));
+                    assert_eq!(corners[t][c], want, "triangle {t} corner {c}");
+                }
+            }
+        }
+    }
 }
