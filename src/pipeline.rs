@@ -401,7 +401,7 @@ pub fn render(
     } else {
         prism_shade::Target::Srgb8(&mut frame.rgb8)
     };
-    prism_shade::shade_to(
+    let covered = prism_shade::shade_to(
         scene,
         &frame.screen,
         &frame.vis,
@@ -432,7 +432,7 @@ pub fn render(
         triangles_clipped: frame.selection.rows.len(),
         geometry,
         backface: frame.selection.stats,
-        pixels_covered: frame.vis.covered(),
+        pixels_covered: covered,
         ms,
         hsr_json,
     }
@@ -536,6 +536,7 @@ mod tests {
             let mut frame = Frame::new(&camera);
             let stats = render(&scene, &camera, &config, &mut frame);
             assert!(stats.pixels_covered > 0);
+            assert_eq!(stats.pixels_covered, frame.vis.covered());
             let image = &frame.image;
             assert_eq!(image.size(), camera.size);
             assert_eq!(frame.rgb8.len(), 3 * image.r.len());

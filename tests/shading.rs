@@ -644,7 +644,7 @@ fn srgb8_targets_are_the_exact_codes_of_the_linear_image() {
                     let config = ShadeConfig { parallel, ..config };
                     for pool in &pools {
                         let mut only = vec![7u8; want.len()];
-                        pool.install(|| {
+                        let covered = pool.install(|| {
                             shade_to(
                                 &scene,
                                 &screen,
@@ -654,6 +654,7 @@ fn srgb8_targets_are_the_exact_codes_of_the_linear_image() {
                                 Target::Srgb8(&mut only),
                             )
                         });
+                        assert_eq!(covered, vis.covered(), "{w}x{h} {shading:?}: covered count");
                         assert!(only == want, "{w}x{h} {shading:?}/{lighting:?} 8-bit only");
                         let mut image = Image::new(FrameSize::MIN, Vec3::ONE);
                         let mut both = vec![7u8; want.len()];

@@ -286,7 +286,7 @@ impl<T: Clone> RowCache<T> {
 /// Shades every pixel of `vis` into `target` (which must have `vis`'s size): the background
 /// where nothing is visible, and `pixel(value, x, y, row)` where screen row `row` is, with
 /// `value` the row's cached `setup(row)` (the background when that is `None`). Parallel over
-/// bands.
+/// bands. Returns the number of covered pixels.
 pub(crate) fn shade_rows<T, S, P>(
     vis: &VisibilityBuffer,
     target: crate::Target<'_>,
@@ -294,7 +294,8 @@ pub(crate) fn shade_rows<T, S, P>(
     background: Vec3,
     setup: S,
     pixel: P,
-) where
+) -> usize
+where
     T: Clone + Send,
     S: Fn(usize) -> Option<T> + Sync + Send,
     P: Fn(&T, i32, i32, usize) -> Vec3 + Sync + Send,
@@ -304,6 +305,7 @@ pub(crate) fn shade_rows<T, S, P>(
     let init = || (RowCache::<T>::new(), Columns::new());
     for_each_band(vis, target, parallel, init, |(cache, cols), mut px| {
         let y0 = px.start / width.max(1);
+        let mut covered = 0;
         for (line, ids) in px.id.chunks(width).enumerate() {
             let y = (y0 + line) as i32;
             let o = line * width;
@@ -316,6 +318,7 @@ pub(crate) fn shade_rows<T, S, P>(
                 let value = if id == VisibilityBuffer::NONE {
                     None
                 } else {
+                    covered += end - x;
                     let slot = cache.slot(id, || setup(id as usize));
                     cache.get(slot)
                 };
@@ -334,7 +337,8 @@ pub(crate) fn shade_rows<T, S, P>(
             }
             cols.flush(&mut px.out, o);
         }
-    });
+        covered
+    })
 }
 
 /// Pixels per [`Columns`] batch.
@@ -565,7 +569,8 @@ struct Job<'a> {
 /// `init` makes per-task scratch state (a cache, say), which the band function may keep across
 /// the bands it is given; the band function must write every pixel of its band, and what it
 /// writes must not depend on the state's history (a cache of pure values is fine), so the image
-/// is bit-identical for any thread count and band size.
+/// is bit-identical for any thread count and band size. The band function returns the number
+/// of covered pixels of its band; the sum over the bands is returned.
 ///
 /// # Panics
 /// If the target's buffers are not `vis`'s size (`3 · pixels` bytes for the 8-bit one).
@@ -575,9 +580,10 @@ pub(crate) fn for_each_band<S, I, F>(
     parallel: bool,
     init: I,
     band: F,
-) where
+) -> usize
+where
     I: Fn() -> S + Sync + Send,
-    F: Fn(&mut S, BandPixels<'_>) + Sync + Send,
+    F: Fn(&mut S, BandPixels<'_>) -> usize + Sync + Send,
 {
     let width = vis.width() as usize;
     let n = vis.id.len();
@@ -618,24 +624,23 @@ pub(crate) fn for_each_band<S, I, F>(
         match (job.planes, job.srgb8) {
             (Some([r, g, b]), srgb8) => {
                 let out = BandOut::Linear([&mut *r, &mut *g, &mut *b]);
-                band(state, BandPixels { start, id, out });
+                let covered = band(state, BandPixels { start, id, out });
                 if let Some(srgb8) = srgb8 {
                     prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], srgb8);
                 }
+                covered
             }
             (None, Some(srgb8)) => {
                 let out = BandOut::Srgb8(srgb8);
-                band(state, BandPixels { start, id, out });
+                band(state, BandPixels { start, id, out })
             }
             (None, None) => unreachable!("a target has a linear image or an 8-bit buffer"),
         }
     };
     if parallel {
-        jobs.into_par_iter().for_each_init(init, run);
+        jobs.into_par_iter().map_init(init, run).sum()
     } else {
         let mut state = init();
-        for job in jobs {
-            run(&mut state, job);
-        }
+        jobs.into_iter().map(|job| run(&mut state, job)).sum()
     }
 }

@@ -186,7 +186,8 @@ pub fn shade_into(
 /// exact 8-bit sRGB encoding, or both. The pixels are the same whichever target and thread
 /// count: an 8-bit target holds exactly the codes of the linear image [`shade_into`] writes.
 ///
-/// Inputs as [`shade_into`].
+/// Inputs as [`shade_into`]. Returns the number of pixels some triangle covers (those with a
+/// visibility id: [`VisibilityBuffer::covered`], counted on the way).
 ///
 /// # Panics
 /// As [`shade_into`], and if an 8-bit target is not `3 · width · height` bytes.
@@ -197,7 +198,7 @@ pub fn shade_to(
     camera: &Camera,
     config: &ShadeConfig,
     mut target: Target<'_>,
-) {
+) -> usize {
     if let Target::Linear(image) | Target::Both(image, _) = &mut target {
         if image.size() != vis.size() {
             image.clear(vis.size(), config.background);
@@ -232,13 +233,12 @@ fn shade_with<const BLINN: bool>(
     camera: &Camera,
     config: &ShadeConfig,
     target: Target<'_>,
-) {
+) -> usize {
     let parallel = config.parallel;
     let viewer = frame::Viewer::new(camera);
     let bg = config.background;
     if config.shading == Shading::Phong {
-        phong::Pass::new(scene, screen, viewer).shade::<BLINN>(vis, target, parallel, bg);
-        return;
+        return phong::Pass::new(scene, screen, viewer).shade::<BLINN>(vis, target, parallel, bg);
     }
     match config.shading {
         Shading::Flat => frame::shade_rows(
@@ -270,7 +270,7 @@ fn shade_with<const BLINN: bool>(
                     let w = w.at_or_reference(screen, row, x, y);
                     *a * w.x + *b * w.y + *c * w.z
                 },
-            );
+            )
         }
     }
 }

@@ -394,7 +394,7 @@ impl<'a> Pass<'a> {
     /// their table entries are touched all at once (independent loads, so the misses overlap)
     /// before their setups are computed; then, per scanline, the covered pixels are
     /// interpolated run by run into a [`Batch`], which is normalised and lit column by column
-    /// (vectorised loops). Every pixel gets exactly the operations of [`Pass::pixel`], in the
+    /// (vectorised loops). Returns the number of covered pixels. Every pixel gets exactly the operations of [`Pass::pixel`], in the
     /// same order, so the image is the same bits.
     pub(crate) fn shade<const BLINN: bool>(
         &self,
@@ -402,7 +402,7 @@ impl<'a> Pass<'a> {
         target: crate::Target<'_>,
         parallel: bool,
         background: Vec3,
-    ) {
+    ) -> usize {
         let width = vis.width() as usize;
         let init = || Scratch {
             cache: RowCache::new(),
@@ -416,6 +416,7 @@ impl<'a> Pass<'a> {
             st.runs.clear();
             st.pending.clear();
             let mut warm = 0u32;
+            let mut covered = 0;
             for (line, ids) in px.id.chunks(width).enumerate() {
                 let o = line * width;
                 let mut x = 0;
@@ -425,6 +426,7 @@ impl<'a> Pass<'a> {
                     if id == VisibilityBuffer::NONE {
                         px.out.fill(o + x, o + end, background, code);
                     } else {
+                        covered += end - x;
                         st.runs.push(Run {
                             line: line as u32,
                             start: x as u32,
@@ -480,7 +482,8 @@ impl<'a> Pass<'a> {
                     self.light::<BLINN>(&mut *batch, out, o);
                 }
             }
-        });
+            covered
+        })
     }
 
     /// Loads the table entries the setups of `rows` will read, stage by stage (each stage's
