@@ -521,7 +521,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             "{{\"triangles\":{},\"triangles_front\":{},\"triangles_clipped\":{},\"pixels_covered\":{},\
              \"width\":{},\"height\":{},\"frames\":{},\"hsr\":\"{}\",\
              \"ms\":{{\"load\":{:.3},\"geometry\":{:.3},\"backface\":{:.3},\"hsr\":{:.3},\"shade\":{:.3},\"frame\":{:.3},\"write\":{:.3}}},\
-             \"geometry\":{{\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"backface\":{},\"{}\":{}}}",
+             \"geometry\":{{\"culled_before\":{},\"outside\":{},\"clipped\":{},\"degenerate\":{},\"rows\":{}}},\"backface\":{},\"{}\":{}}}",
             last.triangles,
             last.triangles_front,
             last.triangles_clipped,
@@ -537,6 +537,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             pick(|s| s.ms.shade),
             pick(|s| s.ms.frame),
             write_ms,
+            last.geometry.skipped,
             last.geometry.outside,
             last.geometry.clipped,
             last.geometry.degenerate,

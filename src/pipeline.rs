@@ -25,7 +25,7 @@ use std::time::Instant;
 
 use prism_core::geometry::{self, GeometryStats, ProjectedVertex};
 use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
-use prism_hsr::backface::{self, BackfaceConfig, BackfaceStats, Selection};
+use prism_hsr::backface::{self, BackfaceConfig, BackfaceMethod, BackfaceStats, Selection};
 use prism_hsr::painter::{self, PainterConfig, PainterOutput};
 use prism_hsr::raycast::{self, RaycastConfig};
 use prism_hsr::warnock::{self, FinalWindow, WarnockConfig};
@@ -56,6 +56,22 @@ pub fn transform_parallel(
     scratch: &mut GeometryScratch,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
+    transform_parallel_kept(scene, camera, None, scratch, out)
+}
+
+/// [`transform_parallel`] for the scene triangles whose `keep` flag is set (all when `None`):
+/// exactly the table and statistics of [`geometry::transform_projected_kept_into`] over the
+/// whole scene, whatever the thread count.
+///
+/// # Panics
+/// If the scene is not valid, or `keep` is shorter than the triangle table.
+pub fn transform_parallel_kept(
+    scene: &Scene,
+    camera: &Camera,
+    keep: Option<&[bool]>,
+    scratch: &mut GeometryScratch,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
     let positions = &scene.vertices.position;
     let projected = &mut scratch.projected;
     projected.resize(positions.len(), ProjectedVertex::default());
@@ -64,6 +80,12 @@ pub fn transform_parallel(
         .zip(positions.par_chunks(VERTEX_CHUNK))
         .for_each(|(o, p)| geometry::project_vertices(p, camera, o));
     let projected = &scratch.projected;
+    let run = |range: std::ops::Range<usize>, out: &mut ScreenTriangles| match keep {
+        Some(keep) => {
+            geometry::transform_projected_kept_into(scene, camera, projected, range, keep, out)
+        }
+        None => geometry::transform_projected_into(scene, camera, projected, range, out),
+    };
     // One range per thread (the table does not depend on the split: ranges concatenate to the
     // whole), the first written straight into `out` so only the others are copied.
     let count = scene.triangles.len();
@@ -75,17 +97,13 @@ pub fn transform_parallel(
         scratch.parts.resize_with(n - 1, ScreenTriangles::default);
     }
     let parts = &mut scratch.parts[..n - 1];
-    let first =
-        || geometry::transform_projected_into(scene, camera, projected, 0..len.min(count), out);
+    let first = || run(0..len.min(count), out);
     let rest = || {
         let mut v = Vec::with_capacity(n - 1);
         parts
             .par_iter_mut()
             .enumerate()
-            .map(|(k, part)| {
-                let range = (k + 1) * len..((k + 2) * len).min(count);
-                geometry::transform_projected_into(scene, camera, projected, range, part)
-            })
+            .map(|(k, part)| run((k + 1) * len..((k + 2) * len).min(count), part))
             .collect_into_vec(&mut v);
         v
     };
@@ -194,6 +212,15 @@ pub struct FrameConfig {
     pub shade: ShadeConfig,
     /// Keep what overlays need: Warnock's final windows, the painter's order, the culled rows.
     pub record_overlay: bool,
+    /// Cull back faces before the geometry stage when that gives the same rows to hidden-surface
+    /// removal: object-space culling ([`BackfaceConfig::method`]) on, and no overlay recorded
+    /// (the culled-rows overlay draws the culled triangles, so they must be transformed). The
+    /// geometry stage then skips the culled triangles instead of transforming them and the
+    /// selection is every row. The picture, the visible triangle and the depth of every pixel
+    /// are the same either way (the rows are the same triangles in the same order, so ties break
+    /// the same); the row numbers, and the back-face statistics (over scene triangles instead of
+    /// screen rows), differ.
+    pub cull_before_geometry: bool,
     /// Also write the linear image into [`Frame::image`] (for halftoning, overlays or colour
     /// measurements); without it the frame writes only [`Frame::rgb8`], which is faster.
     pub linear: bool,
@@ -206,6 +233,7 @@ impl Default for FrameConfig {
             backface: BackfaceConfig::default(),
             shade: ShadeConfig::default(),
             record_overlay: false,
+            cull_before_geometry: true,
             linear: false,
         }
     }
@@ -254,7 +282,8 @@ pub struct FrameStats {
     pub triangles_clipped: usize,
     /// Geometry stage statistics.
     pub geometry: GeometryStats,
-    /// Back-face statistics over the screen rows.
+    /// Back-face statistics: over the scene triangles when they were culled before the geometry
+    /// stage ([`FrameConfig::cull_before_geometry`]), else over the screen rows.
     pub backface: BackfaceStats,
     /// Pixels some triangle covers.
     pub pixels_covered: usize,
@@ -294,6 +323,11 @@ pub struct Frame {
     pub overlay: OverlayData,
     /// Buffers of the parallel geometry stage.
     geometry: GeometryScratch,
+    /// Object-space facing flags and keep flags per scene triangle (culling before geometry).
+    facing: Vec<u8>,
+    keep: Vec<bool>,
+    /// Whether the last [`prepare`] culled before the geometry stage.
+    culled_early: bool,
 }
 
 impl Frame {
@@ -308,6 +342,9 @@ impl Frame {
             rgb8: Vec::new(),
             overlay: OverlayData::default(),
             geometry: GeometryScratch::default(),
+            facing: Vec::new(),
+            keep: Vec::new(),
+            culled_early: false,
         }
     }
 }
@@ -316,13 +353,39 @@ fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Runs the geometry stage and back-face selection into `frame` (the part every algorithm shares).
+/// Runs the geometry stage and back-face selection into `frame` (the part every algorithm
+/// shares): back faces culled in object space before the geometry stage when
+/// [`FrameConfig::cull_before_geometry`] allows it, else selected from the screen rows after it.
+/// Returns the geometry statistics and the two stages' milliseconds.
 pub fn prepare(
     scene: &Scene,
     camera: &Camera,
     config: &FrameConfig,
     frame: &mut Frame,
 ) -> (GeometryStats, f64, f64) {
+    let early = config.cull_before_geometry
+        && config.backface.cull
+        && config.backface.method == BackfaceMethod::ObjectSpace
+        && !config.record_overlay;
+    frame.culled_early = early;
+    if early {
+        let t = Instant::now();
+        let stats = backface::keep_scene_into(scene, camera, &mut frame.facing, &mut frame.keep);
+        let backface_ms = ms_since(t);
+        let t = Instant::now();
+        let geometry = transform_parallel_kept(
+            scene,
+            camera,
+            Some(&frame.keep),
+            &mut frame.geometry,
+            &mut frame.screen,
+        );
+        let rows = &mut frame.selection.rows;
+        rows.clear();
+        rows.extend(0..frame.screen.len() as u32);
+        frame.selection.stats = stats;
+        return (geometry, ms_since(t), backface_ms);
+    }
     let t = Instant::now();
     let geometry = transform_parallel(scene, camera, &mut frame.geometry, &mut frame.screen);
     let geometry_ms = ms_since(t);
@@ -425,7 +488,12 @@ pub fn render(
         }
     }
 
-    let front = backface::scene_stats(scene, camera);
+    // Culled early, the selection's statistics are already over the scene triangles.
+    let front = if frame.culled_early {
+        frame.selection.stats
+    } else {
+        backface::scene_stats(scene, camera)
+    };
     FrameStats {
         triangles: scene.triangles.len(),
         triangles_front: front.front + front.double_sided_kept,
@@ -516,6 +584,71 @@ mod tests {
             }
             assert_eq!(stats, rs);
             assert_eq!(whole, reference);
+        }
+    }
+
+    /// Culling back faces before the geometry stage gives every algorithm the same picture,
+    /// the same visible triangle and depth bits per pixel, the same triangles at
+    /// hidden-surface removal and the same front-face count as selecting rows after it, with
+    /// near-plane clipping and double-sided back faces in view.
+    #[test]
+    fn culling_before_geometry_changes_no_pixel() {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        b.add_mesh(&procedural::wavy_field(60, 4.0, 0.3), m, false);
+        b.add_mesh(&procedural::sphere_cloud(12, 2.0, 0.5, 8, 16, 3), m, false);
+        // Double-sided: its back faces stay.
+        b.add_mesh(
+            &procedural::uv_sphere(Vec3::new(0.5, 0.8, 0.0), 0.6, 8, 16),
+            m,
+            true,
+        );
+        let scene = b.build().unwrap();
+        let size = FrameSize::new(211, 143).unwrap();
+        let cameras = [
+            Camera::fit(
+                &scene.bounds().unwrap(),
+                Projection::perspective_default(),
+                size,
+            ),
+            Camera::look_at(
+                Vec3::new(0.3, 0.2, 0.4),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::Y,
+                Projection::perspective_default(),
+                size,
+            ),
+        ];
+        for camera in &cameras {
+            for hsr in HsrAlgorithm::ALL {
+                let mut config = FrameConfig::with_hsr(hsr);
+                config.cull_before_geometry = false;
+                let mut late = Frame::new(camera);
+                let ls = render(&scene, camera, &config, &mut late);
+                config.cull_before_geometry = true;
+                let mut early = Frame::new(camera);
+                let es = render(&scene, camera, &config, &mut early);
+                assert!(early.culled_early && !late.culled_early);
+                assert!(es.geometry.skipped > 0, "{hsr:?}: nothing culled early");
+                assert!(es.backface.double_sided_kept > 0);
+                assert_eq!(es.triangles_clipped, ls.triangles_clipped, "{hsr:?}");
+                assert_eq!(es.triangles_front, ls.triangles_front, "{hsr:?}");
+                assert_eq!(es.geometry.output, ls.triangles_clipped, "{hsr:?}");
+                assert_eq!(early.selection.rows.len(), early.screen.len());
+                let source = |f: &Frame, i: usize| {
+                    let id = f.vis.id[i];
+                    (id != VisibilityBuffer::NONE).then(|| f.screen.source[id as usize])
+                };
+                for i in 0..size.pixels() {
+                    assert_eq!(source(&early, i), source(&late, i), "{hsr:?} pixel {i}");
+                    assert_eq!(
+                        early.vis.depth[i].to_bits(),
+                        late.vis.depth[i].to_bits(),
+                        "{hsr:?} pixel {i}"
+                    );
+                }
+                assert!(early.rgb8 == late.rgb8, "{hsr:?}: pictures differ");
+            }
         }
     }
 

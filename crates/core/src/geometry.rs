@@ -115,6 +115,9 @@ impl ScreenTriangles {
 pub struct GeometryStats {
     /// Scene triangles read.
     pub input: usize,
+    /// Of those, skipped because the caller's mask dropped them
+    /// ([`transform_projected_kept_into`]).
+    pub skipped: usize,
     /// Dropped because they lie wholly outside one clip plane.
     pub outside: usize,
     /// That needed clipping against a plane.
@@ -230,6 +233,37 @@ pub fn transform_projected_into(
     triangles: Range<usize>,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
+    transform_inner(scene, camera, projected, triangles, |_| true, out)
+}
+
+/// [`transform_projected_into`] for the triangles of the range whose `keep` flag (indexed by
+/// scene triangle) is set; the others are counted in [`GeometryStats::skipped`] and write no
+/// row. The rows are exactly those of the kept triangles in the full table, in the same order:
+/// a caller that culls in object space (back faces, say) before the stage gets the full table
+/// with the culled triangles' rows left out, without transforming them.
+///
+/// # Panics
+/// As [`transform_projected_into`], and if `keep` is shorter than the triangle table.
+pub fn transform_projected_kept_into(
+    scene: &Scene,
+    camera: &Camera,
+    projected: &[ProjectedVertex],
+    triangles: Range<usize>,
+    keep: &[bool],
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
+    let keep = &keep[..scene.triangles.len()];
+    transform_inner(scene, camera, projected, triangles, |t| keep[t], out)
+}
+
+fn transform_inner(
+    scene: &Scene,
+    camera: &Camera,
+    projected: &[ProjectedVertex],
+    triangles: Range<usize>,
+    keep: impl Fn(usize) -> bool,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
     let size = camera.size;
     let vp = camera.view_projection();
     let positions = &scene.vertices.position;
@@ -244,6 +278,10 @@ pub fn transform_projected_into(
     let mut poly = Vec::with_capacity(12);
     let mut scratch = Vec::with_capacity(12);
     for (k, tri) in tris.iter().enumerate() {
+        if !keep(first + k) {
+            stats.skipped += 1;
+            continue;
+        }
         let source = TriangleId((first + k) as u32);
         let p = [0, 1, 2].map(|c| &projected[tri[c] as usize]);
         let (all, any) = (
@@ -303,6 +341,7 @@ impl GeometryStats {
     /// Adds the counters of another range's run.
     pub fn add(&mut self, o: &GeometryStats) {
         self.input += o.input;
+        self.skipped += o.skipped;
         self.outside += o.outside;
         self.clipped += o.clipped;
         self.degenerate += o.degenerate;

@@ -265,6 +265,50 @@ pub fn scene_stats(scene: &Scene, camera: &Camera) -> BackfaceStats {
     stats
 }
 
+/// Object-space back-face removal ahead of the geometry stage: `keep[t]` is set for the scene
+/// triangles [`select_into`] would keep (front faces and double-sided back faces), so the
+/// geometry stage can skip the others instead of transforming them
+/// (`prism_core::geometry::transform_projected_kept_into`). Returns the statistics over the
+/// scene triangles. The flags come from the same classification as [`select_into`]'s object
+/// space pass, so the rows that reach hidden-surface removal are the same triangles.
+///
+/// `flags` is scratch for the classification (kept between frames by the caller).
+///
+/// # Panics
+/// If the scene's vertex indices are out of range.
+pub fn keep_scene_into(
+    scene: &Scene,
+    camera: &Camera,
+    flags: &mut Vec<u8>,
+    keep: &mut Vec<bool>,
+) -> BackfaceStats {
+    classify_scene_par_into(scene, camera, flags);
+    keep.clear();
+    keep.resize(flags.len(), false);
+    let double_sided = &scene.triangles.double_sided;
+    let count_chunk = |((keep, flags), double_sided): ((&mut [bool], &[u8]), &[bool])| {
+        let mut stats = BackfaceStats {
+            triangles: flags.len(),
+            ..BackfaceStats::default()
+        };
+        for ((k, &f), &ds) in keep.iter_mut().zip(flags).zip(double_sided) {
+            *k = count(&mut stats, f & FRONT != 0, f & EDGE != 0, ds);
+        }
+        stats
+    };
+    keep.par_chunks_mut(PAR_CHUNK)
+        .zip(flags.par_chunks(PAR_CHUNK))
+        .zip(double_sided.par_chunks(PAR_CHUNK))
+        .map(count_chunk)
+        .reduce(BackfaceStats::default, |a, b| BackfaceStats {
+            triangles: a.triangles + b.triangles,
+            front: a.front + b.front,
+            back: a.back + b.back,
+            double_sided_kept: a.double_sided_kept + b.double_sided_kept,
+            edge_on: a.edge_on + b.edge_on,
+        })
+}
+
 #[inline]
 fn count(stats: &mut BackfaceStats, front: bool, edge_on: bool, double_sided: bool) -> bool {
     stats.edge_on += usize::from(edge_on);
