@@ -25,7 +25,7 @@
 
 use std::ops::Range;
 
-use glam::{IVec2, Vec3, Vec4};
+use glam::{IVec2, Mat4, Vec3, Vec4};
 
 use crate::buffer::FrameSize;
 use crate::camera::Camera;
@@ -162,22 +162,123 @@ const IDENTITY: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
 pub fn project_vertices(positions: &[Vec3], camera: &Camera, out: &mut [ProjectedVertex]) {
     let vp = camera.view_projection();
     let size = camera.size;
-    for (o, &p) in out.iter_mut().zip(positions) {
-        let clip = vp * p.extend(1.0);
-        let mut code = outcode(clip);
-        if !clip.is_finite() {
-            code |= NOT_FINITE;
+    let out = &mut out[..positions.len()];
+    let mut blocks = out.chunks_exact_mut(PROJECT_LANES);
+    let mut inputs = positions.chunks_exact(PROJECT_LANES);
+    for (o, p) in (&mut blocks).zip(&mut inputs) {
+        project_block(
+            p.try_into().expect("PROJECT_LANES"),
+            &vp,
+            size,
+            o.try_into().expect("PROJECT_LANES"),
+        );
+    }
+    for (o, &p) in blocks.into_remainder().iter_mut().zip(inputs.remainder()) {
+        *o = project_one(p, &vp, size);
+    }
+}
+
+/// Vertices per block of [`project_vertices`].
+const PROJECT_LANES: usize = 8;
+
+/// One vertex, the reference form of the projection: `vp · (p, 1)`, its outcode, and (inside
+/// every plane) its snapped position, depth and `1/w`.
+#[inline]
+fn project_one(p: Vec3, vp: &Mat4, size: FrameSize) -> ProjectedVertex {
+    let clip = *vp * p.extend(1.0);
+    let mut code = outcode(clip);
+    if !clip.is_finite() {
+        code |= NOT_FINITE;
+    }
+    if code == 0 {
+        ProjectedVertex {
+            xy: snap(clip, size),
+            z: (clip.z / clip.w).clamp(0.0, 1.0),
+            inv_w: 1.0 / clip.w,
+            outcode: 0,
         }
-        *o = if code == 0 {
+    } else {
+        ProjectedVertex {
+            outcode: code,
+            ..ProjectedVertex::default()
+        }
+    }
+}
+
+/// [`project_one`] for [`PROJECT_LANES`] vertices as lane loops the compiler vectorises (the
+/// vertices are independent): the same operations in the same order — glam's column-by-column
+/// matrix product, the plane tests, [`snap`], the depth and `1/w` — so the same bits.
+#[inline(never)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
+fn project_block(
+    p: &[Vec3; PROJECT_LANES],
+    vp: &Mat4,
+    size: FrameSize,
+    out: &mut [ProjectedVertex; PROJECT_LANES],
+) {
+    const L: usize = PROJECT_LANES;
+    let (px, py, pz): ([f32; L], [f32; L], [f32; L]) = (
+        std::array::from_fn(|k| p[k].x),
+        std::array::from_fn(|k| p[k].y),
+        std::array::from_fn(|k| p[k].z),
+    );
+    let m = vp.to_cols_array_2d();
+    // res = x_axis·x, + y_axis·y, + z_axis·z, + w_axis·1 (glam's mul_vec4), per component.
+    let clip = |c: usize| -> [f32; L] {
+        std::array::from_fn(|k| {
+            ((m[0][c] * px[k] + m[1][c] * py[k]) + m[2][c] * pz[k]) + m[3][c] * 1.0
+        })
+    };
+    let (cx, cy, cz, cw) = (clip(0), clip(1), clip(2), clip(3));
+    let mut code = [0u8; L];
+    for k in 0..L {
+        let g = GUARD_BAND * cw[k];
+        let d = [
+            cz[k],
+            cw[k] - cz[k],
+            g + cx[k],
+            g - cx[k],
+            g + cy[k],
+            g - cy[k],
+        ];
+        let mut c = 0u8;
+        for (plane, d) in d.into_iter().enumerate() {
+            // As `outcode`: a NaN distance counts as outside.
+            c |= u8::from(d < 0.0 || d.is_nan()) << plane;
+        }
+        let finite = cx[k].is_finite() & cy[k].is_finite() & cz[k].is_finite() & cw[k].is_finite();
+        code[k] = c | (u8::from(!finite) << 6);
+    }
+    let (w, h) = (size.width() as f32, size.height() as f32);
+    let one = SUBPIXEL_ONE as f32;
+    let limit = snap_limit();
+    let mut sx = [0i32; L];
+    let mut sy = [0i32; L];
+    let mut z = [0f32; L];
+    let mut inv = [0f32; L];
+    for k in 0..L {
+        let inv_w = 1.0 / cw[k];
+        let x = (cx[k] * inv_w * 0.5 + 0.5) * w;
+        let y = (0.5 - cy[k] * inv_w * 0.5) * h;
+        sx[k] = round_clamped(x * one, limit);
+        sy[k] = round_clamped(y * one, limit);
+        z[k] = (cz[k] / cw[k]).clamp(0.0, 1.0);
+        inv[k] = inv_w;
+    }
+    for k in 0..L {
+        out[k] = if code[k] == 0 {
             ProjectedVertex {
-                xy: snap(clip, size),
-                z: (clip.z / clip.w).clamp(0.0, 1.0),
-                inv_w: 1.0 / clip.w,
+                xy: IVec2::new(sx[k], sy[k]),
+                z: z[k],
+                inv_w: inv[k],
                 outcode: 0,
             }
         } else {
             ProjectedVertex {
-                outcode: code,
+                outcode: code[k],
                 ..ProjectedVertex::default()
             }
         };
@@ -452,13 +553,18 @@ fn snap(p: Vec4, size: FrameSize) -> IVec2 {
     let sx = (p.x * inv_w * 0.5 + 0.5) * size.width() as f32;
     let sy = (0.5 - p.y * inv_w * 0.5) * size.height() as f32;
     let one = SUBPIXEL_ONE as f32;
-    // Inside the guard band |sx| < (2·GUARD_BAND + 1) · MAX_SIDE, so the cast cannot saturate;
-    // clamping keeps the bound explicit for NaN-free rounding noise.
-    let limit = ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * one) as i32;
+    let limit = snap_limit();
     IVec2::new(
         round_clamped(sx * one, limit),
         round_clamped(sy * one, limit),
     )
+}
+
+/// The bound of snapped coordinates: inside the guard band |sx| < (2·GUARD_BAND + 1) · MAX_SIDE,
+/// so the cast cannot saturate; clamping keeps the bound explicit for NaN-free rounding noise.
+#[inline]
+fn snap_limit() -> i32 {
+    ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * SUBPIXEL_ONE as f32) as i32
 }
 
 /// Exactly `(v.round() as i32).clamp(-limit, limit)` for `0 < limit < 2^24`, without the libm
@@ -474,4 +580,76 @@ fn round_clamped(v: f32, limit: i32) -> i32 {
     // Branch-free: the rounding direction is unpredictable.
     let r = t + i32::from(frac >= 0.5) - i32::from(frac <= -0.5);
     r.clamp(-limit, limit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Projection;
+
+    /// The lane blocks of `project_vertices` give every vertex exactly what the one-vertex form
+    /// gives: inside, outside each plane, behind the eye, on the eye, NaN and infinite
+    /// coordinates, huge values, under a perspective and a parallel camera, at every lane
+    /// position and in the tail.
+    #[test]
+    fn lane_blocks_are_the_one_vertex_projection() {
+        let mut positions = Vec::new();
+        let mut seed = 0x2545_f491_u32;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            (seed as f32 / u32::MAX as f32) * 2.0 - 1.0
+        };
+        for _ in 0..4000 {
+            let s = 1.0 + 30.0 * next().abs();
+            positions.push(Vec3::new(next() * s, next() * s, next() * s));
+        }
+        positions.extend([
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(f32::NAN, 0.0, 0.0),
+            Vec3::new(0.0, f32::INFINITY, 0.0),
+            Vec3::new(0.0, 0.0, f32::NEG_INFINITY),
+            Vec3::splat(1e30),
+            Vec3::splat(-1e30),
+            Vec3::new(1e-30, -1e-30, 0.0),
+        ]);
+        // An odd count: the last vertices take the one-vertex path.
+        positions.push(Vec3::new(0.1, 0.2, 0.3));
+        let size = FrameSize::new(1920, 1080).unwrap();
+        let cameras = [
+            Camera::look_at(
+                Vec3::new(0.0, 0.0, 5.0),
+                Vec3::ZERO,
+                Vec3::Y,
+                Projection::perspective_default(),
+                size,
+            ),
+            Camera::look_at(
+                Vec3::new(3.0, 2.0, 1.0),
+                Vec3::ZERO,
+                Vec3::Y,
+                Projection::Parallel {
+                    height: 4.0,
+                    near: 0.5,
+                    far: 20.0,
+                },
+                size,
+            ),
+        ];
+        let bits = |v: &ProjectedVertex| (v.xy, v.z.to_bits(), v.inv_w.to_bits(), v.outcode);
+        for camera in &cameras {
+            let vp = camera.view_projection();
+            let mut out = vec![ProjectedVertex::default(); positions.len()];
+            project_vertices(&positions, camera, &mut out);
+            let mut inside = 0;
+            for (i, (&p, got)) in positions.iter().zip(&out).enumerate() {
+                let want = project_one(p, &vp, size);
+                assert_eq!(bits(got), bits(&want), "vertex {i} at {p}");
+                inside += usize::from(want.outcode == 0);
+            }
+            assert!(inside > 100 && inside < positions.len() - 100, "{inside}");
+        }
+    }
 }
