@@ -59,16 +59,16 @@ pub fn transform_parallel(
     transform_parallel_kept(scene, camera, None, scratch, out)
 }
 
-/// [`transform_parallel`] for the scene triangles whose `keep` flag is set (all when `None`):
-/// exactly the table and statistics of [`geometry::transform_projected_kept_into`] over the
-/// whole scene, whatever the thread count.
+/// [`transform_parallel`] for the scene triangles listed in `keep` (ascending; all when
+/// `None`): exactly the table of [`geometry::transform_projected_list_into`] over the list,
+/// whatever the thread count, with the unlisted triangles counted as skipped.
 ///
 /// # Panics
-/// If the scene is not valid, or `keep` is shorter than the triangle table.
+/// If the scene is not valid, or a listed triangle is out of range.
 pub fn transform_parallel_kept(
     scene: &Scene,
     camera: &Camera,
-    keep: Option<&[bool]>,
+    keep: Option<&[u32]>,
     scratch: &mut GeometryScratch,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
@@ -80,15 +80,16 @@ pub fn transform_parallel_kept(
         .zip(positions.par_chunks(VERTEX_CHUNK))
         .for_each(|(o, p)| geometry::project_vertices(p, camera, o));
     let projected = &scratch.projected;
+    // Ranges of the scene's triangles, or of the list.
     let run = |range: std::ops::Range<usize>, out: &mut ScreenTriangles| match keep {
         Some(keep) => {
-            geometry::transform_projected_kept_into(scene, camera, projected, range, keep, out)
+            geometry::transform_projected_list_into(scene, camera, projected, &keep[range], out)
         }
         None => geometry::transform_projected_into(scene, camera, projected, range, out),
     };
     // One range per thread (the table does not depend on the split: ranges concatenate to the
     // whole), the first written straight into `out` so only the others are copied.
-    let count = scene.triangles.len();
+    let count = keep.map_or(scene.triangles.len(), <[u32]>::len);
     let n = rayon::current_num_threads()
         .min(count.div_ceil(GEOMETRY_CHUNK))
         .max(1);
@@ -111,6 +112,7 @@ pub fn transform_parallel_kept(
     for s in &others {
         stats.add(s);
     }
+    stats.skipped = scene.triangles.len() - count;
     // Append the other ranges, the columns copied in parallel (the copy is memory-bound).
     let parts = &*parts;
     let ScreenTriangles {
@@ -323,9 +325,10 @@ pub struct Frame {
     pub overlay: OverlayData,
     /// Buffers of the parallel geometry stage.
     geometry: GeometryScratch,
-    /// Object-space facing flags and keep flags per scene triangle (culling before geometry).
+    /// Object-space facing flags per scene triangle and the kept triangles (culling before
+    /// geometry).
     facing: Vec<u8>,
-    keep: Vec<bool>,
+    keep: Vec<u32>,
     /// Whether the last [`prepare`] culled before the geometry stage.
     culled_early: bool,
 }

@@ -115,8 +115,8 @@ impl ScreenTriangles {
 pub struct GeometryStats {
     /// Scene triangles read.
     pub input: usize,
-    /// Of those, skipped because the caller's mask dropped them
-    /// ([`transform_projected_kept_into`]).
+    /// Scene triangles culled before the stage and not read (see
+    /// [`transform_projected_list_into`]; set by the caller that culled them).
     pub skipped: usize,
     /// Dropped because they lie wholly outside one clip plane.
     pub outside: usize,
@@ -334,56 +334,56 @@ pub fn transform_projected_into(
     triangles: Range<usize>,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
-    transform_inner(scene, camera, projected, triangles, |_| true, out)
+    let tris = &scene.triangles.vertices[triangles.clone()];
+    let stats = transform_inner(scene, camera, projected, triangles.zip(tris), out);
+    GeometryStats {
+        input: tris.len(),
+        ..stats
+    }
 }
 
-/// [`transform_projected_into`] for the triangles of the range whose `keep` flag (indexed by
-/// scene triangle) is set; the others are counted in [`GeometryStats::skipped`] and write no
-/// row. The rows are exactly those of the kept triangles in the full table, in the same order:
-/// a caller that culls in object space (back faces, say) before the stage gets the full table
-/// with the culled triangles' rows left out, without transforming them.
+/// [`transform_projected_into`] for the scene triangles listed in `triangles` (ascending, each
+/// at most once): the rows are exactly those of the listed triangles in the full table, in the
+/// same order. A caller that culls in object space (back faces, say) before the stage gets the
+/// full table with the culled triangles' rows left out, without transforming them; the
+/// triangles not listed are counted in [`GeometryStats::skipped`] by whoever knows them (the
+/// statistics here count the listed ones as read).
 ///
 /// # Panics
-/// As [`transform_projected_into`], and if `keep` is shorter than the triangle table.
-pub fn transform_projected_kept_into(
+/// As [`transform_projected_into`], and if a listed triangle is out of range.
+pub fn transform_projected_list_into(
     scene: &Scene,
     camera: &Camera,
     projected: &[ProjectedVertex],
-    triangles: Range<usize>,
-    keep: &[bool],
+    triangles: &[u32],
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
-    let keep = &keep[..scene.triangles.len()];
-    transform_inner(scene, camera, projected, triangles, |t| keep[t], out)
+    let tris = &scene.triangles.vertices;
+    let list = triangles.iter().map(|&t| (t as usize, &tris[t as usize]));
+    GeometryStats {
+        input: triangles.len(),
+        ..transform_inner(scene, camera, projected, list, out)
+    }
 }
 
-fn transform_inner(
+/// The stage over `(scene triangle, its vertices)` pairs in order (statistics without `input`).
+fn transform_inner<'t>(
     scene: &Scene,
     camera: &Camera,
     projected: &[ProjectedVertex],
-    triangles: Range<usize>,
-    keep: impl Fn(usize) -> bool,
+    triangles: impl ExactSizeIterator<Item = (usize, &'t [u32; 3])>,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
     let size = camera.size;
     let vp = camera.view_projection();
     let positions = &scene.vertices.position;
     out.clear(size);
-    let first = triangles.start;
-    let tris = &scene.triangles.vertices[triangles];
-    let mut stats = GeometryStats {
-        input: tris.len(),
-        ..GeometryStats::default()
-    };
-    out.reserve(tris.len());
+    let mut stats = GeometryStats::default();
+    out.reserve(triangles.len());
     let mut poly = Vec::with_capacity(12);
     let mut scratch = Vec::with_capacity(12);
-    for (k, tri) in tris.iter().enumerate() {
-        if !keep(first + k) {
-            stats.skipped += 1;
-            continue;
-        }
-        let source = TriangleId((first + k) as u32);
+    for (t, tri) in triangles {
+        let source = TriangleId(t as u32);
         let p = [0, 1, 2].map(|c| &projected[tri[c] as usize]);
         let (all, any) = (
             p[0].outcode & p[1].outcode & p[2].outcode,

@@ -265,10 +265,10 @@ pub fn scene_stats(scene: &Scene, camera: &Camera) -> BackfaceStats {
     stats
 }
 
-/// Object-space back-face removal ahead of the geometry stage: `keep[t]` is set for the scene
-/// triangles [`select_into`] would keep (front faces and double-sided back faces), so the
-/// geometry stage can skip the others instead of transforming them
-/// (`prism_core::geometry::transform_projected_kept_into`). Returns the statistics over the
+/// Object-space back-face removal ahead of the geometry stage: `keep` is set to the scene
+/// triangles [`select_into`] would keep (front faces and double-sided back faces), ascending, so
+/// the geometry stage can skip the others instead of transforming them
+/// (`prism_core::geometry::transform_projected_list_into`). Returns the statistics over the
 /// scene triangles. The flags come from the same classification as [`select_into`]'s object
 /// space pass, so the rows that reach hidden-surface removal are the same triangles.
 ///
@@ -280,33 +280,41 @@ pub fn keep_scene_into(
     scene: &Scene,
     camera: &Camera,
     flags: &mut Vec<u8>,
-    keep: &mut Vec<bool>,
+    keep: &mut Vec<u32>,
 ) -> BackfaceStats {
     classify_scene_par_into(scene, camera, flags);
-    keep.clear();
-    keep.resize(flags.len(), false);
     let double_sided = &scene.triangles.double_sided;
-    let count_chunk = |((keep, flags), double_sided): ((&mut [bool], &[u8]), &[bool])| {
+    let count_chunk = |(k, (flags, double_sided)): (usize, (&[u8], &[bool]))| {
         let mut stats = BackfaceStats {
             triangles: flags.len(),
             ..BackfaceStats::default()
         };
-        for ((k, &f), &ds) in keep.iter_mut().zip(flags).zip(double_sided) {
-            *k = count(&mut stats, f & FRONT != 0, f & EDGE != 0, ds);
+        let first = k * PAR_CHUNK;
+        let mut kept = Vec::with_capacity(flags.len());
+        for (i, (&f, &ds)) in flags.iter().zip(double_sided).enumerate() {
+            if count(&mut stats, f & FRONT != 0, f & EDGE != 0, ds) {
+                kept.push((first + i) as u32);
+            }
         }
-        stats
+        (stats, kept)
     };
-    keep.par_chunks_mut(PAR_CHUNK)
-        .zip(flags.par_chunks(PAR_CHUNK))
+    let parts: Vec<(BackfaceStats, Vec<u32>)> = flags
+        .par_chunks(PAR_CHUNK)
         .zip(double_sided.par_chunks(PAR_CHUNK))
+        .enumerate()
         .map(count_chunk)
-        .reduce(BackfaceStats::default, |a, b| BackfaceStats {
-            triangles: a.triangles + b.triangles,
-            front: a.front + b.front,
-            back: a.back + b.back,
-            double_sided_kept: a.double_sided_kept + b.double_sided_kept,
-            edge_on: a.edge_on + b.edge_on,
-        })
+        .collect();
+    keep.clear();
+    let mut stats = BackfaceStats::default();
+    for (s, kept) in &parts {
+        stats.triangles += s.triangles;
+        stats.front += s.front;
+        stats.back += s.back;
+        stats.double_sided_kept += s.double_sided_kept;
+        stats.edge_on += s.edge_on;
+        keep.extend_from_slice(kept);
+    }
+    stats
 }
 
 #[inline]
