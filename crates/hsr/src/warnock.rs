@@ -1103,14 +1103,12 @@ fn row_max(depths: &[f32]) -> f32 {
             *m = if d > *m { d } else { *m };
         }
     }
-    let mut far = chunks
+    let max = |m: f32, d: f32| if d > m { d } else { m };
+    let far = chunks
         .remainder()
         .iter()
-        .fold(f32::NEG_INFINITY, |m, &d| m.max(d));
-    for m in lanes {
-        far = far.max(m);
-    }
-    far
+        .fold(f32::NEG_INFINITY, |m, &d| max(m, d));
+    lanes.into_iter().fold(far, max)
 }
 
 /// One row of pixels a worker writes: ids and depths, the same columns.
@@ -1424,11 +1422,15 @@ impl<'a> Worker<'a> {
         let mut tests = 0u64;
         // The largest depth now in the window (background counts as 1.0): a candidate whose
         // depth lower bound exceeds it cannot be the nearest at any pixel, so it is skipped.
-        // Refreshed every four scanned candidates; the scan goes in increasing bound order, so
-        // the first candidate behind it ends the scan. A skipped candidate's depth at any pixel
+        // Refreshed once the candidates scanned since the last refresh have covered boxes of
+        // half the window's pixels (a refresh reads the whole window, so this keeps its cost
+        // below the drawing's; any schedule gives the same result, since a stale maximum is
+        // never below the true one); the scan goes in increasing bound order, so the first
+        // candidate behind it ends the scan. A skipped candidate's depth at any pixel
         // it covers is at least its bound, strictly more than the depth there, so it would lose
         // `closer` (no tie on equal depths) — the result is the same as scanning everything.
-        let (mut far, mut dirty) = (f32::INFINITY, 0u32);
+        let (mut far, mut dirty) = (f32::INFINITY, 0u64);
+        let refresh = (pixels(w) / 2).max(1);
         // Nearest lower bound first, so the far test can end the scan.
         let mut order = std::mem::take(&mut self.order);
         order.clear();
@@ -1439,7 +1441,7 @@ impl<'a> Worker<'a> {
         );
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.prim.cmp(&b.1.prim)));
         for (k, &(zlo, e)) in order.iter().enumerate() {
-            if dirty >= 4 {
+            if dirty >= refresh {
                 far = f32::NEG_INFINITY;
                 for y in w.y0..w.y1 {
                     far = far.max(row_max(canvas.row(y, w.x0, w.x1).1));
@@ -1451,30 +1453,34 @@ impl<'a> Worker<'a> {
                 self.stats.pixel_skipped += (order.len() - k) as u64;
                 break;
             }
-            dirty += 1;
             let prim = &self.ctx.prims[e.prim as usize];
             let s = &prim.setup;
             let r = intersect(&s.bbox, w);
+            dirty += pixels(&r);
             let [e0, e1, e2] = s.edge;
+            let surround = u64::from(e.surround) << 63;
             for y in r.y0..r.y1 {
                 let (ids, depths) = canvas.row(y, r.x0, r.x1);
-                // The exact edge values, stepped along the row (`EdgeFn::eval` is `a·x + b·y + c`).
-                let (mut v0, mut v1, mut v2) =
-                    (e0.eval(r.x0, y), e1.eval(r.x0, y), e2.eval(r.x0, y));
+                // The exact edge values minus the fill-rule bias, stepped along the row
+                // (`EdgeFn::eval` is `a·x + b·y + c`): the pixel is inside when all three are
+                // ≥ 0, i.e. when the sign bit of their bitwise or is clear. Branch-free: the
+                // inside/outside pattern of small triangles defeats prediction.
+                let (mut v0, mut v1, mut v2) = (
+                    e0.eval(r.x0, y) - e0.bias,
+                    e1.eval(r.x0, y) - e1.bias,
+                    e2.eval(r.x0, y) - e2.bias,
+                );
                 let depths = &mut depths[..ids.len()];
                 for i in 0..ids.len() {
-                    let inside = e.surround || (v0 >= e0.bias && v1 >= e1.bias && v2 >= e2.bias);
+                    let outside = ((v0 | v1 | v2) as u64 & !surround) >> 63 == 1;
                     v0 += e0.a;
                     v1 += e1.a;
                     v2 += e2.a;
-                    if inside {
-                        let d = s.depth_at(r.x0 + i as i32, y);
-                        tests += 1;
-                        if VisibilityBuffer::closer(d, prim.row, depths[i], ids[i]) {
-                            depths[i] = d;
-                            ids[i] = prim.row;
-                        }
-                    }
+                    let d = s.depth_at(r.x0 + i as i32, y);
+                    tests += u64::from(!outside);
+                    let win = !outside && VisibilityBuffer::closer(d, prim.row, depths[i], ids[i]);
+                    depths[i] = if win { d } else { depths[i] };
+                    ids[i] = if win { prim.row } else { ids[i] };
                 }
             }
         }
