@@ -5,6 +5,10 @@
 //!       ─shade + encode─▶ 8-bit sRGB (and, when asked, the linear Image)
 //! ```
 //!
+//! With object-space culling (the default) the back-face pass runs first, over the scene's
+//! triangles, and the geometry stage transforms only the kept ones
+//! ([`FrameConfig::cull_before_geometry`]); the selection is then every row.
+//!
 //! The last stage shades and encodes to interleaved 8-bit sRGB ([`Frame::rgb8`], exact to the
 //! code), so a frame ends with what a display or a PNG takes. The encode is fused into the
 //! shading pass band by band ([`prism_shade::Target`]): a band of rows is shaded into a small
@@ -282,7 +286,9 @@ pub struct FrameStats {
     pub triangles_front: usize,
     /// Screen rows that reach hidden-surface removal (front-facing, after clipping).
     pub triangles_clipped: usize,
-    /// Geometry stage statistics.
+    /// Geometry stage statistics. When back faces were culled before the stage
+    /// ([`FrameConfig::cull_before_geometry`]) they count only the kept triangles (`input`),
+    /// with the culled ones in `skipped`; otherwise every scene triangle.
     pub geometry: GeometryStats,
     /// Back-face statistics: over the scene triangles when they were culled before the geometry
     /// stage ([`FrameConfig::cull_before_geometry`]), else over the screen rows.
@@ -614,6 +620,7 @@ mod tests {
                 Projection::perspective_default(),
                 size,
             ),
+            // Inside the field: near-plane and guard-band clipping.
             Camera::look_at(
                 Vec3::new(0.3, 0.2, 0.4),
                 Vec3::new(-1.0, 0.0, -1.0),
@@ -621,18 +628,27 @@ mod tests {
                 Projection::perspective_default(),
                 size,
             ),
+            Camera::fit(
+                &scene.bounds().unwrap(),
+                Projection::parallel_default(),
+                size,
+            ),
         ];
-        for camera in &cameras {
-            for hsr in HsrAlgorithm::ALL {
+        let pools = [1, 3].map(pool);
+        for (c, camera) in cameras.iter().enumerate() {
+            for (hsr, pool) in HsrAlgorithm::ALL.into_iter().zip(pools.iter().cycle()) {
                 let mut config = FrameConfig::with_hsr(hsr);
                 config.cull_before_geometry = false;
                 let mut late = Frame::new(camera);
                 let ls = render(&scene, camera, &config, &mut late);
                 config.cull_before_geometry = true;
                 let mut early = Frame::new(camera);
-                let es = render(&scene, camera, &config, &mut early);
+                let es = pool.install(|| render(&scene, camera, &config, &mut early));
                 assert!(early.culled_early && !late.culled_early);
                 assert!(es.geometry.skipped > 0, "{hsr:?}: nothing culled early");
+                assert!(c != 1 || es.geometry.clipped > 0, "{hsr:?}: no clipping");
+                assert!(es.geometry.clipped <= ls.geometry.clipped);
+                assert_eq!(es.backface, backface::scene_stats(&scene, camera));
                 assert!(es.backface.double_sided_kept > 0);
                 assert_eq!(es.triangles_clipped, ls.triangles_clipped, "{hsr:?}");
                 assert_eq!(es.triangles_front, ls.triangles_front, "{hsr:?}");

@@ -616,7 +616,8 @@ fn srgb8_targets_are_the_exact_codes_of_the_linear_image() {
             .unwrap()
     };
     let pools = [pool(1), pool(2)];
-    for (w, h) in [(160, 120), (1500, 37), (9, 90)] {
+    // 4100 pixels across: bands of 7 rows (fewer than BAND_ROWS).
+    for (w, h) in [(160, 120), (1500, 37), (9, 90), (4100, 9)] {
         let size = FrameSize::new(w, h).unwrap();
         let cam = Camera::fit(
             &scene.bounds().unwrap(),
@@ -635,11 +636,13 @@ fn srgb8_targets_are_the_exact_codes_of_the_linear_image() {
                     parallel: true,
                 };
                 let linear = shade(&scene, &screen, &vis, &cam, &config);
-                let mut want = vec![0u8; 3 * size.pixels()];
-                prism_color::rgb::linear_planes_to_srgb8_seq(
-                    [&linear.r, &linear.g, &linear.b],
-                    &mut want,
-                );
+                // The scalar encoding of each sample (not the bulk loop the passes use).
+                let want: Vec<u8> = (0..size.pixels())
+                    .flat_map(|i| {
+                        [linear.r[i], linear.g[i], linear.b[i]]
+                            .map(prism_color::rgb::linear_to_srgb8)
+                    })
+                    .collect();
                 for parallel in [false, true] {
                     let config = ShadeConfig { parallel, ..config };
                     for pool in &pools {

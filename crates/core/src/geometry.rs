@@ -153,12 +153,13 @@ pub struct ProjectedVertex {
 const NOT_FINITE: u8 = 1 << 6;
 const IDENTITY: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
 
-/// Projects `positions` (scene vertices `first..first + out.len()`) with the camera's
-/// view-projection matrix into `out`. Callers may split the vertex array into chunks (and run them
-/// in parallel): every vertex is computed on its own, so the result does not depend on the split.
+/// Projects `positions` with the camera's view-projection matrix into the first
+/// `positions.len()` entries of `out` (the rest are left as they are). Callers may split the
+/// vertex array into chunks (and run them in parallel): every vertex is computed on its own, so
+/// the result does not depend on the split.
 ///
 /// # Panics
-/// If `out` is longer than `positions`.
+/// If `out` is shorter than `positions`.
 pub fn project_vertices(positions: &[Vec3], camera: &Camera, out: &mut [ProjectedVertex]) {
     let vp = camera.view_projection();
     let size = camera.size;
@@ -207,7 +208,9 @@ fn project_one(p: Vec3, vp: &Mat4, size: FrameSize) -> ProjectedVertex {
 
 /// [`project_one`] for [`PROJECT_LANES`] vertices as lane loops the compiler vectorises (the
 /// vertices are independent): the same operations in the same order — glam's column-by-column
-/// matrix product, the plane tests, [`snap`], the depth and `1/w` — so the same bits.
+/// matrix product, the plane tests of [`plane_distance`] / [`outcode`], [`snap`], the depth and
+/// `1/w` — so the same bits. A change to any of those must be made here too
+/// (`lane_blocks_are_the_one_vertex_projection` checks the two forms agree).
 #[inline(never)]
 #[allow(
     clippy::needless_range_loop,
@@ -474,6 +477,7 @@ const PLANES: usize = 6;
 
 /// Signed distance of a clip-space point to plane `plane` (inside when ≥ 0).
 #[inline]
+/// (Written out again, lane by lane, in [`project_block`]: keep the two in step.)
 fn plane_distance(p: Vec4, plane: usize) -> f32 {
     let g = GUARD_BAND * p.w;
     match plane {
@@ -548,6 +552,7 @@ fn intersect(a: ClipVertex, b: ClipVertex, plane: usize) -> ClipVertex {
 }
 
 /// Clip → snapped screen position.
+/// (Written out again, lane by lane, in [`project_block`]: keep the two in step.)
 fn snap(p: Vec4, size: FrameSize) -> IVec2 {
     let inv_w = 1.0 / p.w;
     let sx = (p.x * inv_w * 0.5 + 0.5) * size.width() as f32;

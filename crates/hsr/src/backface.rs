@@ -77,6 +77,15 @@ pub struct BackfaceStats {
 }
 
 impl BackfaceStats {
+    /// Adds the counters of another pass (over other triangles).
+    pub fn add(&mut self, o: &BackfaceStats) {
+        self.triangles += o.triangles;
+        self.front += o.front;
+        self.back += o.back;
+        self.double_sided_kept += o.double_sided_kept;
+        self.edge_on += o.edge_on;
+    }
+
     /// Share of the examined triangles that face away, in `[0, 1]` (0 when none were examined).
     #[must_use]
     pub fn back_fraction(&self) -> f64 {
@@ -307,11 +316,7 @@ pub fn keep_scene_into(
     keep.clear();
     let mut stats = BackfaceStats::default();
     for (s, kept) in &parts {
-        stats.triangles += s.triangles;
-        stats.front += s.front;
-        stats.back += s.back;
-        stats.double_sided_kept += s.double_sided_kept;
-        stats.edge_on += s.edge_on;
+        stats.add(s);
         keep.extend_from_slice(kept);
     }
     stats

@@ -12,7 +12,7 @@ use prism_core::raster::{TriangleSetup, source_barycentrics};
 use prism_core::{Camera, Image, Scene, ScreenTriangles, VisibilityBuffer};
 use rayon::prelude::*;
 
-/// Rows of pixels per parallel work item.
+/// Rows of pixels per parallel work item at most (fewer for wide frames, see `band_rows`).
 pub(crate) const BAND_ROWS: usize = 16;
 
 /// The direction to the viewer, with the camera's inverse computed once.

@@ -6,10 +6,13 @@
 //! A vertex shared by triangles of different materials has a different colour under each, and a
 //! vertex of a double-sided triangle seen from its back is lit with the flipped normal. So the
 //! per-vertex pass runs over the table of distinct keys `(vertex, material, flipped)` used by the
-//! *visible* triangles: the keys of every visible triangle's three corners are collected, sorted
-//! and deduplicated, each key is evaluated once (in parallel), and each visible triangle then
-//! looks its three corner colours up. For an ordinary mesh with one material this is exactly one
+//! *visible* triangles: the keys of every visible triangle's three corners are numbered in one
+//! pass (a vertex's first key in a per-vertex table, its rare further keys in a hash map), each
+//! key is evaluated once (in parallel), and each visible triangle then takes its three corner
+//! colours by number. For an ordinary mesh with one material this is exactly one
 //! evaluation per visible vertex; vertices of hidden triangles cost nothing.
+
+use std::collections::HashMap;
 
 use glam::Vec3;
 use prism_core::Scene;
@@ -25,7 +28,7 @@ const NO_KEY: u32 = u32::MAX;
 ///
 /// The distinct `(vertex, material, flipped)` keys are numbered in one sequential pass over the
 /// visible triangles' corners: a vertex's first key sits in a per-vertex table, and the rare
-/// further keys of a vertex (other materials, the other side) in a small sorted side list. The
+/// further keys of a vertex (other materials, the other side) in a hash map. The
 /// numbering depends only on `triangles`, and each value only on its key, so the colours are the
 /// same for any thread count.
 pub(crate) fn corner_colors<const BLINN: bool>(
@@ -43,7 +46,7 @@ pub(crate) fn corner_colors<const BLINN: bool>(
     };
     let mut first = vec![NO_KEY; scene.vertices.len()];
     let mut keys: Vec<(u32, u32, bool)> = Vec::with_capacity(triangles.len());
-    let mut extra: Vec<((u32, u32, bool), u32)> = Vec::new();
+    let mut extra: HashMap<(u32, u32, bool), u32> = HashMap::new();
     let mut corner_keys: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     for (&t, &flip) in triangles.iter().zip(&flips) {
         let m = tris.material[t as usize].get();
@@ -58,14 +61,10 @@ pub(crate) fn corner_colors<const BLINN: bool>(
             if keys[k as usize] == key {
                 return k;
             }
-            match extra.binary_search_by(|(e, _)| e.cmp(&key)) {
-                Ok(i) => extra[i].1,
-                Err(i) => {
-                    extra.insert(i, (key, keys.len() as u32));
-                    keys.push(key);
-                    keys.len() as u32 - 1
-                }
-            }
+            *extra.entry(key).or_insert_with(|| {
+                keys.push(key);
+                keys.len() as u32 - 1
+            })
         }));
     }
 

@@ -20,9 +20,9 @@
 //!   row when the pixel pass first meets the row.
 //! - **Gouraud**: the model is evaluated per *(vertex, material, side)* key — a vertex shared by
 //!   triangles of different materials gets one evaluation per material, and a vertex of a
-//!   double-sided triangle seen from its back one with the flipped normal. The keys of the
-//!   visible triangles' corners are collected, sorted and deduplicated (for a one-material mesh:
-//!   one evaluation per visible vertex; hidden vertices cost nothing), evaluated in parallel, and
+//!   double-sided triangle seen from its back one with the flipped normal. The distinct keys of
+//!   the visible triangles' corners are numbered in one pass (for a one-material mesh: one
+//!   evaluation per visible vertex; hidden vertices cost nothing), evaluated in parallel, and
 //!   the colours interpolated per pixel with the source triangle's perspective-correct weights.
 //! - **Phong**: positions, vertex normals and vertex colours interpolated perspective-correctly,
 //!   the normal renormalised, the model evaluated per pixel.
@@ -153,14 +153,6 @@ impl<'a> Target<'a> {
             Target::Both(image, out) => (Some(image), Some(out)),
         }
     }
-
-    fn reborrow(&mut self) -> Target<'_> {
-        match self {
-            Target::Linear(image) => Target::Linear(image),
-            Target::Srgb8(out) => Target::Srgb8(out),
-            Target::Both(image, out) => Target::Both(image, out),
-        }
-    }
 }
 
 /// Shades every visible pixel of `vis` into `image` (resized to `vis` first); the background
@@ -205,7 +197,6 @@ pub fn shade_to(
         }
     }
     // Every pass below writes every pixel (the background where nothing is visible), in parallel.
-    let target = target.reborrow();
     match config.lighting {
         Lighting::Phong => shade_with::<false>(scene, screen, vis, camera, config, target),
         Lighting::Blinn => shade_with::<true>(scene, screen, vis, camera, config, target),

@@ -394,8 +394,8 @@ impl<'a> Pass<'a> {
     /// their table entries are touched all at once (independent loads, so the misses overlap)
     /// before their setups are computed; then, per scanline, the covered pixels are
     /// interpolated run by run into a [`Batch`], which is normalised and lit column by column
-    /// (vectorised loops). Returns the number of covered pixels. Every pixel gets exactly the operations of [`Pass::pixel`], in the
-    /// same order, so the image is the same bits.
+    /// (vectorised loops). Returns the number of covered pixels. Every pixel gets exactly the
+    /// operations of [`Pass::pixel`], in the same order, so the image is the same bits.
     pub(crate) fn shade<const BLINN: bool>(
         &self,
         vis: &VisibilityBuffer,
@@ -557,8 +557,9 @@ impl<'a> Pass<'a> {
     }
 
     /// Normalises and lights the pixels of `batch` and writes them to their columns of the
-    /// scanline that starts at pixel `o` of `out`. Each step is a loop over the batch's columns (structure of
-    /// arrays) that the compiler vectorises; the batch's normals are normalised in place.
+    /// scanline that starts at pixel `o` of `out`. Each step is a loop over the batch's columns
+    /// (structure of arrays) that the compiler vectorises; the batch's normals are normalised
+    /// in place.
     fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut BandOut<'_>, o: usize) {
         let m = batch.len;
         let viewer = self.viewer;
