@@ -62,6 +62,7 @@ impl EdgeFn {
     }
 
     /// Whether the edge owns samples that lie exactly on it (top-left rule).
+    #[inline]
     #[must_use]
     pub fn is_top_left(&self) -> bool {
         self.bias == 0
@@ -83,6 +84,7 @@ pub struct PixelRect {
 
 impl PixelRect {
     /// The whole frame.
+    #[inline]
     #[must_use]
     pub fn frame(size: FrameSize) -> Self {
         PixelRect {
@@ -94,12 +96,14 @@ impl PixelRect {
     }
 
     /// True when the rectangle holds no pixel.
+    #[inline]
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.x1 <= self.x0 || self.y1 <= self.y0
     }
 
     /// The overlap of two rectangles (possibly empty).
+    #[inline]
     #[must_use]
     pub fn intersect(&self, other: &PixelRect) -> PixelRect {
         PixelRect {
@@ -111,12 +115,14 @@ impl PixelRect {
     }
 
     /// Width in pixels (0 if empty).
+    #[inline]
     #[must_use]
     pub fn width(&self) -> i32 {
         (self.x1 - self.x0).max(0)
     }
 
     /// Height in pixels (0 if empty).
+    #[inline]
     #[must_use]
     pub fn height(&self) -> i32 {
         (self.y1 - self.y0).max(0)
