@@ -34,7 +34,7 @@
 //! the tests), in the same order: only the order in which pixels are done changes, so the image
 //! is the same bits — and the same for any thread count.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use prism_core::{Scene, ScreenTriangles, VisibilityBuffer};
 
 use crate::frame::{
@@ -111,6 +111,13 @@ impl Batch {
         c[1][j] = v.y;
         c[2][j] = v.z;
     }
+}
+
+/// The vertex values `a` blended with the weights `w`: `a₀·w.x + a₁·w.y + a₂·w.z`, in the
+/// order `Vec3` would do it (so the same bits).
+#[inline(always)]
+fn blend(a: &[Vec3A; 3], w: Vec3) -> Vec3A {
+    a[0] * w.x + a[1] * w.y + a[2] * w.z
 }
 
 /// Normalises the vectors `(x[j], y[j], z[j])` in place, to zero where that fails (as
@@ -304,12 +311,14 @@ pub(crate) struct Scratch {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RowSetup {
     weights: RowWeights,
-    position: [Vec3; 3],
-    normal: [Vec3; 3],
+    /// The vertices' positions, normals and colours in SIMD vectors ([`Vec3A`]: one blend is
+    /// three vector products and two sums instead of nine and six scalar ones, the same bits).
+    position: [Vec3A; 3],
+    normal: [Vec3A; 3],
     /// `Some` when the vertex colours differ.
-    color: Option<[Vec3; 3]>,
+    color: Option<[Vec3A; 3]>,
     /// `Kd` times the vertex colour when it is the same at all three vertices; `Kd` otherwise.
-    diffuse: Vec3,
+    diffuse: Vec3A,
     /// The double-sided flip.
     flip: bool,
     /// `Ka · Ia`.
@@ -378,10 +387,10 @@ impl<'a> Pass<'a> {
         let flip = scene.triangles.double_sided[t] && face(scene, &self.viewer, t).2;
         Some(RowSetup {
             weights,
-            position: [vx.position[a], vx.position[b], vx.position[c]],
-            normal: [vx.normal[a], vx.normal[b], vx.normal[c]],
-            color: (!uniform).then_some(cols),
-            diffuse: if uniform { diffuse * cols[0] } else { diffuse },
+            position: [vx.position[a], vx.position[b], vx.position[c]].map(Vec3A::from),
+            normal: [vx.normal[a], vx.normal[b], vx.normal[c]].map(Vec3A::from),
+            color: (!uniform).then_some(cols.map(Vec3A::from)),
+            diffuse: Vec3A::from(if uniform { diffuse * cols[0] } else { diffuse }),
             flip,
             ambient,
             specular,
@@ -537,18 +546,17 @@ impl<'a> Pass<'a> {
                 Some(w) => w,
                 None => reference_weights(self.screen, row, x as i32, y),
             };
-            let blend = |a: &[Vec3; 3]| a[0] * w.x + a[1] * w.y + a[2] * w.z;
-            let n = blend(&s.normal);
+            let n = blend(&s.normal, w);
             // Flipping before the normalisation gives the same bits as after it.
             let n = if s.flip { -n } else { n };
             let kd = match &s.color {
-                Some(c) => s.diffuse * blend(c),
+                Some(c) => s.diffuse * blend(c, w),
                 None => s.diffuse,
             };
             batch.x[j] = x as u32;
-            Batch::put(&mut batch.p, j, blend(&s.position));
-            Batch::put(&mut batch.n, j, n);
-            Batch::put(&mut batch.kd, j, kd);
+            Batch::put(&mut batch.p, j, blend(&s.position, w).into());
+            Batch::put(&mut batch.n, j, n.into());
+            Batch::put(&mut batch.kd, j, kd.into());
             Batch::put(&mut batch.ks, j, s.specular);
             Batch::put(&mut batch.ambient, j, s.ambient);
             batch.exponent[j] = s.exponent;
@@ -675,14 +683,13 @@ impl<'a> Pass<'a> {
         row: usize,
     ) -> Vec3 {
         let w = s.weights.at_or_reference(self.screen, row, x, y);
-        let blend = |a: &[Vec3; 3]| a[0] * w.x + a[1] * w.y + a[2] * w.z;
-        let p = blend(&s.position);
-        let n = blend(&s.normal).normalize_or_zero();
+        let p = Vec3::from(blend(&s.position, w));
+        let n = Vec3::from(blend(&s.normal, w)).normalize_or_zero();
         let n = if s.flip { -n } else { n };
-        let diffuse = match &s.color {
-            Some(c) => s.diffuse * blend(c),
+        let diffuse = Vec3::from(match &s.color {
+            Some(c) => s.diffuse * blend(c, w),
             None => s.diffuse,
-        };
+        });
         let v = self.viewer.to_viewer(p);
         let mut sum = s.ambient;
         for light in &self.lights {
