@@ -40,7 +40,7 @@ use rayon::prelude::*;
 /// The least scene triangles per task of the parallel geometry stage.
 pub const GEOMETRY_CHUNK: usize = 8192;
 /// Scene vertices per task of the parallel vertex projection.
-const VERTEX_CHUNK: usize = 16384;
+const VERTEX_CHUNK: usize = 8192;
 
 /// Buffers of the parallel geometry stage, reused across frames.
 #[derive(Clone, Debug, Default)]

@@ -129,7 +129,7 @@ const EDGE: u8 = 2;
 const LANES: usize = 8;
 
 /// Triangles per rayon task of [`classify_scene_par_into`].
-const PAR_CHUNK: usize = 1 << 15;
+const PAR_CHUNK: usize = 1 << 13;
 
 /// `P` for every face: the same vector under parallel projection, else the eye.
 #[derive(Clone, Copy)]
