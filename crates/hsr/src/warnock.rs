@@ -477,6 +477,7 @@ pub fn render_into(
         let mut canvas = Canvas {
             rect: frame,
             rows: frame_rows(vis, width).collect(),
+            cleared: false,
         };
         worker.window(&mut canvas, frame, 0, from, f32::INFINITY, Some(&mut tasks));
         stats.add(&worker.stats);
@@ -511,7 +512,11 @@ pub fn render_into(
         let mut canvas = Canvas {
             rect: task.rect,
             rows,
+            cleared: false,
         };
+        // The task's rows cleared whole (a few long fills rather than one per row of each of
+        // its final windows).
+        canvas.clear_all();
         worker.window(&mut canvas, task.rect, task.level, from, task.cull, None);
         worker.stats
     };
@@ -1120,11 +1125,14 @@ fn frame_rows(vis: &mut VisibilityBuffer, width: usize) -> impl Iterator<Item = 
 }
 
 /// Pixels a worker writes: `rect` of the frame, one row slice (columns `rect.x0..rect.x1`) per
-/// frame row from `rect.y0`. Windows are written only once decided, each cleared first: the
-/// frame may hold an earlier picture.
+/// frame row from `rect.y0`. Windows are written only once decided, each cleared first (the
+/// frame may hold an earlier picture) unless the whole canvas was cleared up front: final
+/// windows are disjoint, so each pixel is then written by one window only.
 struct Canvas<'a> {
     rect: PixelRect,
     rows: Vec<Row<'a>>,
+    /// Every pixel already holds the background.
+    cleared: bool,
 }
 
 impl Canvas<'_> {
@@ -1136,8 +1144,20 @@ impl Canvas<'_> {
         (&mut id[a..b], &mut depth[a..b])
     }
 
-    /// Resets window `r` to the background.
+    /// Resets the whole canvas to the background.
+    fn clear_all(&mut self) {
+        for (id, depth) in &mut self.rows {
+            id.fill(VisibilityBuffer::NONE);
+            depth.fill(1.0);
+        }
+        self.cleared = true;
+    }
+
+    /// Resets window `r` to the background (nothing to do on a canvas cleared whole).
     fn clear(&mut self, r: &PixelRect) {
+        if self.cleared {
+            return;
+        }
         for y in r.y0..r.y1 {
             let (id, depth) = self.row(y, r.x0, r.x1);
             id.fill(VisibilityBuffer::NONE);
