@@ -11,9 +11,9 @@
 //!
 //! The last stage shades and encodes to interleaved 8-bit sRGB ([`Frame::rgb8`], exact to the
 //! code), so a frame ends with what a display or a PNG takes. The encode is fused into the
-//! shading pass band by band ([`prism_shade::Target`]): a band of rows is shaded into a small
-//! per-task buffer and encoded while it is in the cache, so the linear planes (12 bytes a pixel)
-//! are written only when [`FrameConfig::linear`] asks for them.
+//! shading pass band by band ([`prism_shade::Target`]): each band's colours are encoded as they
+//! are shaded, straight into [`Frame::rgb8`], so the linear planes (12 bytes a pixel) are
+//! written only when [`FrameConfig::linear`] asks for them.
 //!
 //! A [`Frame`] owns every intermediate buffer, so rendering many frames allocates once. The
 //! hidden-surface algorithm is picked with an enum matched once per frame, outside every loop.
@@ -531,6 +531,25 @@ mod tests {
         b.build().unwrap()
     }
 
+    /// A camera fitted to the scene, and one inside the field looking across it (near-plane and
+    /// guard-band clipping).
+    fn cameras(scene: &Scene, size: FrameSize) -> [Camera; 2] {
+        [
+            Camera::fit(
+                &scene.bounds().unwrap(),
+                Projection::perspective_default(),
+                size,
+            ),
+            Camera::look_at(
+                Vec3::new(0.3, 0.2, 0.4),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::Y,
+                Projection::perspective_default(),
+                size,
+            ),
+        ]
+    }
+
     fn pool(threads: usize) -> rayon::ThreadPool {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -544,21 +563,7 @@ mod tests {
     fn parallel_geometry_is_the_sequential_table() {
         let scene = scene();
         let size = FrameSize::new(301, 199).unwrap();
-        let cameras = [
-            Camera::fit(
-                &scene.bounds().unwrap(),
-                Projection::perspective_default(),
-                size,
-            ),
-            // Inside the field, looking across it: near-plane and guard-band clipping.
-            Camera::look_at(
-                Vec3::new(0.3, 0.2, 0.4),
-                Vec3::new(-1.0, 0.0, -1.0),
-                Vec3::Y,
-                Projection::perspective_default(),
-                size,
-            ),
-        ];
+        let cameras = cameras(&scene, size);
         for camera in &cameras {
             let mut reference = ScreenTriangles::default();
             let rs = geometry::transform_into(&scene, camera, &mut reference);
@@ -614,20 +619,10 @@ mod tests {
         );
         let scene = b.build().unwrap();
         let size = FrameSize::new(211, 143).unwrap();
+        let [fitted, inside] = cameras(&scene, size);
         let cameras = [
-            Camera::fit(
-                &scene.bounds().unwrap(),
-                Projection::perspective_default(),
-                size,
-            ),
-            // Inside the field: near-plane and guard-band clipping.
-            Camera::look_at(
-                Vec3::new(0.3, 0.2, 0.4),
-                Vec3::new(-1.0, 0.0, -1.0),
-                Vec3::Y,
-                Projection::perspective_default(),
-                size,
-            ),
+            fitted,
+            inside,
             Camera::fit(
                 &scene.bounds().unwrap(),
                 Projection::parallel_default(),

@@ -253,7 +253,7 @@ fn project_block(
             c |= u8::from(d < 0.0 || d.is_nan()) << plane;
         }
         let finite = cx[k].is_finite() & cy[k].is_finite() & cz[k].is_finite() & cw[k].is_finite();
-        code[k] = c | (u8::from(!finite) << 6);
+        code[k] = c | (NOT_FINITE * u8::from(!finite));
     }
     let (w, h) = (size.width() as f32, size.height() as f32);
     let one = SUBPIXEL_ONE as f32;

@@ -130,8 +130,9 @@ impl Default for ShadeConfig {
 /// Where a shading pass writes.
 ///
 /// A displayable frame needs only the 8-bit picture: with [`Target::Srgb8`] each band of rows
-/// is shaded into a small per-task buffer and encoded at once, so the frame's linear planes
-/// (12 bytes a pixel) are never written to memory or read back. Keep the linear image
+/// is shaded and its colours encoded straight into the 8-bit buffer (the background as a
+/// repeated code, covered pixels a scanline batch at a time), so no linear plane (12 bytes a
+/// pixel) is ever written to memory or read back. Keep the linear image
 /// ([`Target::Linear`] or [`Target::Both`]) for whatever works on it afterwards: halftoning,
 /// overlays, colour measurements.
 #[derive(Debug)]
