@@ -46,7 +46,10 @@ fn zbuffer_benches(c: &mut Criterion) {
                     b.iter(|| black_box(zbuffer::render_reference(&tris, &selection, &mut vis)));
                 });
             }
-            let seq = ZBufferConfig { parallel: false };
+            let seq = ZBufferConfig {
+                parallel: false,
+                ..ZBufferConfig::default()
+            };
             group.bench_function(BenchmarkId::from_parameter("banded-seq"), |b| {
                 b.iter(|| black_box(zbuffer::render_with(&tris, &selection, &mut vis, &seq)));
             });

@@ -8,7 +8,7 @@ use prism_core::{
     Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer,
     geometry,
 };
-use prism_hsr::zbuffer::{self, ZBufferConfig, ZBufferStats};
+use prism_hsr::zbuffer::{self, Blocks, ZBufferConfig, ZBufferStats};
 
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
@@ -34,7 +34,8 @@ fn counters(s: &ZBufferStats) -> (usize, usize, usize) {
     (s.triangles, s.fragments, s.writes)
 }
 
-/// Tiled (parallel on 1 and 2 threads, and sequential) against the reference: bit for bit.
+/// Tiled (parallel on 1 and 2 threads, and sequential), with every block width, against the
+/// reference: bit for bit.
 fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
     let mut reference = VisibilityBuffer::new(tris.size);
     let rs = zbuffer::render_reference(tris, selection, &mut reference);
@@ -44,12 +45,18 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         let s = pool(threads).install(|| zbuffer::render_into(tris, selection, &mut v));
         outs.push((format!("{threads} threads"), v, s));
     }
-    let mut v = VisibilityBuffer::new(tris.size);
-    // Reuse a dirty buffer of the right size: every pixel must be rewritten.
-    v.id.fill(7);
-    v.depth.fill(-3.0);
-    let s = zbuffer::render_with(tris, selection, &mut v, &ZBufferConfig { parallel: false });
-    outs.push(("sequential".into(), v, s));
+    for blocks in [Blocks::Auto, Blocks::Four, Blocks::Eight] {
+        for parallel in [false, true] {
+            let mut v = VisibilityBuffer::new(tris.size);
+            // Reuse a dirty buffer of the right size: every pixel must be rewritten.
+            v.id.fill(7);
+            v.depth.fill(-3.0);
+            let config = ZBufferConfig { parallel, blocks };
+            // Two threads, so `parallel` runs the banded pass.
+            let s = pool(2).install(|| zbuffer::render_with(tris, selection, &mut v, &config));
+            outs.push((format!("{blocks:?} blocks, parallel {parallel}"), v, s));
+        }
+    }
     for (what, v, s) in &outs {
         assert_eq!(v.size(), reference.size(), "{name} {what}: size");
         assert_eq!(
@@ -229,6 +236,49 @@ fn random_triangles_tiny_huge_and_degenerate() {
     list.push(([px(7, 7), px(8, 7), px(7, 8)], [0.0; 3]));
     let t = table(size, &list);
     check("random", &t, &all(&t));
+}
+
+/// Huge random triangles in a narrow, tall frame (21 columns: every box is narrower than a
+/// span, and the last block of each row is moved left): every block width agrees with the
+/// reference, and edge values near the `i32` limits send a triangle down the exact `i64` path.
+#[test]
+fn huge_triangles_near_the_i32_edge_limits() {
+    let size = FrameSize::new(21, 3000).unwrap();
+    let mut rng = Rng::new(9);
+    let mut list = Vec::new();
+    let big = 2.0e7f32;
+    for _ in 0..6000 {
+        let v =
+            [0; 3].map(|_| IVec2::new(rng.range(-big, big) as i32, rng.range(-big, big) as i32));
+        let z = [0; 3].map(|_| rng.range(0.0, 1.0));
+        list.push((v, z));
+    }
+    // Tall slivers with one vertical edge 30–69 columns left of the frame: about 2^25 per
+    // column, so the edge values over the box reach 2^31 at about 64 columns from that edge.
+    let tall = 1 << 24;
+    for k in 0..400 {
+        let xa = -(30 + k % 40) * SUBPIXEL_ONE + k;
+        let xb = rng.range(1.0, 20.0) as i32 * SUBPIXEL_ONE;
+        let yb = rng.range(0.0, 3000.0) as i32 * SUBPIXEL_ONE;
+        let z = [0; 3].map(|_| rng.range(0.0, 1.0));
+        list.push((
+            [
+                IVec2::new(xa, -tall),
+                IVec2::new(xa, tall),
+                IVec2::new(xb, yb),
+            ],
+            z,
+        ));
+    }
+    let t = table(size, &list);
+    let v = check("huge", &t, &all(&t));
+    assert!(v.covered() > 0);
+    let mut w = VisibilityBuffer::new(size);
+    let s = pool(2).install(|| zbuffer::render_into(&t, &all(&t), &mut w));
+    assert!(
+        s.tile_accepts > 0 && s.tile_accepts < s.bin_entries,
+        "both paths should be taken: {s:?}"
+    );
 }
 
 #[test]

@@ -22,11 +22,12 @@
 //!    allocates nor page-faults.
 //! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers,
 //!    cleared with one `fill`). A triangle whose box is at most [`bin::SPAN_MIN_WIDTH`] pixels
-//!    wide is stepped row by row in blocks of [`LANES`] columns aligned to multiples of
-//!    [`LANES`] (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
+//!    wide is stepped row by row in lane blocks aligned to multiples of their width
+//!    (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
 //!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
-//!    test as branch-free lane selects written on integer masks (the form LLVM turns into SSE2;
-//!    boolean selects were scalarised into branches). A wider triangle, or one whose edge values
+//!    test as branch-free lane selects written on integer masks (the form LLVM turns into SIMD;
+//!    boolean selects were scalarised into branches). The block loops are compiled twice
+//!    ([`Blocks::Auto`]): 8 lanes for AVX2, picked at run time, and 4 for the baseline target. A wider triangle, or one whose edge values
 //!    do not fit `i32`, is drawn span by span: per row the exact covered column range is solved
 //!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
 //!    with no edge test at all.
@@ -59,8 +60,22 @@ use prism_core::{ScreenTriangles, VisibilityBuffer};
 use rayon::prelude::*;
 use std::sync::{Mutex, TryLockError};
 
-/// Pixels per block in the inner loop.
-pub const LANES: usize = 4;
+/// Pixels per block in the widest inner loop (AVX2); the baseline loop uses 4.
+pub const LANES: usize = 8;
+
+/// The lane-block width of the z-buffer's inner loops. Every choice gives the same bits: each
+/// pixel's coverage and depth are the same expressions whatever the block width.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Blocks {
+    /// Picked at run time: blocks of [`LANES`] (8) compiled for AVX2 where the CPU has it,
+    /// otherwise blocks of 4 compiled for the baseline target (one SSE2 or NEON register).
+    #[default]
+    Auto,
+    /// Blocks of 4, compiled for the baseline target (for tests and comparisons).
+    Four,
+    /// Blocks of 8, compiled for the baseline target (for tests and comparisons).
+    Eight,
+}
 
 /// What the z-buffer did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -110,11 +125,16 @@ pub struct ZBufferConfig {
     /// Use rayon's current thread pool (banded pass when it has more than one thread); off: the
     /// sequential direct pass.
     pub parallel: bool,
+    /// The inner loops' block width.
+    pub blocks: Blocks,
 }
 
 impl Default for ZBufferConfig {
     fn default() -> Self {
-        ZBufferConfig { parallel: true }
+        ZBufferConfig {
+            parallel: true,
+            blocks: Blocks::Auto,
+        }
     }
 }
 
@@ -166,7 +186,7 @@ pub fn render_with(
     };
     let width = size.width() as usize;
     if !config.parallel || rayon::current_num_threads() == 1 {
-        let stats = render_direct(tris, selection, vis, &bands, &mut pool);
+        let stats = render_direct(tris, selection, vis, &bands, &mut pool, config.blocks);
         if let Ok(mut g) = SCRATCH.try_lock() {
             *g = pool;
         }
@@ -188,6 +208,7 @@ pub fn render_with(
             width,
             y0,
             y1: (y0 + bands.rows).min(bands.height),
+            blocks: config.blocks,
         };
         raster::draw_band(&bands, index, chunks, &mut band, &mut s);
         s
@@ -226,6 +247,7 @@ fn render_direct(
     vis: &mut VisibilityBuffer,
     bands: &bin::Bands,
     pool: &mut Vec<bin::Chunk>,
+    blocks: Blocks,
 ) -> ZBufferStats {
     vis.depth.fill(1.0);
     vis.id.fill(VisibilityBuffer::NONE);
@@ -239,6 +261,7 @@ fn render_direct(
         width: bands.width as usize,
         y0: 0,
         y1: bands.height,
+        blocks,
     };
     let mut stats = ZBufferStats::default();
     for rows in selection.chunks(bin::CHUNK) {

@@ -1,11 +1,17 @@
-//! Drawing binned triangles into one band: blocks of [`LANES`] pixels as fixed-size arrays
+//! Drawing binned triangles into one band: blocks of lane pixels as fixed-size arrays
 //! (branch-free, so the compiler vectorises them), with per-lane edge tests for small boxes and
 //! exact per-row spans (no edge test at all) for wide ones.
+//!
+//! The block loops are compiled twice with `multiversion` and picked at run time: for the
+//! baseline target with blocks of 4 lanes (one SSE2 or NEON register), and for x86-64 with AVX2
+//! with blocks of [`LANES`] = 8 (one AVX2 register, and 32-bit lane multiplies, which SSE2 lacks).
+//! The code is the same safe loop; each pixel's coverage and depth are computed by the same
+//! expressions whatever the block width, so the output is identical.
 
 use prism_core::VisibilityBuffer;
 
 use super::bin::{Bands, Chunk, Tri, WideEdges};
-use super::{LANES, ZBufferStats};
+use super::{Blocks, LANES, ZBufferStats};
 
 /// One band of the frame: depth and id, row-major with a stride of the frame width.
 #[derive(Debug)]
@@ -20,17 +26,40 @@ pub struct Band<'a> {
     pub y0: i32,
     /// One past the last frame row of the band.
     pub y1: i32,
+    /// The inner loops' block width.
+    pub blocks: Blocks,
 }
 
 /// Boxes of at most this many pixels are drawn pixel by pixel (a few exact tests cost less than
 /// setting up lane blocks).
 pub const SCALAR_MAX_BOX: i32 = 8;
 
-/// Per-lane fragment and write counters (summed once per band).
-#[derive(Clone, Copy, Debug, Default)]
-struct Counts {
-    fragments: [u32; LANES],
-    writes: [u32; LANES],
+/// Per-lane fragment and write counters (summed once per band); a block loop of `L ≤ LANES`
+/// lanes uses the first `L`.
+#[derive(Clone, Copy, Debug)]
+struct Counts<const L: usize = LANES> {
+    fragments: [u32; L],
+    writes: [u32; L],
+}
+
+impl<const L: usize> Default for Counts<L> {
+    fn default() -> Self {
+        Self {
+            fragments: [0; L],
+            writes: [0; L],
+        }
+    }
+}
+
+impl<const L: usize> Counts<L> {
+    /// Adds `local` into the first `L` lanes of `total`.
+    #[inline(always)]
+    fn add_to(&self, total: &mut Counts) {
+        for k in 0..L {
+            total.fragments[k] += self.fragments[k];
+            total.writes[k] += self.writes[k];
+        }
+    }
 }
 
 /// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
@@ -109,12 +138,35 @@ fn draw(
     writes: &mut usize,
 ) {
     if tri.wide != Tri::NONE {
-        draw_spans(tri, &wide[tri.wide as usize], band, counts);
+        let w = &wide[tri.wide as usize];
+        match band.blocks {
+            Blocks::Auto => draw_spans(tri, w, band, counts),
+            Blocks::Four => spans_fixed::<4>(tri, w, band, counts),
+            Blocks::Eight => spans_fixed::<8>(tri, w, band, counts),
+        }
     } else if bands.width < LANES as i32 || tri.area() <= SCALAR_MAX_BOX {
+        // (Frames narrower than the widest block are drawn pixel by pixel whatever the block
+        // width, so narrow frames take one path on every CPU.)
         draw_scalar(tri, band, fragments, writes);
     } else {
-        draw_lanes(tri, band, counts);
+        match band.blocks {
+            Blocks::Auto => draw_lanes(tri, band, counts),
+            Blocks::Four => lanes_fixed::<4>(tri, band, counts),
+            Blocks::Eight => lanes_fixed::<8>(tri, band, counts),
+        }
     }
+}
+
+/// [`lanes_rows`] with a forced block width, compiled for the baseline target.
+#[inline(never)]
+fn lanes_fixed<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
+    lanes_rows::<L>(tri, band, total);
+}
+
+/// [`spans_rows`] with a forced block width, compiled for the baseline target.
+#[inline(never)]
+fn spans_fixed<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Counts) {
+    spans_rows::<L>(tri, w, band, total);
 }
 
 fn flush(counts: &mut Counts, fragments: &mut usize, writes: &mut usize) {
@@ -132,16 +184,25 @@ fn rows(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
     )
 }
 
-/// A small triangle: every row of its box, blocks of [`LANES`] with the three edge tests.
-#[inline(never)]
-fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
-    let mut local = Counts::default();
+/// A small triangle: every row of its box, in lane blocks with the three edge tests.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Counts) {
+    multiversion::target::match_target! {
+        "x86_64+avx2" => lanes_rows::<LANES>(tri, band, total),
+        _ => lanes_rows::<4>(tri, band, total),
+    }
+}
+
+/// [`draw_lanes`] with blocks of `L` lanes.
+#[inline(always)]
+fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
+    let mut local = Counts::<L>::default();
     let counts = &mut local;
     let (ya, yb) = rows(tri, band);
     let b = tri.bbox();
     let width = band.width;
-    let last_start = (width - LANES) as i32;
-    let mut step = [[0i32; LANES]; 3];
+    let last_start = (width - L) as i32;
+    let mut step = [[0i32; L]; 3];
     for (i, s) in step.iter_mut().enumerate() {
         for (k, v) in s.iter_mut().enumerate() {
             *v = tri.a[i].wrapping_mul(k as i32);
@@ -152,9 +213,9 @@ fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
         let erow = [0, 1, 2].map(|i| tri.c[i].wrapping_add(tri.b[i].wrapping_mul(dy)));
         let zy = tri.dzdy * dy as f32;
         let line = (y - band.y0) as usize * width;
-        // Blocks are aligned to multiples of LANES columns, so the blocks of neighbouring
+        // Blocks are aligned to multiples of L columns, so the blocks of neighbouring
         // triangles overlap exactly or not at all (partial overlaps defeat store forwarding).
-        let mut nominal = b.x0 & !(LANES as i32 - 1);
+        let mut nominal = b.x0 & !(L as i32 - 1);
         while nominal < b.x1 {
             // A block at the frame's right edge is moved left so it stays in the row; lanes
             // before `nominal` (done by the previous block) or before the box are masked.
@@ -162,9 +223,9 @@ fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
             let dx = xs - b.x0;
             let e = [0, 1, 2].map(|i| erow[i].wrapping_add(tri.a[i].wrapping_mul(dx)));
             let at = line + xs as usize;
-            let d: &mut [f32; LANES] = (&mut band.depth[at..at + LANES]).try_into().expect("LANES");
-            let ids: &mut [u32; LANES] = (&mut band.id[at..at + LANES]).try_into().expect("LANES");
-            block::<true>(
+            let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
+            let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
+            block::<true, L>(
                 d,
                 ids,
                 &e,
@@ -176,16 +237,13 @@ fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
                 zy,
                 counts,
             );
-            nominal += LANES as i32;
+            nominal += L as i32;
         }
     }
-    for k in 0..LANES {
-        total.fragments[k] += local.fragments[k];
-        total.writes[k] += local.writes[k];
-    }
+    local.add_to(total);
 }
 
-/// One block of [`LANES`] pixels: lanes `k` with `first ≤ k < end` are in range, and (with
+/// One block of `L` pixels: lanes `k` with `first ≤ k < end` are in range, and (with
 /// `EDGES`) covered when the three edge values `e + step[k]` are `≥ 0`; then the exact depth and
 /// the tie-breaking test with branch-free selects.
 #[inline(always)]
@@ -194,26 +252,26 @@ fn draw_lanes(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
     clippy::needless_range_loop,
     reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
 )]
-fn block<const EDGES: bool>(
-    d: &mut [f32; LANES],
-    ids: &mut [u32; LANES],
+fn block<const EDGES: bool, const L: usize>(
+    d: &mut [f32; L],
+    ids: &mut [u32; L],
     e: &[i32; 3],
-    step: &[[i32; LANES]; 3],
+    step: &[[i32; L]; 3],
     first: i32,
     end: i32,
     fx: f32,
     tri: &Tri,
     zy: f32,
-    counts: &mut Counts,
+    counts: &mut Counts<L>,
 ) {
-    const LANE: [i32; LANES] = [0, 1, 2, 3];
-    const LANE_F: [f32; LANES] = [0.0, 1.0, 2.0, 3.0];
+    let lane: [i32; L] = std::array::from_fn(|k| k as i32);
+    let lane_f: [f32; L] = std::array::from_fn(|k| k as f32);
     // Everything as all-ones / all-zero i32 masks and bitwise selects: the form LLVM turns into
     // SSE2 (booleans and unsigned compares would stay scalar).
     let (z0, dzdx, row) = (tri.z0, tri.dzdx, tri.row);
-    let mut inside = [0i32; LANES];
-    for k in 0..LANES {
-        let in_x = -i32::from(LANE[k] >= first) & -i32::from(LANE[k] < end);
+    let mut inside = [0i32; L];
+    for k in 0..L {
+        let in_x = -i32::from(lane[k] >= first) & -i32::from(lane[k] < end);
         inside[k] = if EDGES {
             let ev = (e[0].wrapping_add(step[0][k]))
                 | (e[1].wrapping_add(step[1][k]))
@@ -224,22 +282,26 @@ fn block<const EDGES: bool>(
         };
     }
     // Exactly DepthPlane::at: (z0 + dzdx·(x − x0)) + dzdy·(y − y0); `fx + k` is exact.
-    let mut z = [0f32; LANES];
-    for k in 0..LANES {
-        z[k] = (z0 + dzdx * (fx + LANE_F[k])) + zy;
+    let mut z = [0f32; L];
+    for k in 0..L {
+        z[k] = (z0 + dzdx * (fx + lane_f[k])) + zy;
     }
     // `row < id` unsigned, as a signed compare with the sign bits flipped.
     let rs = (row ^ 0x8000_0000) as i32;
-    let mut win = [0i32; LANES];
-    for k in 0..LANES {
+    let mut win = [0i32; L];
+    for k in 0..L {
         let lt = -i32::from(z[k] < d[k]);
         let eq = -i32::from(z[k] == d[k]);
         let lower = -i32::from(rs < (ids[k] ^ 0x8000_0000) as i32);
         win[k] = (lt | (eq & lower)) & inside[k];
     }
-    for k in 0..LANES {
+    for k in 0..L {
         let w = win[k] as u32;
-        d[k] = f32::from_bits((z[k].to_bits() & w) | (d[k].to_bits() & !w));
+        // Written as an xor blend, not as `(z & w) | (d & !w)`: with AVX2, LLVM turns that
+        // select into a masked store (`vmaskmovps`), which is slow on AMD cores and stalls the
+        // next block's load of the same pixels; the whole z-buffer pass took 1.2× as long.
+        let old = d[k].to_bits();
+        d[k] = f32::from_bits(old ^ ((old ^ z[k].to_bits()) & w));
         ids[k] = (row & w) | (ids[k] & !w);
         counts.fragments[k] = counts.fragments[k].wrapping_sub(inside[k] as u32);
         counts.writes[k] = counts.writes[k].wrapping_sub(w);
@@ -269,11 +331,23 @@ fn span(w: &WideEdges, y: i32, x0: i32, x1: i32) -> (i32, i32) {
 }
 
 /// A wide triangle: per row the exact covered span, drawn in blocks with no edge test.
-fn draw_spans(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, counts: &mut Counts) {
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn draw_spans<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, counts: &mut Counts) {
+    multiversion::target::match_target! {
+        "x86_64+avx2" => spans_rows::<LANES>(tri, w, band, counts),
+        _ => spans_rows::<4>(tri, w, band, counts),
+    }
+}
+
+/// [`draw_spans`] with blocks of `L` lanes.
+#[inline(always)]
+fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Counts) {
+    let mut local = Counts::<L>::default();
+    let counts = &mut local;
     let (ya, yb) = rows(tri, band);
     let b = tri.bbox();
     let width = band.width;
-    let step = [[0i32; LANES]; 3];
+    let step = [[0i32; L]; 3];
     let e = [0i32; 3];
     for y in ya..yb {
         let (lo, hi) = span(w, y, b.x0, b.x1);
@@ -283,7 +357,7 @@ fn draw_spans(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, counts: &mut Counts
         let dy = y - b.y0;
         let zy = tri.dzdy * dy as f32;
         let line = (y - band.y0) as usize * width;
-        if width < LANES {
+        if width < L {
             for x in lo..hi {
                 let i = line + x as usize;
                 let z = (tri.z0 + tri.dzdx * (x - b.x0) as f32) + zy;
@@ -296,14 +370,14 @@ fn draw_spans(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, counts: &mut Counts
             }
             continue;
         }
-        let last_start = (width - LANES) as i32;
-        let mut nominal = lo & !(LANES as i32 - 1);
+        let last_start = (width - L) as i32;
+        let mut nominal = lo & !(L as i32 - 1);
         while nominal < hi {
             let xs = nominal.min(last_start);
             let at = line + xs as usize;
-            let d: &mut [f32; LANES] = (&mut band.depth[at..at + LANES]).try_into().expect("LANES");
-            let ids: &mut [u32; LANES] = (&mut band.id[at..at + LANES]).try_into().expect("LANES");
-            block::<false>(
+            let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
+            let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
+            block::<false, L>(
                 d,
                 ids,
                 &e,
@@ -315,9 +389,10 @@ fn draw_spans(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, counts: &mut Counts
                 zy,
                 counts,
             );
-            nominal += LANES as i32;
+            nominal += L as i32;
         }
     }
+    local.add_to(total);
 }
 
 /// Tiny boxes and frames narrower than [`LANES`]: pixel by pixel.
