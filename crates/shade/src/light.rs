@@ -268,7 +268,7 @@ impl Exponent {
     /// [`Exponent::pow`] of every value of `x`, in place: the same products in the same order
     /// per value (so bit-identical to it), with the loop over the exponent's bits outside the
     /// loop over the values so the compiler vectorises the latter.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn pow_slice(self, x: &mut [f32]) {
         match self {
             Exponent::Int(1) => {

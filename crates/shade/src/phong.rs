@@ -123,6 +123,7 @@ fn blend(a: &[Vec3A; 3], w: Vec3) -> Vec3A {
 /// Normalises the vectors `(x[j], y[j], z[j])` in place, to zero where that fails (as
 /// [`Vec3::normalize_or_zero`]). The columns are separate arguments so the compiler knows they
 /// do not overlap and vectorises the loop; so are the other column loops below.
+#[inline(always)]
 fn normalize_columns(x: &mut [f32], y: &mut [f32], z: &mut [f32]) {
     let m = x.len();
     let (y, z) = (&mut y[..m], &mut z[..m]);
@@ -133,6 +134,7 @@ fn normalize_columns(x: &mut [f32], y: &mut [f32], z: &mut [f32]) {
 
 /// The unit vectors from the points `p` to `eye`, `back` where that fails (as
 /// [`Viewer::to_viewer`] for a perspective view).
+#[inline(always)]
 fn view_columns(
     eye: Vec3,
     back: [f32; 3],
@@ -174,6 +176,7 @@ fn lit(sum: f32, e: f32, d: f32, kd: f32, ks: f32, spec: f32) -> f32 {
 
 /// For a light in direction `l`: `N·L` into `ndotl`, and the specular cosine clamped at zero
 /// (Blinn's `N·H` or Phong's `R·V`) into `spec`.
+#[inline(always)]
 fn cosines<const BLINN: bool>(
     l: Vec3,
     [nx, ny, nz]: [&[f32]; 3],
@@ -193,6 +196,7 @@ fn cosines<const BLINN: bool>(
 
 /// One channel of one light's term: `sum += e·(kd·(N·L) + ks·spec)` where `N·L > 0` (a
 /// select, not a branch: an unlit pixel keeps its sum).
+#[inline(always)]
 fn accumulate(e: f32, ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32], sum: &mut [f32]) {
     let m = sum.len();
     let (ndotl, spec, kd, ks) = (&ndotl[..m], &spec[..m], &kd[..m], &ks[..m]);
@@ -204,6 +208,7 @@ fn accumulate(e: f32, ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32], sum: 
 /// For a point light (no spot) at `position`: per pixel the unit vector towards it into `l`, the
 /// intensity it delivers into `e`, and in `ok` whether it delivers anything — exactly what
 /// [`Prepared::incident`] computes per pixel, where a light that delivers nothing is skipped.
+#[inline(always)]
 fn point_columns(
     (position, color, att): (Vec3, Vec3, Attenuation),
     [px, py, pz]: [&[f32]; 3],
@@ -230,6 +235,7 @@ fn point_columns(
 
 /// [`cosines`] with a direction to the light per pixel, and `N·L` forced to zero (unlit: the
 /// sum is kept) where `ok` is false.
+#[inline(always)]
 fn cosines_at<const BLINN: bool>(
     [lx, ly, lz]: [&[f32]; 3],
     [nx, ny, nz]: [&[f32]; 3],
@@ -251,6 +257,7 @@ fn cosines_at<const BLINN: bool>(
 }
 
 /// [`accumulate`] with an intensity per pixel.
+#[inline(always)]
 fn accumulate_at(e: &[f32], ndotl: &[f32], spec: &[f32], kd: &[f32], ks: &[f32], sum: &mut [f32]) {
     let m = sum.len();
     let (e, ndotl, spec, kd, ks) = (&e[..m], &ndotl[..m], &spec[..m], &kd[..m], &ks[..m]);
@@ -565,111 +572,10 @@ impl<'a> Pass<'a> {
     }
 
     /// Normalises and lights the pixels of `batch` and writes them to their columns of the
-    /// scanline that starts at pixel `o` of `out`. Each step is a loop over the batch's columns
-    /// (structure of arrays) that the compiler vectorises; the batch's normals are normalised
-    /// in place.
+    /// scanline that starts at pixel `o` of `out`: [`light_batch`].
+    #[inline]
     fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut BandOut<'_>, o: usize) {
-        let m = batch.len;
-        let viewer = self.viewer;
-        let [nx, ny, nz] = &mut batch.n;
-        let (nx, ny, nz) = (&mut nx[..m], &mut ny[..m], &mut nz[..m]);
-        normalize_columns(nx, ny, nz);
-        let [px, py, pz] = &batch.p;
-        let (px, py, pz) = (&px[..m], &py[..m], &pz[..m]);
-        let [vx, vy, vz] = &mut batch.v;
-        let (vx, vy, vz) = (&mut vx[..m], &mut vy[..m], &mut vz[..m]);
-        let back = viewer.back.to_array();
-        if viewer.parallel {
-            vx.fill(back[0]);
-            vy.fill(back[1]);
-            vz.fill(back[2]);
-        } else {
-            view_columns(viewer.eye, back, [px, py, pz], vx, vy, vz);
-        }
-        let (nx, ny, nz) = (&*nx, &*ny, &*nz);
-        let (vx, vy, vz) = (&*vx, &*vy, &*vz);
-        let [kr, kg, kb] = &batch.kd;
-        let (kr, kg, kb) = (&kr[..m], &kg[..m], &kb[..m]);
-        let [sr, sg, sb] = &batch.ks;
-        let (sr, sg, sb) = (&sr[..m], &sg[..m], &sb[..m]);
-        let [ar, ag, ab] = &mut batch.ambient;
-        let (ar, ag, ab) = (&mut ar[..m], &mut ag[..m], &mut ab[..m]);
-
-        let ndotl = &mut batch.ndotl[..m];
-        let spec = &mut batch.spec[..m];
-        let exponent = &batch.exponent[..m];
-        for light in &self.lights {
-            match *light {
-                Prepared::Directional {
-                    to_light,
-                    intensity,
-                } => {
-                    if intensity == Vec3::ZERO {
-                        continue;
-                    }
-                    cosines::<BLINN>(to_light, [nx, ny, nz], [vx, vy, vz], ndotl, spec);
-                    if batch.mixed {
-                        for (s, e) in spec.iter_mut().zip(exponent) {
-                            *s = e.pow(*s);
-                        }
-                    } else {
-                        exponent[0].pow_slice(spec);
-                    }
-                    let (ndotl, spec) = (&*ndotl, &*spec);
-                    accumulate(intensity.x, ndotl, spec, kr, sr, ar);
-                    accumulate(intensity.y, ndotl, spec, kg, sg, ag);
-                    accumulate(intensity.z, ndotl, spec, kb, sb, ab);
-                }
-                Prepared::Positional {
-                    position,
-                    color,
-                    attenuation,
-                    spot: None,
-                } => {
-                    let ok = &mut batch.ok[..m];
-                    let [lx, ly, lz] = &mut batch.l;
-                    let [er, eg, eb] = &mut batch.e;
-                    point_columns(
-                        (position, color, attenuation),
-                        [px, py, pz],
-                        [lx, ly, lz],
-                        [er, eg, eb],
-                        ok,
-                    );
-                    let l = [&lx[..m], &ly[..m], &lz[..m]];
-                    cosines_at::<BLINN>(l, [nx, ny, nz], [vx, vy, vz], ok, ndotl, spec);
-                    if batch.mixed {
-                        for (s, e) in spec.iter_mut().zip(exponent) {
-                            *s = e.pow(*s);
-                        }
-                    } else {
-                        exponent[0].pow_slice(spec);
-                    }
-                    let (ndotl, spec) = (&*ndotl, &*spec);
-                    accumulate_at(&er[..m], ndotl, spec, kr, sr, ar);
-                    accumulate_at(&eg[..m], ndotl, spec, kg, sg, ag);
-                    accumulate_at(&eb[..m], ndotl, spec, kb, sb, ab);
-                }
-                Prepared::Positional { .. } => {
-                    for j in 0..m {
-                        let p = Vec3::new(px[j], py[j], pz[j]);
-                        let n = Vec3::new(nx[j], ny[j], nz[j]);
-                        let v = Vec3::new(vx[j], vy[j], vz[j]);
-                        let (l, intensity) = light.incident(p);
-                        let kd = Vec3::new(kr[j], kg[j], kb[j]);
-                        let ks = Vec3::new(sr[j], sg[j], sb[j]);
-                        if let Some(add) =
-                            light_term::<BLINN>(n, v, (l, intensity), kd, ks, exponent[j])
-                        {
-                            ar[j] += add.x;
-                            ag[j] += add.y;
-                            ab[j] += add.z;
-                        }
-                    }
-                }
-            }
-        }
-        out.scatter(o, &batch.x[..m], [ar, ag, ab], &mut batch.codes);
+        light_batch::<BLINN>(self.viewer, &self.lights, batch, out, o);
     }
 
     /// The colour of pixel `(x, y)` of screen row `row` set up as `s`, one pixel at a time: the
@@ -701,6 +607,123 @@ impl<'a> Pass<'a> {
         }
         sum
     }
+}
+
+/// Normalises and lights the pixels of `batch` and writes them to their columns of the scanline
+/// that starts at pixel `o` of `out`. Each step is a loop over the batch's columns (structure of
+/// arrays) that the compiler vectorises; the batch's normals are normalised in place.
+///
+/// Compiled twice with `multiversion` and picked at run time: for the baseline target (4 lanes)
+/// and for AVX2 (8 lanes). The column loops are inlined into each copy; they use no fused
+/// multiply-add or approximate reciprocal, so both copies give the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn light_batch<'a, 'b, const BLINN: bool>(
+    viewer: Viewer,
+    lights: &'a [Prepared],
+    batch: &mut Batch,
+    out: &mut BandOut<'b>,
+    o: usize,
+) {
+    let m = batch.len;
+    let [nx, ny, nz] = &mut batch.n;
+    let (nx, ny, nz) = (&mut nx[..m], &mut ny[..m], &mut nz[..m]);
+    normalize_columns(nx, ny, nz);
+    let [px, py, pz] = &batch.p;
+    let (px, py, pz) = (&px[..m], &py[..m], &pz[..m]);
+    let [vx, vy, vz] = &mut batch.v;
+    let (vx, vy, vz) = (&mut vx[..m], &mut vy[..m], &mut vz[..m]);
+    let back = viewer.back.to_array();
+    if viewer.parallel {
+        vx.fill(back[0]);
+        vy.fill(back[1]);
+        vz.fill(back[2]);
+    } else {
+        view_columns(viewer.eye, back, [px, py, pz], vx, vy, vz);
+    }
+    let (nx, ny, nz) = (&*nx, &*ny, &*nz);
+    let (vx, vy, vz) = (&*vx, &*vy, &*vz);
+    let [kr, kg, kb] = &batch.kd;
+    let (kr, kg, kb) = (&kr[..m], &kg[..m], &kb[..m]);
+    let [sr, sg, sb] = &batch.ks;
+    let (sr, sg, sb) = (&sr[..m], &sg[..m], &sb[..m]);
+    let [ar, ag, ab] = &mut batch.ambient;
+    let (ar, ag, ab) = (&mut ar[..m], &mut ag[..m], &mut ab[..m]);
+
+    let ndotl = &mut batch.ndotl[..m];
+    let spec = &mut batch.spec[..m];
+    let exponent = &batch.exponent[..m];
+    for light in lights {
+        match *light {
+            Prepared::Directional {
+                to_light,
+                intensity,
+            } => {
+                if intensity == Vec3::ZERO {
+                    continue;
+                }
+                cosines::<BLINN>(to_light, [nx, ny, nz], [vx, vy, vz], ndotl, spec);
+                if batch.mixed {
+                    for (s, e) in spec.iter_mut().zip(exponent) {
+                        *s = e.pow(*s);
+                    }
+                } else {
+                    exponent[0].pow_slice(spec);
+                }
+                let (ndotl, spec) = (&*ndotl, &*spec);
+                accumulate(intensity.x, ndotl, spec, kr, sr, ar);
+                accumulate(intensity.y, ndotl, spec, kg, sg, ag);
+                accumulate(intensity.z, ndotl, spec, kb, sb, ab);
+            }
+            Prepared::Positional {
+                position,
+                color,
+                attenuation,
+                spot: None,
+            } => {
+                let ok = &mut batch.ok[..m];
+                let [lx, ly, lz] = &mut batch.l;
+                let [er, eg, eb] = &mut batch.e;
+                point_columns(
+                    (position, color, attenuation),
+                    [px, py, pz],
+                    [lx, ly, lz],
+                    [er, eg, eb],
+                    ok,
+                );
+                let l = [&lx[..m], &ly[..m], &lz[..m]];
+                cosines_at::<BLINN>(l, [nx, ny, nz], [vx, vy, vz], ok, ndotl, spec);
+                if batch.mixed {
+                    for (s, e) in spec.iter_mut().zip(exponent) {
+                        *s = e.pow(*s);
+                    }
+                } else {
+                    exponent[0].pow_slice(spec);
+                }
+                let (ndotl, spec) = (&*ndotl, &*spec);
+                accumulate_at(&er[..m], ndotl, spec, kr, sr, ar);
+                accumulate_at(&eg[..m], ndotl, spec, kg, sg, ag);
+                accumulate_at(&eb[..m], ndotl, spec, kb, sb, ab);
+            }
+            Prepared::Positional { .. } => {
+                for j in 0..m {
+                    let p = Vec3::new(px[j], py[j], pz[j]);
+                    let n = Vec3::new(nx[j], ny[j], nz[j]);
+                    let v = Vec3::new(vx[j], vy[j], vz[j]);
+                    let (l, intensity) = light.incident(p);
+                    let kd = Vec3::new(kr[j], kg[j], kb[j]);
+                    let ks = Vec3::new(sr[j], sg[j], sb[j]);
+                    if let Some(add) =
+                        light_term::<BLINN>(n, v, (l, intensity), kd, ks, exponent[j])
+                    {
+                        ar[j] += add.x;
+                        ag[j] += add.y;
+                        ab[j] += add.z;
+                    }
+                }
+            }
+        }
+    }
+    out.scatter(o, &batch.x[..m], [ar, ag, ab], &mut batch.codes);
 }
 
 #[cfg(test)]
