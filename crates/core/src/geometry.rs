@@ -161,8 +161,15 @@ const IDENTITY: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
 /// # Panics
 /// If `out` is shorter than `positions`.
 pub fn project_vertices(positions: &[Vec3], camera: &Camera, out: &mut [ProjectedVertex]) {
-    let vp = camera.view_projection();
-    let size = camera.size;
+    project_with(positions, &camera.view_projection(), camera.size, out);
+}
+
+/// The loop of [`project_vertices`], compiled twice with `multiversion` and picked at run time:
+/// for the baseline target and for AVX2, where each lane loop of [`project_block`] is one
+/// 8-wide vector. The same operations (no fused multiply-add), so the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn project_with(positions: &[Vec3], vp: &Mat4, size: FrameSize, out: &mut [ProjectedVertex]) {
+    let vp = *vp;
     let out = &mut out[..positions.len()];
     let mut blocks = out.chunks_exact_mut(PROJECT_LANES);
     let mut inputs = positions.chunks_exact(PROJECT_LANES);
@@ -211,7 +218,7 @@ fn project_one(p: Vec3, vp: &Mat4, size: FrameSize) -> ProjectedVertex {
 /// matrix product, the plane tests of [`plane_distance`] / [`outcode`], [`snap`], the depth and
 /// `1/w` — so the same bits. A change to any of those must be made here too
 /// (`lane_blocks_are_the_one_vertex_projection` checks the two forms agree).
-#[inline(never)]
+#[inline(always)]
 #[allow(
     clippy::needless_range_loop,
     reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
@@ -655,6 +662,16 @@ mod tests {
                 inside += usize::from(want.outcode == 0);
             }
             assert!(inside > 100 && inside < positions.len() - 100, "{inside}");
+            // The block form compiled for the baseline target too (`project_vertices` runs
+            // its AVX2 copy where the CPU has it).
+            for (k, block) in positions.chunks_exact(PROJECT_LANES).enumerate() {
+                let mut o = [ProjectedVertex::default(); PROJECT_LANES];
+                project_block(block.try_into().unwrap(), &vp, size, &mut o);
+                for (l, got) in o.iter().enumerate() {
+                    let i = k * PROJECT_LANES + l;
+                    assert_eq!(bits(got), bits(&out[i]), "baseline block, vertex {i}");
+                }
+            }
         }
     }
 }
