@@ -75,10 +75,17 @@ pub fn draw_band(
     let mut counts = Counts::default();
     let mut fragments = 0usize;
     let mut writes = 0usize;
+    let mut warm = 0u32;
     for chunk in chunks {
         let list = chunk.band(index);
         stats.bin_entries += list.len();
-        for &i in list {
+        for (k, &i) in list.iter().enumerate() {
+            // Load the record of a triangle a few entries ahead now: the records of a band are
+            // scattered over the chunk (and were written by the setup, often on another core),
+            // so each is a cache miss, which then overlaps the drawing of this one.
+            if let Some(&ahead) = list.get(k + PREFETCH_AHEAD) {
+                warm ^= chunk.tris[ahead as usize].row;
+            }
             let tri = &chunk.tris[i as usize];
             stats.tile_accepts += usize::from(tri.wide != Tri::NONE);
             draw(
@@ -94,9 +101,13 @@ pub fn draw_band(
         // Keep the u32 lane counters far from overflow.
         flush(&mut counts, &mut fragments, &mut writes);
     }
+    std::hint::black_box(warm);
     stats.fragments += fragments;
     stats.writes += writes;
 }
+
+/// How many band-list entries ahead [`draw_band`] loads a triangle's record.
+const PREFETCH_AHEAD: usize = 4;
 
 /// Draws the triangles of one set-up chunk, in order, straight into `frame` (the whole frame as
 /// one band): the sequential order, with no binning. The bin statistics are counted as the
