@@ -3,8 +3,8 @@
 //! equal depth and a lower row id).
 //!
 //! # Design
-//! The frame is cut into horizontal bands of at most 256 KiB of depth and id ([`bin::Bands`]: a
-//! power of two of rows, 16 at 1920 pixels across), which stay in the L2 cache while every
+//! The frame is cut into horizontal bands of at most 512 KiB of depth and id ([`bin::Bands`]: a
+//! power of two of rows, 32 at 1920 pixels across), which stay in the L2 cache while every
 //! triangle that touches the band is drawn into them. Bands rather than square tiles: most
 //! triangles of real meshes cover a few pixels, and a triangle then lands in one band (rarely
 //! two), so the fixed cost per triangle per bin — which dominated the earlier 64 × 64 tiled

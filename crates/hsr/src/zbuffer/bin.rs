@@ -40,12 +40,14 @@ pub struct Bands {
 }
 
 impl Bands {
-    /// Bands of at most 256 KiB of depth and id each (so a band stays in the L2 cache while its
-    /// triangles are drawn): a power of two between 4 and 64 rows (16 at 1920 pixels across).
+    /// Bands of at most 512 KiB of depth and id each (so a band stays in the L2 cache while its
+    /// triangles are drawn): a power of two between 4 and 64 rows (32 at 1920 pixels across).
+    /// Half that size (16 rows at 1920) measured 4–7 % slower on FlightHelmet at 1080p and 4K:
+    /// more triangles straddle two bands and are drawn twice.
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
         let (w, h) = (size.width() as i32, size.height() as i32);
-        let fit = (32_768 / w).clamp(4, 64) as u32;
+        let fit = (65_536 / w).clamp(4, 64) as u32;
         let shift = fit.ilog2();
         let rows = 1i32 << shift;
         Bands {
