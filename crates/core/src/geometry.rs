@@ -392,9 +392,15 @@ fn transform_inner<'t>(
     out.reserve(triangles.len());
     let mut poly = Vec::with_capacity(12);
     let mut scratch = Vec::with_capacity(12);
+    let mut staged = Staged::new();
     for (t, tri) in triangles {
         let source = TriangleId(t as u32);
-        let p = [0, 1, 2].map(|c| &projected[tri[c] as usize]);
+        let [a, b, c] = *tri;
+        let p = [
+            &projected[a as usize],
+            &projected[b as usize],
+            &projected[c as usize],
+        ];
         let (all, any) = (
             p[0].outcode & p[1].outcode & p[2].outcode,
             p[0].outcode | p[1].outcode | p[2].outcode,
@@ -409,15 +415,15 @@ fn transform_inner<'t>(
             if crate::raster::orient2d(xy[0], xy[1], xy[2]) == 0 {
                 stats.degenerate += 1;
             } else {
-                out.source.push(source);
-                out.xy.push(xy);
-                out.z.push([p[0].z, p[1].z, p[2].z]);
-                out.inv_w.push([p[0].inv_w, p[1].inv_w, p[2].inv_w]);
-                out.bary.push(IDENTITY);
+                let z = [p[0].z, p[1].z, p[2].z];
+                let inv_w = [p[0].inv_w, p[1].inv_w, p[2].inv_w];
+                staged.push(source, xy, z, inv_w, out);
                 stats.output += 1;
             }
             continue;
         }
+        // The clipped rows come after the staged ones.
+        staged.flush(out);
         stats.clipped += 1;
         // Exactly the projection of `project_vertices`.
         let v = [0, 1, 2].map(|c| ClipVertex {
@@ -445,7 +451,65 @@ fn transform_inner<'t>(
             }
         }
     }
+    staged.flush(out);
     stats
+}
+
+/// Rows of the fast path (no clipping, identity barycentrics) collected in fixed arrays and
+/// appended to the output columns [`Staged::ROWS`] at a time: one bulk copy per column instead
+/// of five pushes (each with its capacity check) per triangle.
+struct Staged {
+    len: usize,
+    source: [TriangleId; Staged::ROWS],
+    xy: [[IVec2; 3]; Staged::ROWS],
+    z: [[f32; 3]; Staged::ROWS],
+    inv_w: [[f32; 3]; Staged::ROWS],
+}
+
+impl Staged {
+    const ROWS: usize = 64;
+
+    fn new() -> Self {
+        Staged {
+            len: 0,
+            source: [TriangleId(0); Staged::ROWS],
+            xy: [[IVec2::ZERO; 3]; Staged::ROWS],
+            z: [[0.0; 3]; Staged::ROWS],
+            inv_w: [[0.0; 3]; Staged::ROWS],
+        }
+    }
+
+    /// Stages one row, appending the batch to `out` first when it is full.
+    #[inline(always)]
+    fn push(
+        &mut self,
+        source: TriangleId,
+        xy: [IVec2; 3],
+        z: [f32; 3],
+        inv_w: [f32; 3],
+        out: &mut ScreenTriangles,
+    ) {
+        if self.len == Staged::ROWS {
+            self.flush(out);
+        }
+        let j = self.len;
+        self.source[j] = source;
+        self.xy[j] = xy;
+        self.z[j] = z;
+        self.inv_w[j] = inv_w;
+        self.len = j + 1;
+    }
+
+    /// Appends the staged rows to `out`, in order.
+    fn flush(&mut self, out: &mut ScreenTriangles) {
+        let n = self.len;
+        out.source.extend_from_slice(&self.source[..n]);
+        out.xy.extend_from_slice(&self.xy[..n]);
+        out.z.extend_from_slice(&self.z[..n]);
+        out.inv_w.extend_from_slice(&self.inv_w[..n]);
+        out.bary.extend(std::iter::repeat_n(IDENTITY, n));
+        self.len = 0;
+    }
 }
 
 impl GeometryStats {
