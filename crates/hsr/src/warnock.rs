@@ -102,8 +102,9 @@
 //! only its sort, is left off). Windows with more than [`WarnockConfig::task_pixels`] pixels
 //! are processed sequentially from the viewport down; smaller windows become tasks that rayon
 //! runs, each writing straight into its own row segments of the frame (tasks are disjoint; the
-//! segments are split off the frame's rows). The frame is not cleared beforehand: every final
-//! window clears (or fills) its own pixels, so each pixel is written about once. The quadtree
+//! segments are split off the frame's rows). The frame is cleared beforehand in a few long
+//! parallel fills (clearing each final window's rows instead, in fills of a window's width, cost
+//! about 1.1× the whole pass); a final window then writes only the pixels it gives a triangle. The quadtree
 //! and every decision are the same for any thread count, so the result is bit-identical.
 //! Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
 //! for the largest frame); each window does work linear in its candidate count.
@@ -366,11 +367,24 @@ pub fn render_into(
     vis: &mut VisibilityBuffer,
     config: &WarnockConfig,
 ) -> WarnockStats {
-    // Every pixel is rewritten: the windows decided in phase 1 are cleared one by one and the
-    // tasks' buffers copied over the rest, so only a size change needs the buffers rebuilt.
+    // The whole frame is cleared up front in a few long fills (in parallel), so no window
+    // clears its own pixels: final windows are disjoint, and each writes only what it decides.
     let size = tris.size;
     if vis.size() != size || vis.id.len() != size.pixels() || vis.depth.len() != size.pixels() {
         vis.clear(size);
+    } else if config.parallel {
+        const CLEAR: usize = 1 << 16;
+        rayon::join(
+            || vis.depth.par_chunks_mut(CLEAR).for_each(|d| d.fill(1.0)),
+            || {
+                vis.id
+                    .par_chunks_mut(CLEAR)
+                    .for_each(|i| i.fill(VisibilityBuffer::NONE));
+            },
+        );
+    } else {
+        vis.depth.fill(1.0);
+        vis.id.fill(VisibilityBuffer::NONE);
     }
     let tables = TABLES.with_borrow_mut(std::mem::take);
     let (tables, bvh) = match config.candidates {
@@ -477,7 +491,6 @@ pub fn render_into(
         let mut canvas = Canvas {
             rect: frame,
             rows: frame_rows(vis, width).collect(),
-            cleared: false,
         };
         worker.window(&mut canvas, frame, 0, from, f32::INFINITY, Some(&mut tasks));
         stats.add(&worker.stats);
@@ -512,11 +525,7 @@ pub fn render_into(
         let mut canvas = Canvas {
             rect: task.rect,
             rows,
-            cleared: false,
         };
-        // The task's rows cleared whole (a few long fills rather than one per row of each of
-        // its final windows).
-        canvas.clear_all();
         worker.window(&mut canvas, task.rect, task.level, from, task.cull, None);
         worker.stats
     };
@@ -533,6 +542,19 @@ pub fn render_into(
         TABLES.with_borrow_mut(|t| *t = tables);
     }
     stats
+}
+
+/// The bits of `v` mapped to a `u32` whose order is [`f32::total_cmp`]'s.
+#[inline]
+fn ordered_bits(v: f32) -> u32 {
+    let b = v.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// The inverse of [`ordered_bits`].
+#[inline]
+fn from_ordered_bits(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
 }
 
 /// [`PixelRect::intersect`], inlined into the classification loop.
@@ -1125,14 +1147,11 @@ fn frame_rows(vis: &mut VisibilityBuffer, width: usize) -> impl Iterator<Item = 
 }
 
 /// Pixels a worker writes: `rect` of the frame, one row slice (columns `rect.x0..rect.x1`) per
-/// frame row from `rect.y0`. Windows are written only once decided, each cleared first (the
-/// frame may hold an earlier picture) unless the whole canvas was cleared up front: final
-/// windows are disjoint, so each pixel is then written by one window only.
+/// frame row from `rect.y0`, holding the background until written. Windows are written only
+/// once decided; final windows are disjoint, so each pixel is written by one window only.
 struct Canvas<'a> {
     rect: PixelRect,
     rows: Vec<Row<'a>>,
-    /// Every pixel already holds the background.
-    cleared: bool,
 }
 
 impl Canvas<'_> {
@@ -1142,27 +1161,6 @@ impl Canvas<'_> {
         let (id, depth) = &mut self.rows[(y - self.rect.y0) as usize];
         let (a, b) = ((x0 - self.rect.x0) as usize, (x1 - self.rect.x0) as usize);
         (&mut id[a..b], &mut depth[a..b])
-    }
-
-    /// Resets the whole canvas to the background.
-    fn clear_all(&mut self) {
-        for (id, depth) in &mut self.rows {
-            id.fill(VisibilityBuffer::NONE);
-            depth.fill(1.0);
-        }
-        self.cleared = true;
-    }
-
-    /// Resets window `r` to the background (nothing to do on a canvas cleared whole).
-    fn clear(&mut self, r: &PixelRect) {
-        if self.cleared {
-            return;
-        }
-        for y in r.y0..r.y1 {
-            let (id, depth) = self.row(y, r.x0, r.x1);
-            id.fill(VisibilityBuffer::NONE);
-            depth.fill(1.0);
-        }
     }
 }
 
@@ -1175,7 +1173,7 @@ struct Worker<'a> {
     frontier: Vec<u32>,
     stack: Vec<(u32, bool)>,
     /// Scratch: a pixel-level window's candidates sorted by depth bound.
-    order: Vec<(f32, Entry)>,
+    order: Vec<(u64, Entry)>,
 }
 
 impl<'a> Worker<'a> {
@@ -1454,13 +1452,15 @@ impl<'a> Worker<'a> {
         // Nearest lower bound first, so the far test can end the scan.
         let mut order = std::mem::take(&mut self.order);
         order.clear();
-        order.extend(
-            self.arena[survivors]
-                .iter()
-                .map(|e| (self.ctx.prims[e.prim as usize].zlo, *e)),
-        );
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.prim.cmp(&b.1.prim)));
-        for (k, &(zlo, e)) in order.iter().enumerate() {
+        // Sorted by one integer key: `zlo` in `total_cmp` order (its bits mapped to an
+        // order-preserving `u32`), then the prim.
+        order.extend(self.arena[survivors].iter().map(|e| {
+            let zlo = self.ctx.prims[e.prim as usize].zlo;
+            (u64::from(ordered_bits(zlo)) << 32 | u64::from(e.prim), *e)
+        }));
+        order.sort_unstable_by_key(|&(key, _)| key);
+        for (k, &(key, e)) in order.iter().enumerate() {
+            let zlo = from_ordered_bits((key >> 32) as u32);
             if dirty >= refresh {
                 far = f32::NEG_INFINITY;
                 for y in w.y0..w.y1 {
@@ -1560,15 +1560,6 @@ impl<'a> Worker<'a> {
             self.arena.truncate(keep);
         }
         let n = keep - start;
-        if n == 0
-            || (n == 1 && !self.arena[start].surround)
-            || (n > 1 && pixels(&w) <= pixel_window)
-        {
-            // A final window: the canvas may hold an earlier picture there (a fill rewrites
-            // every pixel itself).
-            canvas.clear(&w);
-        }
-
         if n == 0 {
             self.record(w, Decision::Background);
         } else if n == 1 {
@@ -1684,6 +1675,40 @@ mod tests {
     use super::*;
     use obvhs::bvh2::builder::build_bvh2;
     use std::time::Duration;
+
+    /// The sort key of the pixel-level scan orders depths as `total_cmp` does and gives them
+    /// back exactly.
+    #[test]
+    fn ordered_bits_follow_total_cmp_and_invert() {
+        let mut v = vec![
+            -f32::MAX,
+            -1.0,
+            -f32::MIN_POSITIVE,
+            -1e-45,
+            -0.0,
+            0.0,
+            1e-45,
+            0.25,
+            0.5,
+            1.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        for k in 0..200 {
+            v.push((k as f32 * 0.731).sin() * 10f32.powi(k % 7 - 3));
+        }
+        for &a in &v {
+            assert_eq!(from_ordered_bits(ordered_bits(a)).to_bits(), a.to_bits());
+            for &b in &v {
+                assert_eq!(
+                    ordered_bits(a).cmp(&ordered_bits(b)),
+                    a.total_cmp(&b),
+                    "{a} {b}"
+                );
+            }
+        }
+    }
 
     /// Whatever layout obvhs returns (PLOC order, or reordered by reinsertion and collapse), the
     /// flat tree's leaves are the groups, each once, and children follow their parent.
