@@ -262,3 +262,53 @@ fn a_closed_mesh_covers_its_silhouette_once_per_layer() {
         assert!(front.iter().filter(|&&h| h == 1).count() > 500);
     }
 }
+
+/// Rows stay in scene order when triangles inside the frustum (appended in batches) alternate
+/// with clipped ones (appended at once): 300 triangles, every fifth one crossing the near plane.
+#[test]
+fn rows_keep_scene_order_with_clipped_triangles_between() {
+    let size = FrameSize::new(160, 120).unwrap();
+    let camera = Camera::look_at(
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        Vec3::Y,
+        Projection::Perspective {
+            fov_y: 60f32.to_radians(),
+            near: 1.0,
+            far: 50.0,
+        },
+        size,
+    );
+    let mut mesh = Mesh {
+        positions: Vec::new(),
+        indices: Vec::new(),
+    };
+    for k in 0..300u32 {
+        let x = (k % 20) as f32 * 0.3 - 3.0;
+        let far = if k % 5 == 0 { 4.0 } else { -8.0 };
+        mesh.positions.extend([
+            Vec3::new(x, -1.0, -6.0),
+            Vec3::new(x + 0.25, -1.0, -6.0),
+            Vec3::new(x + 0.1, -0.5, far),
+        ]);
+        mesh.indices.push([3 * k, 3 * k + 1, 3 * k + 2]);
+    }
+    let scene = scene_of(&mesh);
+    let mut screen = prism::ScreenTriangles::default();
+    let stats = geometry::transform_into(&scene, &camera, &mut screen);
+    assert_eq!(
+        stats.clipped, 60,
+        "every fifth triangle crosses the near plane"
+    );
+    assert!(
+        screen.len() > 300,
+        "the clipped ones give two rows each: {}",
+        screen.len()
+    );
+    let sources: Vec<u32> = screen.source.iter().map(|s| s.0).collect();
+    assert!(
+        sources.windows(2).all(|w| w[0] <= w[1]),
+        "rows out of scene order"
+    );
+    assert_eq!(screen.bary.len(), screen.len());
+}

@@ -8,7 +8,7 @@ use prism_core::{
     Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, TriangleId, VisibilityBuffer,
     geometry,
 };
-use prism_hsr::zbuffer::{self, Blocks, ZBufferConfig, ZBufferStats};
+use prism_hsr::zbuffer::{self, BlockWidth, ZBufferConfig, ZBufferStats};
 
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
@@ -45,7 +45,7 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         let s = pool(threads).install(|| zbuffer::render_into(tris, selection, &mut v));
         outs.push((format!("{threads} threads"), v, s));
     }
-    for blocks in [Blocks::Auto, Blocks::Four, Blocks::Eight] {
+    for blocks in [BlockWidth::Auto, BlockWidth::Four, BlockWidth::Eight] {
         for parallel in [false, true] {
             let mut v = VisibilityBuffer::new(tris.size);
             // Reuse a dirty buffer of the right size: every pixel must be rewritten.
@@ -88,10 +88,16 @@ fn procedural_scenes_at_odd_sizes() {
         ("field", procedural::wavy_field(40, 4.0, 0.3)),
         ("cloud", procedural::sphere_cloud(30, 4.0, 0.6, 8, 16, 7)),
     ];
+    // Widths around the block widths too: below 8 every path is pixel by pixel, at 8 the last
+    // block of a row starts at column 0.
     let sizes = [
         (1, 1),
         (1, 97),
         (97, 1),
+        (5, 97),
+        (7, 33),
+        (8, 64),
+        (9, 40),
         (63, 65),
         (64, 64),
         (129, 67),
@@ -239,11 +245,18 @@ fn random_triangles_tiny_huge_and_degenerate() {
 }
 
 /// Huge random triangles in a narrow, tall frame (21 columns: every box is narrower than a
-/// span, and the last block of each row is moved left): every block width agrees with the
-/// reference, and edge values near the `i32` limits send a triangle down the exact `i64` path.
+/// span, and the last block of each row is moved left; 7 columns: no block fits): every block
+/// width agrees with the reference, and edge values near the `i32` limits send a triangle down
+/// the exact `i64` path.
 #[test]
 fn huge_triangles_near_the_i32_edge_limits() {
-    let size = FrameSize::new(21, 3000).unwrap();
+    for width in [21, 7] {
+        huge_triangles_at(width);
+    }
+}
+
+fn huge_triangles_at(width: u32) {
+    let size = FrameSize::new(width, 3000).unwrap();
     let mut rng = Rng::new(9);
     let mut list = Vec::new();
     let big = 2.0e7f32;

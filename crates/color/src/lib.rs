@@ -47,7 +47,8 @@
 //! - `rayon` (default): the bulk plane conversions ([`rgb`], [`hsv`], [`cmyk`]) run on rayon's
 //!   current thread pool for images of at least [`PAR_MIN_PIXELS`] pixels, with output identical
 //!   to their single-threaded `*_seq` companions (which exist with or without the feature).
-//!   Without it the crate depends only on glam, thiserror and the glyph bitmaps, and every bulk
+//!   Without it the crate depends only on glam, thiserror, multiversion and the glyph bitmaps,
+//!   and every bulk
 //!   function runs on the calling thread.
 #![forbid(unsafe_code)]
 

@@ -26,8 +26,8 @@
 //!    (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
 //!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
 //!    test as branch-free lane selects written on integer masks (the form LLVM turns into SIMD;
-//!    boolean selects were scalarised into branches). The block loops are compiled twice
-//!    ([`Blocks::Auto`]): 8 lanes for AVX2, picked at run time, and 4 for the baseline target. A wider triangle, or one whose edge values
+//!    boolean selects were scalarised into branches). The block loops are compiled twice, 8
+//!    lanes for AVX2 and 4 for the baseline target, picked at run time ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values
 //!    do not fit `i32`, is drawn span by span: per row the exact covered column range is solved
 //!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
 //!    with no edge test at all.
@@ -63,17 +63,19 @@ use std::sync::{Mutex, TryLockError};
 /// Pixels per block in the widest inner loop (AVX2); the baseline loop uses 4.
 pub const LANES: usize = 8;
 
-/// The lane-block width of the z-buffer's inner loops. Every choice gives the same bits: each
-/// pixel's coverage and depth are the same expressions whatever the block width.
+/// The lane-block width of the z-buffer's inner loops: a switch for tests and benchmarks.
+/// Every choice gives the same bits: each pixel's coverage and depth are the same expressions
+/// whatever the block width.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Blocks {
+#[non_exhaustive]
+pub enum BlockWidth {
     /// Picked at run time: blocks of [`LANES`] (8) compiled for AVX2 where the CPU has it,
     /// otherwise blocks of 4 compiled for the baseline target (one SSE2 or NEON register).
     #[default]
     Auto,
-    /// Blocks of 4, compiled for the baseline target (for tests and comparisons).
+    /// Blocks of 4, compiled for the baseline target.
     Four,
-    /// Blocks of 8, compiled for the baseline target (for tests and comparisons).
+    /// Blocks of 8, compiled for the baseline target.
     Eight,
 }
 
@@ -125,15 +127,16 @@ pub struct ZBufferConfig {
     /// Use rayon's current thread pool (banded pass when it has more than one thread); off: the
     /// sequential direct pass.
     pub parallel: bool,
-    /// The inner loops' block width.
-    pub blocks: Blocks,
+    /// The inner loops' block width ([`BlockWidth::Auto`] by default; the same bits for every
+    /// choice). More fields may follow: build a config with `..ZBufferConfig::default()`.
+    pub blocks: BlockWidth,
 }
 
 impl Default for ZBufferConfig {
     fn default() -> Self {
         ZBufferConfig {
             parallel: true,
-            blocks: Blocks::Auto,
+            blocks: BlockWidth::Auto,
         }
     }
 }
@@ -247,7 +250,7 @@ fn render_direct(
     vis: &mut VisibilityBuffer,
     bands: &bin::Bands,
     pool: &mut Vec<bin::Chunk>,
-    blocks: Blocks,
+    blocks: BlockWidth,
 ) -> ZBufferStats {
     vis.depth.fill(1.0);
     vis.id.fill(VisibilityBuffer::NONE);

@@ -342,6 +342,9 @@ pub(crate) struct Pass<'a> {
     lights: Vec<Prepared>,
     /// Per material: `Ka · Ia`, `Ks` and the classified exponent, computed once per frame.
     materials: Vec<(Vec3, Vec3, Exponent)>,
+    /// Tests: light with the baseline copy of [`light_batch`] whatever the CPU has.
+    #[cfg(test)]
+    baseline: bool,
 }
 
 /// `v` normalised, or `fallback` where that fails: [`Vec3::normalize_or`] written out per
@@ -375,6 +378,8 @@ impl<'a> Pass<'a> {
             viewer,
             lights,
             materials,
+            #[cfg(test)]
+            baseline: false,
         }
     }
 
@@ -575,6 +580,10 @@ impl<'a> Pass<'a> {
     /// scanline that starts at pixel `o` of `out`: [`light_batch`].
     #[inline]
     fn light<const BLINN: bool>(&self, batch: &mut Batch, out: &mut BandOut<'_>, o: usize) {
+        #[cfg(test)]
+        if self.baseline {
+            return light_columns::<BLINN>(self.viewer, &self.lights, batch, out, o);
+        }
         light_batch::<BLINN>(self.viewer, &self.lights, batch, out, o);
     }
 
@@ -622,6 +631,19 @@ fn light_batch<'a, 'b, const BLINN: bool>(
     lights: &'a [Prepared],
     batch: &mut Batch,
     out: &mut BandOut<'b>,
+    o: usize,
+) {
+    light_columns::<BLINN>(viewer, lights, batch, out, o);
+}
+
+/// The body of [`light_batch`], inlined into each of its copies (and called directly, compiled
+/// for the baseline target, by the tests).
+#[inline(always)]
+fn light_columns<const BLINN: bool>(
+    viewer: Viewer,
+    lights: &[Prepared],
+    batch: &mut Batch,
+    out: &mut BandOut<'_>,
     o: usize,
 ) {
     let m = batch.len;
@@ -746,9 +768,11 @@ mod tests {
             .map(|l| l.iter().filter(|&&i| i != VisibilityBuffer::NONE).count())
             .max();
         assert!(widest > Some(BATCH), "{widest:?}");
-        let pass = Pass::new(scene, &screen, Viewer::new(&camera));
+        let mut pass = Pass::new(scene, &screen, Viewer::new(&camera));
         let bg = Vec3::new(0.25, 0.5, 0.75);
-        for blinn in [false, true] {
+        // The lighting copy the CPU picks (AVX2 here), then the baseline one.
+        for (blinn, baseline) in [(false, false), (true, false), (false, true), (true, true)] {
+            pass.baseline = baseline;
             // Stale colours where the frame is background, the background elsewhere: every
             // pixel must be written (or already hold its value).
             let mut image = prism_core::Image::new(size, bg);
@@ -776,7 +800,7 @@ mod tests {
                 assert_eq!(
                     image.get(i).to_array().map(f32::to_bits),
                     expected.to_array().map(f32::to_bits),
-                    "blinn {blinn}, pixel ({x}, {y}): {} vs {expected}",
+                    "blinn {blinn}, baseline {baseline}, pixel ({x}, {y}): {} vs {expected}",
                     image.get(i)
                 );
             }

@@ -40,10 +40,12 @@ pub struct Bands {
 }
 
 impl Bands {
-    /// Bands of at most 512 KiB of depth and id each (so a band stays in the L2 cache while its
-    /// triangles are drawn): a power of two between 4 and 64 rows (32 at 1920 pixels across).
-    /// Half that size (16 rows at 1920) measured 4–7 % slower on FlightHelmet at 1080p and 4K:
-    /// more triangles straddle two bands and are drawn twice.
+    /// Bands of at most 512 KiB of depth and id each, so a band stays in a core's L2 cache while
+    /// its triangles are drawn (tuned on a Zen 4 core, 1 MiB of L2): a power of two between 4
+    /// and 64 rows (32 at 1920 pixels across). Half that size measured 4–7 % slower on
+    /// FlightHelmet at 1080p and 4K, since more triangles straddle two bands and are drawn
+    /// twice. Larger bands are fewer (8 at 640 × 480, 34 at 1920 × 1080), which would limit the
+    /// balance of work across many more than 8 threads.
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
         let (w, h) = (size.width() as i32, size.height() as i32);

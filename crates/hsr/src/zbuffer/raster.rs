@@ -4,14 +4,14 @@
 //!
 //! The block loops are compiled twice with `multiversion` and picked at run time: for the
 //! baseline target with blocks of 4 lanes (one SSE2 or NEON register), and for x86-64 with AVX2
-//! with blocks of [`LANES`] = 8 (one AVX2 register, and 32-bit lane multiplies, which SSE2 lacks).
-//! The code is the same safe loop; each pixel's coverage and depth are computed by the same
-//! expressions whatever the block width, so the output is identical.
+//! with blocks of [`LANES`] = 8 (one AVX2 register). The code is the same safe loop; each
+//! pixel's coverage and depth are computed by the same expressions whatever the block width, so
+//! the output is identical.
 
 use prism_core::VisibilityBuffer;
 
 use super::bin::{Bands, Chunk, Tri, WideEdges};
-use super::{Blocks, LANES, ZBufferStats};
+use super::{BlockWidth, LANES, ZBufferStats};
 
 /// One band of the frame: depth and id, row-major with a stride of the frame width.
 #[derive(Debug)]
@@ -27,17 +27,17 @@ pub struct Band<'a> {
     /// One past the last frame row of the band.
     pub y1: i32,
     /// The inner loops' block width.
-    pub blocks: Blocks,
+    pub blocks: BlockWidth,
 }
 
 /// Boxes of at most this many pixels are drawn pixel by pixel (a few exact tests cost less than
 /// setting up lane blocks).
 pub const SCALAR_MAX_BOX: i32 = 8;
 
-/// Per-lane fragment and write counters (summed once per band); a block loop of `L ≤ LANES`
-/// lanes uses the first `L`.
+/// Per-lane fragment and write counters of one triangle (a lane sees at most a frame's pixels
+/// over `L`, which fits `u32`), summed into the `usize` totals when the triangle is done.
 #[derive(Clone, Copy, Debug)]
-struct Counts<const L: usize = LANES> {
+struct Counts<const L: usize> {
     fragments: [u32; L],
     writes: [u32; L],
 }
@@ -52,14 +52,19 @@ impl<const L: usize> Default for Counts<L> {
 }
 
 impl<const L: usize> Counts<L> {
-    /// Adds `local` into the first `L` lanes of `total`.
+    /// Adds the lanes' counts to the totals.
     #[inline(always)]
-    fn add_to(&self, total: &mut Counts) {
-        for k in 0..L {
-            total.fragments[k] += self.fragments[k];
-            total.writes[k] += self.writes[k];
-        }
+    fn add_to(&self, total: &mut Totals) {
+        total.fragments += self.fragments.iter().map(|&f| f as usize).sum::<usize>();
+        total.writes += self.writes.iter().map(|&w| w as usize).sum::<usize>();
     }
+}
+
+/// Fragment and write totals of a band (or of a chunk drawn directly).
+#[derive(Clone, Copy, Debug, Default)]
+struct Totals {
+    fragments: usize,
+    writes: usize,
 }
 
 /// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
@@ -72,9 +77,7 @@ pub fn draw_band(
 ) {
     band.depth.fill(1.0);
     band.id.fill(VisibilityBuffer::NONE);
-    let mut counts = Counts::default();
-    let mut fragments = 0usize;
-    let mut writes = 0usize;
+    let mut total = Totals::default();
     let mut warm = 0u32;
     for chunk in chunks {
         let list = chunk.band(index);
@@ -88,22 +91,12 @@ pub fn draw_band(
             }
             let tri = &chunk.tris[i as usize];
             stats.tile_accepts += usize::from(tri.wide != Tri::NONE);
-            draw(
-                bands,
-                tri,
-                &chunk.wide,
-                band,
-                &mut counts,
-                &mut fragments,
-                &mut writes,
-            );
+            draw(bands, tri, &chunk.wide, band, &mut total);
         }
-        // Keep the u32 lane counters far from overflow.
-        flush(&mut counts, &mut fragments, &mut writes);
     }
     std::hint::black_box(warm);
-    stats.fragments += fragments;
-    stats.writes += writes;
+    stats.fragments += total.fragments;
+    stats.writes += total.writes;
 }
 
 /// How many band-list entries ahead [`draw_band`] loads a triangle's record.
@@ -113,77 +106,53 @@ const PREFETCH_AHEAD: usize = 4;
 /// one band): the sequential order, with no binning. The bin statistics are counted as the
 /// banded pass would count them, so they do not depend on the mode.
 pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &mut ZBufferStats) {
-    let mut counts = Counts::default();
-    let mut fragments = 0usize;
-    let mut writes = 0usize;
+    let mut total = Totals::default();
     for tri in &chunk.tris {
         let (b0, b1) = bands.span(i32::from(tri.rect[1]), i32::from(tri.rect[3]));
         stats.bin_entries += b1 - b0;
         if tri.wide != Tri::NONE {
             stats.tile_accepts += b1 - b0;
         }
-        draw(
-            bands,
-            tri,
-            &chunk.wide,
-            frame,
-            &mut counts,
-            &mut fragments,
-            &mut writes,
-        );
+        draw(bands, tri, &chunk.wide, frame, &mut total);
     }
-    flush(&mut counts, &mut fragments, &mut writes);
-    stats.fragments += fragments;
-    stats.writes += writes;
+    stats.fragments += total.fragments;
+    stats.writes += total.writes;
 }
 
 /// Draws the rows of one triangle inside `band` with the path that fits it.
 #[inline]
-fn draw(
-    bands: &Bands,
-    tri: &Tri,
-    wide: &[WideEdges],
-    band: &mut Band<'_>,
-    counts: &mut Counts,
-    fragments: &mut usize,
-    writes: &mut usize,
-) {
+fn draw(bands: &Bands, tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) {
     if tri.wide != Tri::NONE {
         let w = &wide[tri.wide as usize];
         match band.blocks {
-            Blocks::Auto => draw_spans(tri, w, band, counts),
-            Blocks::Four => spans_fixed::<4>(tri, w, band, counts),
-            Blocks::Eight => spans_fixed::<8>(tri, w, band, counts),
+            BlockWidth::Auto => draw_spans(tri, w, band, total),
+            BlockWidth::Four => spans_fixed::<4>(tri, w, band, total),
+            BlockWidth::Eight => spans_fixed::<8>(tri, w, band, total),
         }
     } else if bands.width < LANES as i32 || tri.area() <= SCALAR_MAX_BOX {
         // (Frames narrower than the widest block are drawn pixel by pixel whatever the block
-        // width, so narrow frames take one path on every CPU.)
-        draw_scalar(tri, band, fragments, writes);
+        // width, so narrow frames take one path on every CPU; so do wide triangles, in
+        // `spans_rows`.)
+        draw_scalar(tri, band, total);
     } else {
         match band.blocks {
-            Blocks::Auto => draw_lanes(tri, band, counts),
-            Blocks::Four => lanes_fixed::<4>(tri, band, counts),
-            Blocks::Eight => lanes_fixed::<8>(tri, band, counts),
+            BlockWidth::Auto => draw_lanes(tri, band, total),
+            BlockWidth::Four => lanes_fixed::<4>(tri, band, total),
+            BlockWidth::Eight => lanes_fixed::<8>(tri, band, total),
         }
     }
 }
 
 /// [`lanes_rows`] with a forced block width, compiled for the baseline target.
 #[inline(never)]
-fn lanes_fixed<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
+fn lanes_fixed<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     lanes_rows::<L>(tri, band, total);
 }
 
 /// [`spans_rows`] with a forced block width, compiled for the baseline target.
 #[inline(never)]
-fn spans_fixed<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Counts) {
+fn spans_fixed<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Totals) {
     spans_rows::<L>(tri, w, band, total);
-}
-
-fn flush(counts: &mut Counts, fragments: &mut usize, writes: &mut usize) {
-    *fragments += counts.fragments.iter().map(|&f| f as usize).sum::<usize>();
-    *writes += counts.writes.iter().map(|&w| w as usize).sum::<usize>();
-    *counts = Counts::default();
 }
 
 /// Rows of the box inside the band.
@@ -197,7 +166,7 @@ fn rows(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
 
 /// A small triangle: every row of its box, in lane blocks with the three edge tests.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Counts) {
+fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
     multiversion::target::match_target! {
         "x86_64+avx2" => lanes_rows::<LANES>(tri, band, total),
         _ => lanes_rows::<4>(tri, band, total),
@@ -206,7 +175,7 @@ fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Counts) {
 
 /// [`draw_lanes`] with blocks of `L` lanes.
 #[inline(always)]
-fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Counts) {
+fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let mut local = Counts::<L>::default();
     let counts = &mut local;
     let (ya, yb) = rows(tri, band);
@@ -278,7 +247,7 @@ fn block<const EDGES: bool, const L: usize>(
     let lane: [i32; L] = std::array::from_fn(|k| k as i32);
     let lane_f: [f32; L] = std::array::from_fn(|k| k as f32);
     // Everything as all-ones / all-zero i32 masks and bitwise selects: the form LLVM turns into
-    // SSE2 (booleans and unsigned compares would stay scalar).
+    // SIMD: SSE2 or NEON, or AVX2 (booleans and unsigned compares would stay scalar).
     let (z0, dzdx, row) = (tri.z0, tri.dzdx, tri.row);
     let mut inside = [0i32; L];
     for k in 0..L {
@@ -343,16 +312,16 @@ fn span(w: &WideEdges, y: i32, x0: i32, x1: i32) -> (i32, i32) {
 
 /// A wide triangle: per row the exact covered span, drawn in blocks with no edge test.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn draw_spans<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, counts: &mut Counts) {
+fn draw_spans<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, total: &mut Totals) {
     multiversion::target::match_target! {
-        "x86_64+avx2" => spans_rows::<LANES>(tri, w, band, counts),
-        _ => spans_rows::<4>(tri, w, band, counts),
+        "x86_64+avx2" => spans_rows::<LANES>(tri, w, band, total),
+        _ => spans_rows::<4>(tri, w, band, total),
     }
 }
 
 /// [`draw_spans`] with blocks of `L` lanes.
 #[inline(always)]
-fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Counts) {
+fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Totals) {
     let mut local = Counts::<L>::default();
     let counts = &mut local;
     let (ya, yb) = rows(tri, band);
@@ -368,7 +337,7 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
         let dy = y - b.y0;
         let zy = tri.dzdy * dy as f32;
         let line = (y - band.y0) as usize * width;
-        if width < L {
+        if width < LANES {
             for x in lo..hi {
                 let i = line + x as usize;
                 let z = (tri.z0 + tri.dzdx * (x - b.x0) as f32) + zy;
@@ -407,7 +376,7 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
 }
 
 /// Tiny boxes and frames narrower than [`LANES`]: pixel by pixel.
-fn draw_scalar(tri: &Tri, band: &mut Band<'_>, fragments: &mut usize, writes: &mut usize) {
+fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let (ya, yb) = rows(tri, band);
     let b = tri.bbox();
     for y in ya..yb {
@@ -421,13 +390,13 @@ fn draw_scalar(tri: &Tri, band: &mut Band<'_>, fragments: &mut usize, writes: &m
                     >= 0
             });
             if inside {
-                *fragments += 1;
+                total.fragments += 1;
                 let i = line + x as usize;
                 let z = tri.depth_at(x, y);
                 if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
                     band.depth[i] = z;
                     band.id[i] = tri.row;
-                    *writes += 1;
+                    total.writes += 1;
                 }
             }
         }
