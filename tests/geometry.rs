@@ -89,10 +89,9 @@ fn unexplained(size: FrameSize, raster: &VisibilityBuffer, reference: &[bool]) -
     bad
 }
 
-#[test]
-fn triangle_crossing_the_near_plane_renders_exactly_its_visible_part() {
-    let size = FrameSize::new(160, 120).unwrap();
-    let camera = Camera::look_at(
+/// A camera at the origin looking down −z with its near plane at 1, for clipping tests.
+fn near_plane_camera(size: FrameSize) -> Camera {
+    Camera::look_at(
         Vec3::ZERO,
         Vec3::NEG_Z,
         Vec3::Y,
@@ -102,7 +101,13 @@ fn triangle_crossing_the_near_plane_renders_exactly_its_visible_part() {
             far: 50.0,
         },
         size,
-    );
+    )
+}
+
+#[test]
+fn triangle_crossing_the_near_plane_renders_exactly_its_visible_part() {
+    let size = FrameSize::new(160, 120).unwrap();
+    let camera = near_plane_camera(size);
     // A long triangle from behind the camera to far in front, below the eye.
     let tri = [
         Vec3::new(-3.0, -1.0, 4.0),
@@ -268,17 +273,7 @@ fn a_closed_mesh_covers_its_silhouette_once_per_layer() {
 #[test]
 fn rows_keep_scene_order_with_clipped_triangles_between() {
     let size = FrameSize::new(160, 120).unwrap();
-    let camera = Camera::look_at(
-        Vec3::ZERO,
-        Vec3::NEG_Z,
-        Vec3::Y,
-        Projection::Perspective {
-            fov_y: 60f32.to_radians(),
-            near: 1.0,
-            far: 50.0,
-        },
-        size,
-    );
+    let camera = near_plane_camera(size);
     let mut mesh = Mesh {
         positions: Vec::new(),
         indices: Vec::new(),
