@@ -2,13 +2,17 @@
 //! its picture is simple, otherwise split in four, down to pixel-level windows.
 //!
 //! # Classification
-//! Every candidate triangle is classified against a window *exactly*, with the shared integer edge
-//! functions of [`TriangleSetup`]. An edge function is linear in the pixel coordinates, so its
-//! minimum and maximum over the window's pixel centres are at the four corner centres:
-//! - **outside** — some edge's maximum over the corners of (window ∩ triangle bbox) is below its
-//!   bias, or the bboxes are disjoint: no pixel centre of the window is covered;
-//! - **surrounding** — every edge's minimum over the window corners is at least its bias: every
-//!   pixel centre of the window is covered;
+//! Every candidate triangle is set up once, with the z-buffer's compact setup
+//! ([`crate::zbuffer::bin::setup_tri`]: the exact arithmetic of
+//! [`TriangleSetup`](prism_core::raster::TriangleSetup), its integer edge functions divided by
+//! the sub-pixel scale with the fill rule folded in, so a centre is covered when all three are
+//! `≥ 0`), and classified against a window *exactly* with those edges. An edge function is linear
+//! in the pixel coordinates, so its minimum and maximum over the window's pixel centres are at the
+//! four corner centres:
+//! - **outside** — some edge's maximum over the corners of (window ∩ triangle bbox) is negative,
+//!   or the bboxes are disjoint: no pixel centre of the window is covered;
+//! - **surrounding** — every edge's minimum over the window corners is `≥ 0`: every pixel centre
+//!   of the window is covered;
 //! - **contained** — the triangle's bbox lies within the window (counted on its own for the stats);
 //! - **intersecting** — the rest. Contained and intersecting are treated alike by the decisions.
 //!
@@ -22,8 +26,9 @@
 //! in `x` and for a fixed column monotonic in `y`: its maximum and minimum over a window's pixels
 //! are attained at corner pixels, *bit for bit*. A surrounding polygon's maximum depth over a window
 //! is therefore the maximum of four `depth_at` calls, and another candidate's minimum is at least
-//! the minimum of four calls over (window ∩ its bbox), further clamped from below by its vertex
-//! depth range minus a rounding-error bound (`zlo`, see `Prim`). With these bounds:
+//! the minimum of four calls over (window ∩ its bbox); over its whole bbox, that minimum is the
+//! triangle's depth bound `zlo`, which orders the pixel-level scan and bounds the BVH's subtrees.
+//! With these bounds:
 //! - a surrounding polygon `S` *hides* a candidate `C` over a window when
 //!   `max_S < min_C` (strictly; touching bounds decide nothing and the window is split), so `C` is
 //!   dropped for the whole subtree;
@@ -35,9 +40,11 @@
 //!   *pixel-level* window ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of
 //!   its pixels — the nearest candidate at the pixel centre with [`VisibilityBuffer::closer`]
 //!   against the cleared background, exactly as the z-buffer does. Here the candidates are
-//!   scanned once, nearest depth bound first, with stepped edge functions, and the scan ends when
-//!   the next bound lies behind every pixel already resolved (such a candidate cannot be the
-//!   nearest anywhere; `pixel_skipped` counts them);
+//!   scanned once, nearest depth bound first, each drawn into a cleared tile of the window with
+//!   the z-buffer's own lane kernels ([`raster::draw_tri`](crate::zbuffer::raster)), and the
+//!   scan ends when the next bound lies behind every pixel already resolved (such a candidate
+//!   cannot be the nearest anywhere; `pixel_skipped` counts them). A "single" window is drawn
+//!   the same way;
 //! - larger windows are split.
 //!
 //! ## Why a pixel window gives the classic picture
@@ -56,7 +63,8 @@
 //! again) that the descent visits. The tests check `pixel_window` 1, 64, 256, 512 and 1024 give
 //! identical buffers.
 //!
-//! Every written depth is `setup.depth_at(x, y)` and every written pixel passes the same
+//! Every written depth is `depth_at(x, y)` (the expression of
+//! [`DepthPlane::at`](prism_core::raster::DepthPlane::at)) and every written pixel passes the same
 //! `closer(depth, row, 1.0, NONE)` test that a cleared z-buffer applies, so the result equals the
 //! z-buffer's bit for bit — ids and depths — not only up to the 1e-5 near-tie allowance.
 //!
@@ -119,8 +127,12 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ploc::PlocBuilder;
 use rayon::prelude::*;
 
-use prism_core::raster::{DepthPlane, EdgeFn, PixelRect, SUBPIXEL_BITS, TriangleSetup};
+use prism_core::raster::{PixelRect, SUBPIXEL_BITS};
 use prism_core::{ScreenTriangles, VisibilityBuffer};
+
+use crate::zbuffer::BlockWidth;
+use crate::zbuffer::bin::{self, Setup, Tri};
+use crate::zbuffer::raster::{self, Band};
 
 /// The most quadtree levels the statistics distinguish (a 16384-pixel side needs 15).
 pub const MAX_LEVELS: usize = 16;
@@ -205,7 +217,8 @@ pub struct FinalWindow {
 /// What Warnock's algorithm did.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct WarnockStats {
-    /// Triangles set up (selected rows with area and at least one bbox pixel).
+    /// Candidate triangles: selected rows that may cover a pixel centre (with area, a box on
+    /// the frame, and a covered centre if the box has at most 8 pixels).
     pub triangles: u64,
     /// Windows visited per quadtree level (level 0 = the viewport).
     pub windows_per_level: [u64; MAX_LEVELS],
@@ -450,6 +463,7 @@ pub fn render_into(
     };
     let (prims, boxes) = (&tables.prims[..], &tables.boxes[..]);
     let ctx = Ctx {
+        tris,
         prims,
         boxes,
         bvh: bvh.as_deref(),
@@ -457,7 +471,7 @@ pub fn render_into(
     };
     let frame = PixelRect::frame(tris.size);
     let mut stats = WarnockStats {
-        triangles: prims.iter().filter(|p| !p.setup.bbox.is_empty()).count() as u64,
+        triangles: boxes.iter().filter(|b| !b.is_empty()).count() as u64,
         ..WarnockStats::default()
     };
     stats.bvh_nodes = bvh.as_ref().map_or(0, |b| b.len() as u64);
@@ -572,125 +586,150 @@ fn pixels(r: &PixelRect) -> u64 {
     r.width() as u64 * r.height() as u64
 }
 
-/// A selected triangle ready for classification.
+/// A selected triangle ready for classification: the z-buffer's compact setup of it
+/// ([`bin::setup_tri`]) — the shared setup's exact edge functions divided by the sub-pixel scale
+/// with the fill rule folded in (a centre is covered when all three are `≥ 0`), in `i32` relative
+/// to the box origin, the depth plane with the bits of [`DepthPlane::at`], the box and the row —
+/// and a lower bound on its depths. `tri.wide` is [`Tri::NONE`] when the `i32` edges are exact
+/// over the box; otherwise the exact `i64` edges are recomputed from the row when needed
+/// ([`Prim::edges`]): such triangles are few (wider than [`bin::SPAN_MIN_WIDTH`] pixels, or
+/// huge), so 60 bytes a triangle stay in cache where the shared setup's 160 would not.
+///
+/// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
 #[derive(Clone, Copy, Debug)]
 struct Prim {
-    setup: TriangleSetup,
-    row: u32,
-    /// A lower bound on `setup.depth_at(x, y)` at every pixel centre the triangle covers: the
-    /// smallest vertex depth minus a generous bound on the rounding of the plane's `f32`
-    /// coefficients and of its evaluation. The true plane at a covered centre is a convex
-    /// combination of the vertex depths (the edge values are non-negative and sum to `area2`).
+    tri: Tri,
+    /// A lower bound on `tri.depth_at(x, y)` at every pixel centre the triangle covers: the
+    /// smallest of the computed depths at the four corner pixels of its box, which is the exact
+    /// minimum over the box (see the module docs on monotonicity); `-∞` if the plane gives NaN.
     zlo: f32,
 }
 
+/// The exact scaled edges of a triangle over pixel coordinates relative to an origin: edge `i` at
+/// `(x, y)` is `c[i] + a[i]·(x − ox) + b[i]·(y − oy)`, and the centre is covered when all three
+/// are `≥ 0`.
+#[derive(Clone, Copy, Debug)]
+struct Edges {
+    a: [i64; 3],
+    b: [i64; 3],
+    c: [i64; 3],
+    ox: i32,
+    oy: i32,
+}
+
 impl Prim {
+    /// Sets up row `row`: `None` for zero area (no triangle), a dead entry when it covers no
+    /// pixel centre (its box misses the frame, or is a box of at most [`TINY_BOX`] pixels none of
+    /// whose centres it covers — such a triangle could never win a pixel: dropping it changes no
+    /// picture, only which windows need splitting).
     fn new(tris: &ScreenTriangles, row: u32) -> Option<Prim> {
-        let setup = TriangleSetup::new(tris, row as usize)?;
-        if setup.bbox.is_empty() {
-            return None;
-        }
-        let z = tris.z[row as usize];
-        let (zmin, _) = tris.depth_range(row as usize);
-        let d = setup.depth;
-        let (bw, bh) = (
-            f64::from(setup.bbox.width()),
-            f64::from(setup.bbox.height()),
-        );
-        let af = setup.area2 as f64;
-        // Rounding of z0, dzdx, dzdy to f32 and of the three f32 operations: a few ulps of the
-        // magnitudes involved; rounding of the f64 sums that produced them: a few f64 ulps of the
-        // sums of absolute terms. Both are over-estimated by large factors.
-        let f32_part =
-            (f64::from(d.z0).abs() + f64::from(d.dzdx).abs() * bw + f64::from(d.dzdy).abs() * bh)
-                * 2f64.powi(-19);
-        let e0 = setup.edge.map(|e| e.eval(setup.bbox.x0, setup.bbox.y0));
-        let mut abs_terms = 0.0;
-        for ((zi, ei), e) in z.iter().zip(e0).zip(&setup.edge) {
-            let zi = f64::from(*zi).abs();
-            abs_terms += (ei as f64).abs() * zi
-                + (e.a as f64).abs() * zi * bw
-                + (e.b as f64).abs() * zi * bh;
-        }
-        let f64_part = abs_terms / af * 2f64.powi(-40);
-        // The last term covers rounding `zlo` itself to f32.
-        let err = f32_part + f64_part + f64::from(zmin).abs() * 2f64.powi(-21) + 1e-12;
-        let zlo64 = f64::from(zmin) - err;
-        let zlo =
-            if zlo64.is_finite() && d.z0.is_finite() && d.dzdx.is_finite() && d.dzdy.is_finite() {
-                zlo64 as f32
-            } else {
-                -f32::MAX
-            };
-        Some(Prim {
-            setup,
-            row,
-            zlo: zlo.max(-f32::MAX),
-        })
-    }
-
-    /// The box a candidate is looked for in: its bbox, or an empty one (outside every window)
-    /// when the bbox is tiny and no pixel centre in it is covered. Such a triangle could never
-    /// win a pixel; dropping it changes no picture, only which windows need splitting.
-    #[inline]
-    fn candidate_box(&self) -> PixelRect {
-        let b = self.setup.bbox;
-        if pixels(&b) <= TINY_BOX
-            && !(b.y0..b.y1).any(|y| (b.x0..b.x1).any(|x| self.setup.covers(x, y)))
-        {
-            return PixelRect::default();
-        }
-        b
-    }
-
-    /// An entry for a row that covers no pixel centre: empty bbox, outside every window.
-    fn dead(row: u32) -> Prim {
-        let edge = EdgeFn {
-            a: 0,
-            b: 0,
-            c: 0,
-            bias: 1,
-        };
-        Prim {
-            setup: TriangleSetup {
-                edge: [edge; 3],
-                area2: 0,
-                bbox: PixelRect::default(),
-                depth: DepthPlane {
-                    x0: 0,
-                    y0: 0,
-                    z0: 1.0,
-                    dzdx: 0.0,
-                    dzdy: 0.0,
-                },
-                inv_w: [1.0; 3],
-                ccw: false,
+        let r = row as usize;
+        let tri = match bin::setup_tri(tris.xy[r], tris.z[r], tris.size, row) {
+            Setup::ZeroArea => return None,
+            Setup::Empty => return Some(Prim::dead(row)),
+            Setup::Tri(tri, wide) => Tri {
+                wide: if wide.is_some() { 0 } else { Tri::NONE },
+                ..tri
             },
-            row,
+        };
+        let b = tri.bbox();
+        if pixels(&b) <= TINY_BOX && tri.wide == Tri::NONE {
+            let mut any = false;
+            for y in 0..b.height() {
+                for x in 0..b.width() {
+                    any |= (0..3).all(|i| tri.c[i] + tri.a[i] * x + tri.b[i] * y >= 0);
+                }
+            }
+            if !any {
+                return Some(Prim::dead(row));
+            }
+        }
+        let c = [
+            tri.depth_at(b.x0, b.y0),
+            tri.depth_at(b.x1 - 1, b.y0),
+            tri.depth_at(b.x0, b.y1 - 1),
+            tri.depth_at(b.x1 - 1, b.y1 - 1),
+        ];
+        let zlo = if c.iter().any(|v| v.is_nan()) {
+            f32::NEG_INFINITY
+        } else {
+            c[0].min(c[1]).min(c[2]).min(c[3])
+        };
+        Some(Prim { tri, zlo })
+    }
+
+    /// An entry for a row that covers no pixel centre: empty box, outside every window.
+    fn dead(row: u32) -> Prim {
+        Prim {
+            tri: Tri {
+                a: [0; 3],
+                b: [0; 3],
+                c: [-1; 3],
+                rect: [0; 4],
+                z0: 1.0,
+                dzdx: 0.0,
+                dzdy: 0.0,
+                row,
+                wide: Tri::NONE,
+            },
             zlo: f32::INFINITY,
+        }
+    }
+
+    /// The box (empty for a dead entry).
+    #[inline]
+    fn bbox(&self) -> PixelRect {
+        self.tri.bbox()
+    }
+
+    /// The exact scaled edges: the `i32` ones relative to the box origin, or the `i64` ones of
+    /// a wide triangle recomputed from its row (relative to the frame origin).
+    #[inline]
+    fn edges(&self, tris: &ScreenTriangles) -> Edges {
+        let t = &self.tri;
+        if t.wide == Tri::NONE {
+            Edges {
+                a: t.a.map(i64::from),
+                b: t.b.map(i64::from),
+                c: t.c.map(i64::from),
+                ox: i32::from(t.rect[0]),
+                oy: i32::from(t.rect[1]),
+            }
+        } else {
+            let w = bin::wide_edges(tris.xy[t.row as usize]);
+            Edges {
+                a: w.a,
+                b: w.b,
+                c: w.c,
+                ox: 0,
+                oy: 0,
+            }
         }
     }
 
     /// Exact class against window `w` (non-empty).
     #[inline]
-    fn classify(&self, w: &PixelRect) -> Class {
-        let b = self.setup.bbox;
+    fn classify(&self, w: &PixelRect, tris: &ScreenTriangles) -> Class {
+        let b = self.bbox();
         let r = intersect(&b, w);
         if r.is_empty() {
             return Class::Outside;
         }
+        let e = self.edges(tris);
+        let (ox, oy) = (e.ox, e.oy);
         let mut surround = true;
-        for e in &self.setup.edge {
-            // Max over the corners of window ∩ bbox: if below the bias, no covered centre.
-            let (ax0, ax1) = (e.a * i64::from(r.x0), e.a * i64::from(r.x1 - 1));
-            let (by0, by1) = (e.b * i64::from(r.y0), e.b * i64::from(r.y1 - 1));
-            if e.c + ax0.max(ax1) + by0.max(by1) < e.bias {
+        for i in 0..3 {
+            let (a, bb, c) = (e.a[i], e.b[i], e.c[i]);
+            // Max over the corners of window ∩ bbox: if negative, no covered centre.
+            let (ax0, ax1) = (a * i64::from(r.x0 - ox), a * i64::from(r.x1 - 1 - ox));
+            let (by0, by1) = (bb * i64::from(r.y0 - oy), bb * i64::from(r.y1 - 1 - oy));
+            if c + ax0.max(ax1) + by0.max(by1) < 0 {
                 return Class::Outside;
             }
             if surround {
-                let (wx0, wx1) = (e.a * i64::from(w.x0), e.a * i64::from(w.x1 - 1));
-                let (wy0, wy1) = (e.b * i64::from(w.y0), e.b * i64::from(w.y1 - 1));
-                if e.c + wx0.min(wx1) + wy0.min(wy1) < e.bias {
+                let (wx0, wx1) = (a * i64::from(w.x0 - ox), a * i64::from(w.x1 - 1 - ox));
+                let (wy0, wy1) = (bb * i64::from(w.y0 - oy), bb * i64::from(w.y1 - 1 - oy));
+                if c + wx0.min(wx1) + wy0.min(wy1) < 0 {
                     surround = false;
                 }
             }
@@ -708,12 +747,12 @@ impl Prim {
     /// the plane gives NaN.
     #[inline]
     fn max_depth(&self, w: &PixelRect) -> f32 {
-        let s = &self.setup;
+        let t = &self.tri;
         let c = [
-            s.depth_at(w.x0, w.y0),
-            s.depth_at(w.x1 - 1, w.y0),
-            s.depth_at(w.x0, w.y1 - 1),
-            s.depth_at(w.x1 - 1, w.y1 - 1),
+            t.depth_at(w.x0, w.y0),
+            t.depth_at(w.x1 - 1, w.y0),
+            t.depth_at(w.x0, w.y1 - 1),
+            t.depth_at(w.x1 - 1, w.y1 - 1),
         ];
         if c.iter().any(|v| v.is_nan()) {
             f32::INFINITY
@@ -725,16 +764,16 @@ impl Prim {
     /// A lower bound of `depth_at` over the pixels of `w` the triangle covers.
     #[inline]
     fn min_depth(&self, w: &PixelRect) -> f32 {
-        let s = &self.setup;
-        let r = intersect(&s.bbox, w);
+        let t = &self.tri;
+        let r = intersect(&self.bbox(), w);
         if r.is_empty() {
             return f32::INFINITY;
         }
         let c = [
-            s.depth_at(r.x0, r.y0),
-            s.depth_at(r.x1 - 1, r.y0),
-            s.depth_at(r.x0, r.y1 - 1),
-            s.depth_at(r.x1 - 1, r.y1 - 1),
+            t.depth_at(r.x0, r.y0),
+            t.depth_at(r.x1 - 1, r.y0),
+            t.depth_at(r.x0, r.y1 - 1),
+            t.depth_at(r.x1 - 1, r.y1 - 1),
         ];
         if c.iter().any(|v| v.is_nan()) {
             return self.zlo;
@@ -954,7 +993,7 @@ impl Tables {
     fn pad(&mut self, group: usize) {
         while self.prims.len() % group != 0 {
             let dead = Prim::dead(VisibilityBuffer::NONE);
-            self.boxes.push(dead.setup.bbox);
+            self.boxes.push(dead.bbox());
             self.zlo.push(dead.zlo);
             self.prims.push(dead);
         }
@@ -968,8 +1007,7 @@ impl Tables {
         // from cache).
         let make = |&row: &u32| {
             let p = Prim::new(tris, row).unwrap_or_else(|| Prim::dead(row));
-            let b = p.candidate_box();
-            (p, (b, p.zlo))
+            (p, (p.bbox(), p.zlo))
         };
         if parallel {
             rows.par_iter()
@@ -1063,8 +1101,10 @@ impl Node {
 }
 
 struct Ctx<'a> {
+    /// The screen triangles (for the exact edges of wide triangles).
+    tris: &'a ScreenTriangles,
     prims: &'a [Prim],
-    /// `prims[i].setup.bbox`, packed: most candidates of a window are rejected by their bbox
+    /// `prims[i].bbox()`, packed: most candidates of a window are rejected by their bbox
     /// alone, and 16 bytes a triangle stay in cache where the whole setup would not.
     boxes: &'a [PixelRect],
     bvh: Option<&'a [Node]>,
@@ -1107,16 +1147,6 @@ struct Task {
     start: Start,
     /// The parent's nearest surrounding maximum depth (prunes BVH nodes).
     cull: f32,
-}
-
-/// Writes a pixel of a cleared window if `depth` passes the test a cleared z-buffer applies:
-/// depth ≤ 1.0 (and not NaN) wins over background.
-#[inline]
-fn put(id: &mut u32, depth: &mut f32, row: u32, d: f32) {
-    if VisibilityBuffer::closer(d, row, 1.0, VisibilityBuffer::NONE) {
-        *id = row;
-        *depth = d;
-    }
 }
 
 /// The largest of `depths` (never NaN: canvas depths are the background or won a strict
@@ -1172,8 +1202,10 @@ struct Worker<'a> {
     /// BVH frontiers of the windows on the current path, one after another.
     frontier: Vec<u32>,
     stack: Vec<(u32, bool)>,
-    /// Scratch: a pixel-level window's candidates sorted by depth bound.
-    order: Vec<(u64, Entry)>,
+    /// Scratch: a pixel-level window's candidates (depth bound, prim) as sort keys.
+    order: Vec<u64>,
+    /// Scratch: the depth and id tile a pixel-level window is drawn into.
+    tile: (Vec<f32>, Vec<u32>),
 }
 
 impl<'a> Worker<'a> {
@@ -1197,6 +1229,7 @@ impl<'a> Worker<'a> {
                 frontier,
                 stack: Vec::new(),
                 order: Vec::new(),
+                tile: (Vec::new(), Vec::new()),
             },
             from,
         )
@@ -1223,7 +1256,7 @@ impl<'a> Worker<'a> {
             return;
         }
         let prim = &self.ctx.prims[p as usize];
-        match prim.classify(w) {
+        match prim.classify(w, self.ctx.tris) {
             Class::Outside => self.stats.outside += 1,
             Class::Surrounding => {
                 self.stats.surrounding += 1;
@@ -1385,7 +1418,7 @@ impl<'a> Worker<'a> {
                         continue;
                     }
                     let prim = &prims[k];
-                    let class = prim.classify(w);
+                    let class = prim.classify(w, self.ctx.tris);
                     // Only a triangle whose bbox contains the window can surround it.
                     debug_assert_ne!(class, Class::Surrounding);
                     match class {
@@ -1433,11 +1466,36 @@ impl<'a> Worker<'a> {
 
     /// The pixel-level rule at every pixel of a small window: each pixel takes the nearest
     /// survivor covering its centre ([`VisibilityBuffer::closer`], against the cleared
-    /// background), exactly as a one-pixel window would. The survivors are scanned one after
-    /// another into the (still cleared) window of the canvas; `closer` is a strict total order on
-    /// the candidates that can win, so the order of the scan does not matter.
-    fn resolve_pixels(&mut self, canvas: &mut Canvas<'_>, w: &PixelRect, survivors: Range<usize>) {
+    /// background), exactly as a one-pixel window would. The survivors are drawn one after
+    /// another into a cleared tile of the window's size with the z-buffer's kernels (exact
+    /// integer coverage, the depth expression of [`DepthPlane::at`], the same `closer` test;
+    /// [`raster::draw_tri`]), and the tile is copied into the canvas; `closer` is a strict total
+    /// order on the candidates that can win, so the order of the scan does not matter. Returns
+    /// the fragments (covered pixel centres) tested.
+    ///
+    /// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
+    fn resolve_pixels(
+        &mut self,
+        canvas: &mut Canvas<'_>,
+        w: &PixelRect,
+        survivors: Range<usize>,
+    ) -> u64 {
         let mut tests = 0u64;
+        let (ww, wh) = (w.width() as usize, w.height() as usize);
+        let (mut depth, mut id) = std::mem::take(&mut self.tile);
+        depth.clear();
+        depth.resize(ww * wh, 1.0);
+        id.clear();
+        id.resize(ww * wh, VisibilityBuffer::NONE);
+        let mut band = Band {
+            depth: &mut depth,
+            id: &mut id,
+            width: ww,
+            x0: w.x0,
+            y0: w.y0,
+            y1: w.y1,
+            blocks: BlockWidth::Auto,
+        };
         // The largest depth now in the window (background counts as 1.0): a candidate whose
         // depth lower bound exceeds it cannot be the nearest at any pixel, so it is skipped.
         // Refreshed once the candidates scanned since the last refresh have covered boxes of
@@ -1456,16 +1514,13 @@ impl<'a> Worker<'a> {
         // order-preserving `u32`), then the prim.
         order.extend(self.arena[survivors].iter().map(|e| {
             let zlo = self.ctx.prims[e.prim as usize].zlo;
-            (u64::from(ordered_bits(zlo)) << 32 | u64::from(e.prim), *e)
+            u64::from(ordered_bits(zlo)) << 32 | u64::from(e.prim)
         }));
-        order.sort_unstable_by_key(|&(key, _)| key);
-        for (k, &(key, e)) in order.iter().enumerate() {
+        order.sort_unstable();
+        for (k, &key) in order.iter().enumerate() {
             let zlo = from_ordered_bits((key >> 32) as u32);
             if dirty >= refresh {
-                far = f32::NEG_INFINITY;
-                for y in w.y0..w.y1 {
-                    far = far.max(row_max(canvas.row(y, w.x0, w.x1).1));
-                }
+                far = row_max(band.depth);
                 dirty = 0;
             }
             if zlo > far {
@@ -1473,39 +1528,27 @@ impl<'a> Worker<'a> {
                 self.stats.pixel_skipped += (order.len() - k) as u64;
                 break;
             }
-            let prim = &self.ctx.prims[e.prim as usize];
-            let s = &prim.setup;
-            let r = intersect(&s.bbox, w);
-            dirty += pixels(&r);
-            let [e0, e1, e2] = s.edge;
-            let surround = u64::from(e.surround) << 63;
-            for y in r.y0..r.y1 {
-                let (ids, depths) = canvas.row(y, r.x0, r.x1);
-                // The exact edge values minus the fill-rule bias, stepped along the row
-                // (`EdgeFn::eval` is `a·x + b·y + c`): the pixel is inside when all three are
-                // ≥ 0, i.e. when the sign bit of their bitwise or is clear. Branch-free: the
-                // inside/outside pattern of small triangles defeats prediction.
-                let (mut v0, mut v1, mut v2) = (
-                    e0.eval(r.x0, y) - e0.bias,
-                    e1.eval(r.x0, y) - e1.bias,
-                    e2.eval(r.x0, y) - e2.bias,
-                );
-                let depths = &mut depths[..ids.len()];
-                for i in 0..ids.len() {
-                    let outside = ((v0 | v1 | v2) as u64 & !surround) >> 63 == 1;
-                    v0 += e0.a;
-                    v1 += e1.a;
-                    v2 += e2.a;
-                    let d = s.depth_at(r.x0 + i as i32, y);
-                    tests += u64::from(!outside);
-                    let win = !outside && VisibilityBuffer::closer(d, prim.row, depths[i], ids[i]);
-                    depths[i] = if win { d } else { depths[i] };
-                    ids[i] = if win { prim.row } else { ids[i] };
-                }
-            }
+            let prim = &self.ctx.prims[key as u32 as usize];
+            dirty += pixels(&intersect(&prim.bbox(), w));
+            tests += if prim.tri.wide == Tri::NONE {
+                raster::draw_tri(&prim.tri, &[], &mut band)
+            } else {
+                let wide = bin::wide_edges(self.ctx.tris.xy[prim.tri.row as usize]);
+                let tri = Tri {
+                    wide: 0,
+                    ..prim.tri
+                };
+                raster::draw_tri(&tri, std::slice::from_ref(&wide), &mut band)
+            } as u64;
         }
-        self.stats.pixel_depth_tests += tests;
+        for (y, (d, i)) in (w.y0..w.y1).zip(depth.chunks_exact(ww).zip(id.chunks_exact(ww))) {
+            let (ids, depths) = canvas.row(y, w.x0, w.x1);
+            ids.copy_from_slice(i);
+            depths.copy_from_slice(d);
+        }
+        self.tile = (depth, id);
         self.order = order;
+        tests
     }
 
     /// Processes window `w`: `from` is where its candidates come from (the parent's survivors in
@@ -1566,19 +1609,15 @@ impl<'a> Worker<'a> {
             let e = self.arena[start];
             let prim = self.ctx.prims[e.prim as usize];
             if e.surround {
+                let (tri, row) = (&prim.tri, prim.tri.row);
                 for y in w.y0..w.y1 {
                     let (ids, depths) = canvas.row(y, w.x0, w.x1);
                     let depths = &mut depths[..ids.len()];
                     for i in 0..ids.len() {
-                        let d = prim.setup.depth_at(w.x0 + i as i32, y);
+                        let d = tri.depth_at(w.x0 + i as i32, y);
                         // The test a cleared z-buffer applies, against the background.
-                        let win =
-                            VisibilityBuffer::closer(d, prim.row, 1.0, VisibilityBuffer::NONE);
-                        ids[i] = if win {
-                            prim.row
-                        } else {
-                            VisibilityBuffer::NONE
-                        };
+                        let win = VisibilityBuffer::closer(d, row, 1.0, VisibilityBuffer::NONE);
+                        ids[i] = if win { row } else { VisibilityBuffer::NONE };
                         depths[i] = if win { d } else { 1.0 };
                     }
                 }
@@ -1591,26 +1630,12 @@ impl<'a> Worker<'a> {
                     },
                 );
             } else {
-                let r = intersect(&prim.setup.bbox, &w);
-                for y in r.y0..r.y1 {
-                    let (ids, depths) = canvas.row(y, r.x0, r.x1);
-                    let depths = &mut depths[..ids.len()];
-                    for i in 0..ids.len() {
-                        let x = r.x0 + i as i32;
-                        if prim.setup.covers(x, y) {
-                            put(
-                                &mut ids[i],
-                                &mut depths[i],
-                                prim.row,
-                                prim.setup.depth_at(x, y),
-                            );
-                        }
-                    }
-                }
+                // Rasterised within the window: the pixel-level scan of one candidate.
+                self.resolve_pixels(canvas, &w, start..keep);
                 self.record(w, Decision::Single);
             }
         } else if pixels(&w) <= pixel_window {
-            self.resolve_pixels(canvas, &w, start..keep);
+            self.stats.pixel_depth_tests += self.resolve_pixels(canvas, &w, start..keep);
             self.record(w, Decision::Pixel);
         } else {
             self.stats.subdivided += 1;

@@ -209,11 +209,12 @@ pub fn render_with(
             depth,
             id,
             width,
+            x0: 0,
             y0,
             y1: (y0 + bands.rows).min(bands.height),
             blocks: config.blocks,
         };
-        raster::draw_band(&bands, index, chunks, &mut band, &mut s);
+        raster::draw_band(index, chunks, &mut band, &mut s);
         s
     };
     let parts: Vec<ZBufferStats> = if config.parallel {
@@ -262,6 +263,7 @@ fn render_direct(
         depth: &mut vis.depth,
         id: &mut vis.id,
         width: bands.width as usize,
+        x0: 0,
         y0: 0,
         y1: bands.height,
         blocks,

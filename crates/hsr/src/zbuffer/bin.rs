@@ -170,13 +170,8 @@ impl Chunk {
     }
 }
 
-/// Sets up one triangle with exactly the arithmetic of `TriangleSetup::from_vertices` (so the
-/// depth plane has the same bits) and appends it to `chunk` when it may cover a pixel centre.
-/// Returns false for zero area (the only triangles the shared setup rejects).
-///
-/// Triangles whose box is at most [`TINY_BOX`] pixels are tested pixel by pixel first (exact
-/// integer edge tests) and dropped when they cover no pixel centre, before any floating-point
-/// work: in dense meshes a large share of the triangles fall between pixel centres.
+/// Sets up one triangle ([`setup_tri`]) and appends it to `chunk` when it may cover a pixel
+/// centre. Returns false for zero area (the only triangles the shared setup rejects).
 #[inline]
 pub fn setup(
     xy: [glam::IVec2; 3],
@@ -185,9 +180,45 @@ pub fn setup(
     row: u32,
     chunk: &mut Chunk,
 ) -> bool {
+    match setup_tri(xy, z, size, row) {
+        Setup::ZeroArea => false,
+        Setup::Empty => true,
+        Setup::Tri(mut tri, wide) => {
+            if let Some(w) = wide {
+                tri.wide = chunk.wide.len() as u32;
+                chunk.wide.push(w);
+            }
+            chunk.tris.push(tri);
+            true
+        }
+    }
+}
+
+/// What [`setup_tri`] made of a triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Setup {
+    /// Zero area: no triangle (the shared setup rejects it too).
+    ZeroArea,
+    /// Set up, but it covers no pixel centre: its box misses the frame, or is a tiny box
+    /// ([`TINY_BOX`]) with no covered centre.
+    Empty,
+    /// A triangle to draw; when its edge values do not fit `i32` over the box, also its exact
+    /// `i64` edges (and [`Tri::wide`] is to be set to where the caller keeps them).
+    Tri(Tri, Option<WideEdges>),
+}
+
+/// Sets up one triangle with exactly the arithmetic of `TriangleSetup::from_vertices` (so the
+/// depth plane has the same bits).
+///
+/// Triangles whose box is at most [`TINY_BOX`] pixels are tested pixel by pixel first (exact
+/// integer edge tests) and dropped when they cover no pixel centre, before any floating-point
+/// work: in dense meshes a large share of the triangles fall between pixel centres.
+#[inline(always)]
+#[must_use]
+pub fn setup_tri(xy: [glam::IVec2; 3], z: [f32; 3], size: FrameSize, row: u32) -> Setup {
     let raw = orient2d(xy[0], xy[1], xy[2]);
     if raw == 0 {
-        return false;
+        return Setup::ZeroArea;
     }
     let one = SUBPIXEL_ONE;
     let min_x = xy[0].x.min(xy[1].x).min(xy[2].x);
@@ -203,30 +234,12 @@ pub fn setup(
         y1: last(max_y).min(size.height() as i32),
     };
     if bbox.is_empty() {
-        return true;
+        return Setup::Empty;
     }
     let sign: i64 = if raw > 0 { 1 } else { -1 };
     let area2 = raw * sign;
     let s1 = i64::from(one);
-    // Full-scale edge functions (as the shared setup) and their scaled form.
-    let mut fa = [0i64; 3];
-    let mut fb = [0i64; 3];
-    let mut fc = [0i64; 3];
-    let mut sc = [0i64; 3];
-    for i in 0..3 {
-        let pj = xy[(i + 1) % 3];
-        let pk = xy[(i + 2) % 3];
-        let dx = i64::from(pk.x) - i64::from(pj.x);
-        let dy = i64::from(pk.y) - i64::from(pj.y);
-        let a = -dy * s1 * sign;
-        let b = dx * s1 * sign;
-        let c = (dx * (HALF - i64::from(pj.y)) - dy * (HALF - i64::from(pj.x))) * sign;
-        let top_left = a > 0 || (a == 0 && b > 0);
-        fa[i] = a;
-        fb[i] = b;
-        fc[i] = c;
-        sc[i] = (c - i64::from(!top_left)).div_euclid(s1);
-    }
+    let (fa, fb, fc, sc) = edges(xy, sign);
     let (x0, y0) = (bbox.x0, bbox.y0);
     let sa = fa.map(|a| a / s1);
     let sb = fb.map(|b| b / s1);
@@ -239,7 +252,7 @@ pub fn setup(
             }
         }
         if !any {
-            return true;
+            return Setup::Empty;
         }
     }
     let af = area2 as f64;
@@ -277,16 +290,58 @@ pub fn setup(
         tri.b[i] = sb[i] as i32;
         tri.c[i] = c as i32;
     }
-    if !narrow {
-        tri.wide = chunk.wide.len() as u32;
-        chunk.wide.push(WideEdges {
-            a: sa,
-            b: sb,
-            c: sc,
-        });
+    let wide = (!narrow).then_some(WideEdges {
+        a: sa,
+        b: sb,
+        c: sc,
+    });
+    Setup::Tri(tri, wide)
+}
+
+/// The shared setup's full-scale edge functions of a triangle whose `orient2d` has sign `sign`
+/// (`a`, `b`, `c`: `E = a·x + b·y + c`, positive inside), and the scaled offsets with the fill
+/// rule folded in: `(c − bias) / SUBPIXEL_ONE`, rounded down.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], [i64; 3]) {
+    let s1 = i64::from(SUBPIXEL_ONE);
+    let mut fa = [0i64; 3];
+    let mut fb = [0i64; 3];
+    let mut fc = [0i64; 3];
+    let mut sc = [0i64; 3];
+    for i in 0..3 {
+        let pj = xy[(i + 1) % 3];
+        let pk = xy[(i + 2) % 3];
+        let dx = i64::from(pk.x) - i64::from(pj.x);
+        let dy = i64::from(pk.y) - i64::from(pj.y);
+        let a = -dy * s1 * sign;
+        let b = dx * s1 * sign;
+        let c = (dx * (HALF - i64::from(pj.y)) - dy * (HALF - i64::from(pj.x))) * sign;
+        let top_left = a > 0 || (a == 0 && b > 0);
+        fa[i] = a;
+        fb[i] = b;
+        fc[i] = c;
+        sc[i] = (c - i64::from(!top_left)).div_euclid(s1);
     }
-    chunk.tris.push(tri);
-    true
+    (fa, fb, fc, sc)
+}
+
+/// The exact scaled edges of a triangle with area (the ones [`setup_tri`] returns for a wide
+/// triangle), in frame coordinates.
+#[must_use]
+pub fn wide_edges(xy: [glam::IVec2; 3]) -> WideEdges {
+    let sign: i64 = if orient2d(xy[0], xy[1], xy[2]) > 0 {
+        1
+    } else {
+        -1
+    };
+    let (fa, fb, _, sc) = edges(xy, sign);
+    let s1 = i64::from(SUBPIXEL_ONE);
+    WideEdges {
+        a: fa.map(|a| a / s1),
+        b: fb.map(|b| b / s1),
+        c: sc,
+    }
 }
 
 /// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists).

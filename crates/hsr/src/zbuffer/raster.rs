@@ -13,15 +13,19 @@ use prism_core::VisibilityBuffer;
 use super::bin::{Bands, Chunk, Tri, WideEdges};
 use super::{BlockWidth, LANES, ZBufferStats};
 
-/// One band of the frame: depth and id, row-major with a stride of the frame width.
+/// A rectangle of the frame being drawn: depth and id, row-major, `width` pixels a row. The
+/// z-buffer's bands span the whole frame width (`x0` is 0); Warnock's pixel-level windows are
+/// drawn into tiles of their own size.
 #[derive(Debug)]
 pub struct Band<'a> {
     /// Depth per pixel.
     pub depth: &'a mut [f32],
     /// Visible row per pixel.
     pub id: &'a mut [u32],
-    /// Frame width (the row stride).
+    /// Pixels per row (the row stride): the frame width for a band.
     pub width: usize,
+    /// Frame column of the first pixel of each row (0 for a band).
+    pub x0: i32,
     /// First frame row of the band.
     pub y0: i32,
     /// One past the last frame row of the band.
@@ -68,13 +72,7 @@ struct Totals {
 }
 
 /// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
-pub fn draw_band(
-    bands: &Bands,
-    index: usize,
-    chunks: &[Chunk],
-    band: &mut Band<'_>,
-    stats: &mut ZBufferStats,
-) {
+pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mut ZBufferStats) {
     band.depth.fill(1.0);
     band.id.fill(VisibilityBuffer::NONE);
     let mut total = Totals::default();
@@ -91,7 +89,7 @@ pub fn draw_band(
             }
             let tri = &chunk.tris[i as usize];
             stats.tile_accepts += usize::from(tri.wide != Tri::NONE);
-            draw(bands, tri, &chunk.wide, band, &mut total);
+            draw(tri, &chunk.wide, band, &mut total);
         }
     }
     std::hint::black_box(warm);
@@ -113,15 +111,23 @@ pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &m
         if tri.wide != Tri::NONE {
             stats.tile_accepts += b1 - b0;
         }
-        draw(bands, tri, &chunk.wide, frame, &mut total);
+        draw(tri, &chunk.wide, frame, &mut total);
     }
     stats.fragments += total.fragments;
     stats.writes += total.writes;
 }
 
+/// Draws one triangle into `band` (clipped to it) with the kernels of the z-buffer; returns the
+/// fragments (covered pixel centres inside the band) it tested.
+pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> usize {
+    let mut total = Totals::default();
+    draw(tri, wide, band, &mut total);
+    total.fragments
+}
+
 /// Draws the rows of one triangle inside `band` with the path that fits it.
 #[inline]
-fn draw(bands: &Bands, tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) {
+fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) {
     if tri.wide != Tri::NONE {
         let w = &wide[tri.wide as usize];
         match band.blocks {
@@ -129,10 +135,10 @@ fn draw(bands: &Bands, tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total
             BlockWidth::Four => spans_fixed::<4>(tri, w, band, total),
             BlockWidth::Eight => spans_fixed::<8>(tri, w, band, total),
         }
-    } else if bands.width < LANES as i32 || tri.area() <= SCALAR_MAX_BOX {
-        // (Frames narrower than the widest block are drawn pixel by pixel whatever the block
-        // width, so narrow frames take one path on every CPU; so do wide triangles, in
-        // `spans_rows`.)
+    } else if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
+        // (Frames — and tiles — narrower than the widest block are drawn pixel by pixel
+        // whatever the block width, so they take one path on every CPU; so do wide
+        // triangles, in `spans_rows`.)
         draw_scalar(tri, band, total);
     } else {
         match band.blocks {
@@ -164,6 +170,15 @@ fn rows(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
     )
 }
 
+/// Columns of the box inside the band.
+#[inline]
+fn columns(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
+    (
+        i32::from(tri.rect[0]).max(band.x0),
+        i32::from(tri.rect[2]).min(band.x0 + band.width as i32),
+    )
+}
+
 /// A small triangle: every row of its box, in lane blocks with the three edge tests.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
@@ -179,9 +194,10 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
     let mut local = Counts::<L>::default();
     let counts = &mut local;
     let (ya, yb) = rows(tri, band);
+    let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
-    let width = band.width;
-    let last_start = (width - L) as i32;
+    let (width, bx) = (band.width, band.x0);
+    let last_start = bx + (width - L) as i32;
     let mut step = [[0i32; L]; 3];
     for (i, s) in step.iter_mut().enumerate() {
         for (k, v) in s.iter_mut().enumerate() {
@@ -193,16 +209,17 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
         let erow = [0, 1, 2].map(|i| tri.c[i].wrapping_add(tri.b[i].wrapping_mul(dy)));
         let zy = tri.dzdy * dy as f32;
         let line = (y - band.y0) as usize * width;
-        // Blocks are aligned to multiples of L columns, so the blocks of neighbouring
-        // triangles overlap exactly or not at all (partial overlaps defeat store forwarding).
-        let mut nominal = b.x0 & !(L as i32 - 1);
-        while nominal < b.x1 {
-            // A block at the frame's right edge is moved left so it stays in the row; lanes
-            // before `nominal` (done by the previous block) or before the box are masked.
+        // Blocks are aligned to multiples of L columns from the band's first, so the blocks of
+        // neighbouring triangles overlap exactly or not at all (partial overlaps defeat store
+        // forwarding).
+        let mut nominal = bx + ((xa - bx) & !(L as i32 - 1));
+        while nominal < xb {
+            // A block at the band's right edge is moved left so it stays in the row; lanes
+            // before `nominal` (done by the previous block) or outside the box are masked.
             let xs = nominal.min(last_start);
             let dx = xs - b.x0;
             let e = [0, 1, 2].map(|i| erow[i].wrapping_add(tri.a[i].wrapping_mul(dx)));
-            let at = line + xs as usize;
+            let at = line + (xs - bx) as usize;
             let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
             let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
             block::<true, L>(
@@ -210,8 +227,8 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
                 ids,
                 &e,
                 &step,
-                nominal.max(b.x0) - xs,
-                b.x1 - xs,
+                nominal.max(xa) - xs,
+                xb - xs,
                 dx as f32,
                 tri,
                 zy,
@@ -325,12 +342,13 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
     let mut local = Counts::<L>::default();
     let counts = &mut local;
     let (ya, yb) = rows(tri, band);
+    let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
-    let width = band.width;
+    let (width, bx) = (band.width, band.x0);
     let step = [[0i32; L]; 3];
     let e = [0i32; 3];
     for y in ya..yb {
-        let (lo, hi) = span(w, y, b.x0, b.x1);
+        let (lo, hi) = span(w, y, xa, xb);
         if lo >= hi {
             continue;
         }
@@ -339,7 +357,7 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
         let line = (y - band.y0) as usize * width;
         if width < LANES {
             for x in lo..hi {
-                let i = line + x as usize;
+                let i = line + (x - bx) as usize;
                 let z = (tri.z0 + tri.dzdx * (x - b.x0) as f32) + zy;
                 counts.fragments[0] += 1;
                 if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
@@ -350,11 +368,11 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
             }
             continue;
         }
-        let last_start = (width - L) as i32;
-        let mut nominal = lo & !(L as i32 - 1);
+        let last_start = bx + (width - L) as i32;
+        let mut nominal = bx + ((lo - bx) & !(L as i32 - 1));
         while nominal < hi {
             let xs = nominal.min(last_start);
-            let at = line + xs as usize;
+            let at = line + (xs - bx) as usize;
             let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
             let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
             block::<false, L>(
@@ -375,13 +393,14 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
     local.add_to(total);
 }
 
-/// Tiny boxes and frames narrower than [`LANES`]: pixel by pixel.
+/// Tiny boxes and bands narrower than [`LANES`]: pixel by pixel.
 fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let (ya, yb) = rows(tri, band);
+    let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
     for y in ya..yb {
         let line = (y - band.y0) as usize * band.width;
-        for x in b.x0..b.x1 {
+        for x in xa..xb {
             let (dx, dy) = (x - b.x0, y - b.y0);
             let inside = (0..3).all(|i| {
                 tri.c[i]
@@ -391,7 +410,7 @@ fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
             });
             if inside {
                 total.fragments += 1;
-                let i = line + x as usize;
+                let i = line + (x - band.x0) as usize;
                 let z = tri.depth_at(x, y);
                 if VisibilityBuffer::closer(z, tri.row, band.depth[i], band.id[i]) {
                     band.depth[i] = z;
@@ -399,6 +418,108 @@ fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
                     total.writes += 1;
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::zbuffer::bin::{Setup, setup_tri};
+    use glam::IVec2;
+    use prism_core::FrameSize;
+    use prism_core::raster::SUBPIXEL_ONE;
+
+    /// Drawn into a tile (any origin, width and height, narrower than a block or not), every
+    /// triangle writes what it writes into the same pixels of the whole frame, with every block
+    /// width: the tile is the frame's rectangle, bit for bit, and the fragments are those inside.
+    #[test]
+    fn tiles_match_the_frame_for_every_origin_and_block_width() {
+        let size = FrameSize::new(97, 61).unwrap();
+        let mut seed = 0x9e37_79b9_u32;
+        let mut next = |n: i32| {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            (seed % n as u32) as i32
+        };
+        let mut tris = Vec::new();
+        let mut wide = Vec::new();
+        for row in 0..400u32 {
+            // Small triangles, wide ones (span path) and a few that reach far off the frame.
+            let reach = [3, 12, 40, 400][row as usize % 4] * SUBPIXEL_ONE;
+            let base = IVec2::new(next(97 * SUBPIXEL_ONE), next(61 * SUBPIXEL_ONE));
+            let xy = [0, 1, 2].map(|_| base + IVec2::new(next(reach), next(reach)) - reach / 2);
+            let z = [0, 1, 2].map(|_| next(1000) as f32 / 1000.0);
+            if let Setup::Tri(mut t, w) = setup_tri(xy, z, size, row) {
+                if let Some(w) = w {
+                    t.wide = wide.len() as u32;
+                    wide.push(w);
+                }
+                tris.push(t);
+            }
+        }
+        assert!(wide.len() > 20 && tris.len() > 300);
+        let (fw, fh) = (97usize, 61usize);
+        for blocks in [BlockWidth::Auto, BlockWidth::Four, BlockWidth::Eight] {
+            let (mut depth, mut id) =
+                (vec![1.0f32; fw * fh], vec![VisibilityBuffer::NONE; fw * fh]);
+            let mut frame = Band {
+                depth: &mut depth,
+                id: &mut id,
+                width: fw,
+                x0: 0,
+                y0: 0,
+                y1: fh as i32,
+                blocks,
+            };
+            let fragments: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut frame)).sum();
+            let written = id.iter().filter(|&&i| i != VisibilityBuffer::NONE).count();
+            assert!(written > fw * fh / 2, "{written}");
+            // The last four tiles cut the frame in four: their fragments add up to the frame's.
+            let mut quarters = 0;
+            for (k, (x0, y0, w, h)) in [
+                (0, 0, 97, 61),
+                (3, 5, 30, 17),
+                (29, 1, 7, 9),
+                (50, 40, 47, 21),
+                (90, 0, 7, 61),
+                (13, 13, 8, 8),
+                (61, 7, 1, 1),
+                (0, 0, 50, 30),
+                (50, 0, 47, 30),
+                (0, 30, 50, 31),
+                (50, 30, 47, 31),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let (mut td, mut ti) = (vec![1.0f32; w * h], vec![VisibilityBuffer::NONE; w * h]);
+                let mut tile = Band {
+                    depth: &mut td,
+                    id: &mut ti,
+                    width: w,
+                    x0,
+                    y0,
+                    y1: y0 + h as i32,
+                    blocks,
+                };
+                let n: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut tile)).sum();
+                if k >= 7 {
+                    quarters += n;
+                }
+                for y in 0..h {
+                    for x in 0..w {
+                        let f = (y0 as usize + y) * fw + x0 as usize + x;
+                        assert_eq!(
+                            (ti[y * w + x], td[y * w + x].to_bits()),
+                            (id[f], depth[f].to_bits()),
+                            "{blocks:?} tile at ({x0}, {y0}) {w}x{h}, pixel ({x}, {y})"
+                        );
+                    }
+                }
+            }
+            assert_eq!(quarters, fragments, "{blocks:?}");
         }
     }
 }
