@@ -161,9 +161,9 @@ fn decisions_cover_every_kind_on_a_cloud() {
         .into_iter()
         .find(|c| c.name == "sphere_cloud_medium")
         .unwrap();
-    // Large enough that surrounding triangles outgrow the (default, 512-pixel) pixel-level
-    // windows. Front faces only, so a window inside one triangle can have it alone ("surround
-    // fill").
+    // Large enough that surrounding triangles outgrow 512-pixel pixel-level windows (a quarter
+    // of the default, which would need a frame four times as large). Front faces only, so a
+    // window inside one triangle can have it alone ("surround fill").
     let camera = case.cameras[0].with_size(FrameSize::new(3200, 2400).unwrap());
     let tris = geometry::transform(&case.scene, &camera);
     let sel: Vec<u32> = all_rows(&tris)
@@ -172,6 +172,7 @@ fn decisions_cover_every_kind_on_a_cloud() {
         .collect();
     let config = WarnockConfig {
         record_windows: true,
+        pixel_window: 512,
         ..WarnockConfig::default()
     };
     let (vis, stats) = warnock::render(&tris, &sel, &config);
@@ -433,7 +434,8 @@ fn bvh_and_list_identical_on_large_scenes() {
     }
 }
 
-/// `pixel_window = 1` (the classic descent to single pixels), 64, 256, the default 512 and 1024
+/// `pixel_window = 1` (the classic descent to single pixels), 64, 256, 512, 1024, the default 2048
+/// and 4096
 /// give identical buffers, for both candidate sources, on the built cases and a sphere cloud.
 #[test]
 fn pixel_window_one_equals_sixty_four() {
@@ -479,9 +481,9 @@ fn pixel_window_one_equals_sixty_four() {
                 s1.windows_visited() >= s64.windows_visited(),
                 "{name}: a larger pixel window visits more windows"
             );
-            // Zero counts as one; 256, the default (512) and a larger window agree too.
+            // Zero counts as one; 256, 512, 1024, the default (2048) and a larger window agree too.
             assert_eq!(at(0).0, one, "{name} {candidates:?}: pixel_window 0");
-            for pixel_window in [256, 512, 1024] {
+            for pixel_window in [256, 512, 1024, 2048, 4096] {
                 assert_eq!(
                     at(pixel_window).0,
                     one,

@@ -36,7 +36,7 @@
 //!   alone, "in-front fill" if it hid others);
 //! - nothing remains → background; exactly one non-surrounding candidate remains → rasterise it
 //!   clipped to the window ("single");
-//! - otherwise a window of at most [`WarnockConfig::pixel_window`] pixels (512 by default) is a
+//! - otherwise a window of at most [`WarnockConfig::pixel_window`] pixels (2048 by default) is a
 //!   *pixel-level* window ([`Decision::Pixel`]): Warnock's one-pixel rule is applied to each of
 //!   its pixels — the nearest candidate at the pixel centre with [`VisibilityBuffer::closer`]
 //!   against the cleared background, exactly as the z-buffer does. Here the candidates are
@@ -60,7 +60,7 @@
 //! background). Taking that nearest over `L(W)` directly is the same minimum over a superset
 //! whose extra members lose at `p` strictly or do not cover it: the same id and depth, for each
 //! pixel, without the up to 85 windows per 8×8 block (each classifying its parent's survivors
-//! again) that the descent visits. The tests check `pixel_window` 1, 64, 256, 512 and 1024 give
+//! again) that the descent visits. The tests check `pixel_window` 1, 64, 256, 512, 1024, 2048 and 4096 give
 //! identical buffers.
 //!
 //! Every written depth is `depth_at(x, y)` (the expression of
@@ -89,8 +89,9 @@
 //! - *phase B*: the nodes overlapping the window are walked nearer child first (a node is tested
 //!   before it is pushed), subtrees whose
 //!   smallest depth bound lies behind the nearest surrounding polygon (the window's or the
-//!   parent's) are skipped whole, and — in windows larger than `BVH_FULL_PIXELS` (1024), which
-//!   will be split whatever else they hold — the walk stops at the second survivor. Profiling
+//!   parent's) are skipped whole, and — in windows larger than both `BVH_FULL_PIXELS` (1024)
+//!   and the pixel window, which will be split whatever else they hold — the walk stops at the
+//!   second survivor. Profiling
 //!   showed the list variant's time going into classifying every candidate at every level; this
 //!   early stop removes most of that work from the upper levels;
 //! - a window hands its children its *frontier*: the first node on each explored path no larger
@@ -162,7 +163,9 @@ pub struct WarnockConfig {
     /// Pixel-level windows: a window of at most this many pixels that still has two or more
     /// candidates is resolved pixel by pixel ([`Decision::Pixel`]) instead of being split
     /// further. 1 is the classic descent to single pixels; any value gives the same picture
-    /// (see the module docs), larger ones visit fewer windows. 0 counts as 1.
+    /// (see the module docs), larger ones visit fewer windows. 0 counts as 1. The default,
+    /// 2048, was measured fastest against 512 and 4096 on FlightHelmet, spheres and sphere
+    /// clouds at 1920 × 1080 (with `task_pixels` 16384: 1.1–1.3× faster than 512 and 4096).
     pub pixel_window: u32,
 }
 
@@ -172,8 +175,8 @@ impl Default for WarnockConfig {
             candidates: Candidates::Bvh,
             record_windows: false,
             parallel: true,
-            task_pixels: 4096,
-            pixel_window: 512,
+            task_pixels: 16_384,
+            pixel_window: 2048,
         }
     }
 }
