@@ -1,0 +1,112 @@
+//! The speed targets of the project, as one criterion group: FlightHelmet at 1920×1080 with the
+//! camera `prism render` fits to it (perspective, 45°, looking from `(0.45, 0.35, 1)`), back faces
+//! culled, one directional light (`--light dir:-0.3,-1,-0.5`), per-pixel Blinn-Phong and the sRGB
+//! encode — the whole frame, the visibility pass alone (z-buffer and Warnock) and the shading pass
+//! alone, on 2 threads and on 1 (the scaling target), and the frame at 3840×2160.
+//!
+//! `cargo bench --bench targets` (needs `../shared`; skips with a message without it). The same
+//! frame from the command line: `prism render FlightHelmet.gltf --size 1920x1080 --lighting blinn
+//! --light dir:-0.3,-1,-0.5 --frames 30 --stats`.
+
+// `criterion_group!` generates an undocumented public function.
+#![allow(missing_docs)]
+
+mod common;
+
+use std::time::Duration;
+
+use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use glam::Vec3;
+use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
+use prism::shade::{Lighting, ShadeConfig, Shading, Target};
+use prism::{Camera, FrameSize, Lights, Projection};
+
+fn targets(c: &mut Criterion) {
+    let Some(case) = common::flight_helmet() else {
+        return;
+    };
+    let mut scene = case.scene;
+    let ambient = if scene.lights.ambient == Vec3::ZERO {
+        Vec3::splat(0.1)
+    } else {
+        scene.lights.ambient
+    };
+    scene.lights = Lights {
+        ambient,
+        ..Lights::default()
+    };
+    scene
+        .lights
+        .push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::ONE);
+    let bounds = scene.bounds().expect("FlightHelmet has bounds");
+    let config = FrameConfig {
+        shade: ShadeConfig {
+            shading: Shading::Phong,
+            lighting: Lighting::Blinn,
+            ..ShadeConfig::default()
+        },
+        ..FrameConfig::new()
+    };
+    for (w, h) in [(1920, 1080), (3840, 2160)] {
+        let size = FrameSize::new(w, h).expect("a valid size");
+        let projection = Projection::Perspective {
+            fov_y: 45f32.to_radians(),
+            near: 0.1,
+            far: 100.0,
+        };
+        let camera = Camera::fit_from(&bounds, Vec3::new(0.45, 0.35, 1.0), projection, size);
+        let mut group = c.benchmark_group(format!("targets/FlightHelmet/{w}x{h}"));
+        group
+            .sample_size(30)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        let mut frame = Frame::new(&camera);
+        let mut rgb8 = vec![0u8; 3 * size.pixels()];
+        for threads in [2, 1] {
+            let pool = common::pool(threads);
+            group.bench_function(format!("frame/{threads}-threads"), |b| {
+                pool.install(|| {
+                    b.iter(|| black_box(pipeline::render(&scene, &camera, &config, &mut frame)));
+                });
+            });
+            if w != 1920 {
+                continue;
+            }
+            pool.install(|| pipeline::render(&scene, &camera, &config, &mut frame));
+            for hsr in [HsrAlgorithm::ZBuffer, HsrAlgorithm::Warnock] {
+                let config = FrameConfig { hsr, ..config };
+                group.bench_function(
+                    format!("visibility-{}/{threads}-threads", hsr.name()),
+                    |b| {
+                        pool.install(|| {
+                            b.iter(|| {
+                                black_box(pipeline::visibility(
+                                    &scene, &camera, &config, &mut frame,
+                                ))
+                            });
+                        });
+                    },
+                );
+            }
+            pool.install(|| pipeline::render(&scene, &camera, &config, &mut frame));
+            group.bench_function(format!("shade/{threads}-threads"), |b| {
+                pool.install(|| {
+                    b.iter(|| {
+                        black_box(prism::shade::shade_to(
+                            &scene,
+                            &frame.screen,
+                            &frame.vis,
+                            &camera,
+                            &config.shade,
+                            Target::Srgb8(&mut rgb8),
+                        ))
+                    });
+                });
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, targets);
+criterion_main!(benches);
