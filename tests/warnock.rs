@@ -493,3 +493,65 @@ fn pixel_window_one_equals_sixty_four() {
         }
     }
 }
+
+/// Random triangles from a few pixels to far beyond the frame, zero-area ones, and tall slivers
+/// whose edge values over their box pass the `i32` limits (drawn and classified with the exact
+/// `i64` edges), in a narrow tall frame (no lane block fits 7 columns) and a wide one: both
+/// variants equal the z-buffer, with small and default pixel windows.
+#[test]
+fn huge_random_and_sliver_triangles_equal_the_zbuffer() {
+    let mut rng = prism_core::procedural::Rng::new(7);
+    for (w, h) in [(7, 900), (21, 700), (301, 173)] {
+        let size = FrameSize::new(w, h).unwrap();
+        let mut list = Vec::new();
+        for i in 0..1500 {
+            // Up to 40000 pixels: the geometry stage keeps snapped coordinates within 2^24.
+            let scale = [3.0, 40.0, 400.0, 4.0e3, 4.0e4][i % 5];
+            let c = (
+                rng.range(-20.0, w as f32 + 20.0),
+                rng.range(-20.0, h as f32 + 20.0),
+            );
+            let v = [0; 3].map(|_| {
+                px(
+                    c.0 + rng.range(-scale, scale),
+                    c.1 + rng.range(-scale, scale),
+                )
+            });
+            list.push((v, [0; 3].map(|_| rng.range(0.0, 1.0))));
+        }
+        let tall = 1 << 24;
+        for k in 0..200 {
+            let xa = -(30 + k % 40) * SUBPIXEL_ONE + k;
+            let xb = rng.range(1.0, w as f32) as i32 * SUBPIXEL_ONE;
+            let yb = rng.range(0.0, h as f32) as i32 * SUBPIXEL_ONE;
+            list.push((
+                [
+                    IVec2::new(xa, -tall),
+                    IVec2::new(xa, tall),
+                    IVec2::new(xb, yb),
+                ],
+                [0; 3].map(|_| rng.range(0.0, 1.0)),
+            ));
+        }
+        list.push(([px(1.0, 1.0), px(2.0, 2.0), px(3.0, 3.0)], [0.5; 3]));
+        let tris = screen_of(size, &list);
+        let sel = all_rows(&tris);
+        let reference = zbuffer::render(&tris, &sel);
+        assert!(reference.covered() > w as usize * h as usize / 2);
+        for candidates in [Candidates::Bvh, Candidates::List] {
+            for pixel_window in [16, 2048] {
+                let config = WarnockConfig {
+                    candidates,
+                    pixel_window,
+                    task_pixels: 256,
+                    ..WarnockConfig::default()
+                };
+                let (vis, _) = pool(2).install(|| warnock::render(&tris, &sel, &config));
+                assert_eq!(
+                    vis, reference,
+                    "{w}x{h} {candidates:?}, pixel window {pixel_window}"
+                );
+            }
+        }
+    }
+}
