@@ -475,6 +475,10 @@ impl BandOut<'_> {
                 for px in pattern.chunks_exact_mut(3) {
                     px.copy_from_slice(&code);
                 }
+                // Opaque to the optimiser: knowing the pattern is one code repeated, LLVM
+                // otherwise writes each copy as 32 byte and word stores (a store per 1.5 bytes)
+                // instead of three 16-byte ones; the empty 1080p frame took 2.5× as long.
+                let pattern = std::hint::black_box(pattern);
                 // Whole patterns as fixed-size copies (plain stores, no memcpy call), then
                 // the tail pixel by pixel.
                 let mut chunks = out[3 * i0..3 * i1].chunks_exact_mut(pattern.len());
