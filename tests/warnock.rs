@@ -13,6 +13,11 @@ use prism_hsr::agreement::{self, ContractKind};
 use prism_hsr::warnock::{self, Candidates, Decision, WarnockConfig};
 use prism_hsr::zbuffer;
 
+/// The depths as bits (`f32` equality would take −0 for +0).
+fn depth_bits(v: &VisibilityBuffer) -> Vec<u32> {
+    v.depth.iter().map(|d| d.to_bits()).collect()
+}
+
 fn all_rows(t: &ScreenTriangles) -> Vec<u32> {
     (0..t.len() as u32).collect()
 }
@@ -66,8 +71,9 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> (u64, u64) {
             "{name} {candidates:?}: ids differ from the z-buffer"
         );
         assert_eq!(
-            one.depth, reference.depth,
-            "{name} {candidates:?}: depths differ from the z-buffer"
+            depth_bits(&one),
+            depth_bits(&reference),
+            "{name} {candidates:?}: depth bits differ from the z-buffer"
         );
         // Final windows tile the frame exactly once.
         let mut count = vec![0u8; tris.size.pixels()];
@@ -505,7 +511,8 @@ fn huge_random_and_sliver_triangles_equal_the_zbuffer() {
         let size = FrameSize::new(w, h).unwrap();
         let mut list = Vec::new();
         for i in 0..1500 {
-            // Up to 40000 pixels: the geometry stage keeps snapped coordinates within 2^24.
+            // Up to 40000 pixels (the geometry stage keeps snapped coordinates within about
+            // 1.3e7 sub-pixels; the slivers below go to 2^24, beyond it, as a stress case).
             let scale = [3.0, 40.0, 400.0, 4.0e3, 4.0e4][i % 5];
             let c = (
                 rng.range(-20.0, w as f32 + 20.0),
@@ -546,12 +553,80 @@ fn huge_random_and_sliver_triangles_equal_the_zbuffer() {
                     task_pixels: 256,
                     ..WarnockConfig::default()
                 };
-                let (vis, _) = pool(2).install(|| warnock::render(&tris, &sel, &config));
-                assert_eq!(
-                    vis, reference,
-                    "{w}x{h} {candidates:?}, pixel window {pixel_window}"
+                let what = format!("{w}x{h} {candidates:?}, pixel window {pixel_window}");
+                let (vis, stats) = pool(2).install(|| warnock::render(&tris, &sel, &config));
+                assert_eq!(vis.id, reference.id, "{what}");
+                assert_eq!(depth_bits(&vis), depth_bits(&reference), "{what}");
+                let (one, s1) = pool(1).install(|| warnock::render(&tris, &sel, &config));
+                let seq = warnock::render(
+                    &tris,
+                    &sel,
+                    &WarnockConfig {
+                        parallel: false,
+                        ..config
+                    },
                 );
+                assert_eq!((&one, &s1), (&vis, &stats), "{what}: 1 vs 2 threads");
+                assert_eq!(seq.0, vis, "{what}: sequential");
             }
         }
     }
+}
+
+/// One triangle over most of a large frame: the root window is "single", its box drawn in
+/// strips (the tile of a window is bounded), equal to the z-buffer; and the same with a
+/// pixel-level window as large as the frame.
+#[test]
+fn a_large_single_window_is_drawn_in_strips() {
+    let size = FrameSize::new(1500, 1100).unwrap();
+    let tris = screen_of(
+        size,
+        &[(
+            [px(-30.5, 20.25), px(1400.0, -50.0), px(700.0, 1090.5)],
+            [0.2, 0.7, 0.4],
+        )],
+    );
+    let sel = all_rows(&tris);
+    let reference = zbuffer::render(&tris, &sel);
+    assert!(reference.covered() > 500_000);
+    for pixel_window in [2048, u32::MAX] {
+        let config = WarnockConfig {
+            pixel_window,
+            ..WarnockConfig::default()
+        };
+        let (vis, stats) = warnock::render(&tris, &sel, &config);
+        assert_eq!(stats.windows_visited(), 1);
+        assert_eq!(stats.single, 1, "{}", stats.json());
+        assert_eq!(vis.id, reference.id);
+        assert_eq!(depth_bits(&vis), depth_bits(&reference));
+    }
+    // Two overlapping triangles, one pixel-level window of the whole frame.
+    let tris = screen_of(
+        size,
+        &[
+            (
+                [px(-30.5, 20.25), px(1400.0, -50.0), px(700.0, 1090.5)],
+                [0.2, 0.7, 0.4],
+            ),
+            (
+                [px(100.0, 1000.0), px(1450.0, 900.0), px(800.0, 3.5)],
+                [0.6, 0.1, 0.5],
+            ),
+        ],
+    );
+    let sel = all_rows(&tris);
+    let reference = zbuffer::render(&tris, &sel);
+    let config = WarnockConfig {
+        pixel_window: u32::MAX,
+        ..WarnockConfig::default()
+    };
+    let (vis, stats) = warnock::render(&tris, &sel, &config);
+    assert_eq!(
+        (stats.windows_visited(), stats.pixel),
+        (1, 1),
+        "{}",
+        stats.json()
+    );
+    assert_eq!(vis.id, reference.id);
+    assert_eq!(depth_bits(&vis), depth_bits(&reference));
 }

@@ -41,7 +41,7 @@
 //!   its pixels — the nearest candidate at the pixel centre with [`VisibilityBuffer::closer`]
 //!   against the cleared background, exactly as the z-buffer does. Here the candidates are
 //!   scanned once, nearest depth bound first, each drawn into a cleared tile of the window with
-//!   the z-buffer's own lane kernels ([`raster::draw_tri`](crate::zbuffer::raster)), and the
+//!   the z-buffer's own lane kernels (those of [`crate::zbuffer::raster`]), and the
 //!   scan ends when the next bound lies behind every pixel already resolved (such a candidate
 //!   cannot be the nearest anywhere; `pixel_skipped` counts them). A "single" window is drawn
 //!   the same way;
@@ -113,7 +113,8 @@
 //! runs, each writing straight into its own row segments of the frame (tasks are disjoint; the
 //! segments are split off the frame's rows). The frame is cleared beforehand in a few long
 //! parallel fills (clearing each final window's rows instead, in fills of a window's width, cost
-//! about 1.1× the whole pass); a final window then writes only the pixels it gives a triangle. The quadtree
+//! about 1.1× the whole pass); a background window then writes nothing, a fill its window, and a
+//! pixel-level or single window its tile (or the single triangle's box within it). The quadtree
 //! and every decision are the same for any thread count, so the result is bit-identical.
 //! Recursion depth is bounded by `log2` of the viewport side (≤ 15 levels
 //! for the largest frame); each window does work linear in its candidate count.
@@ -158,7 +159,7 @@ pub struct WarnockConfig {
     /// Run the small windows with rayon (the result is the same either way).
     pub parallel: bool,
     /// Windows of at most this many pixels become parallel tasks; larger ones are split
-    /// sequentially. Any value gives the same picture.
+    /// sequentially. Any value gives the same picture; the default is 16384.
     pub task_pixels: u32,
     /// Pixel-level windows: a window of at most this many pixels that still has two or more
     /// candidates is resolved pixel by pixel ([`Decision::Pixel`]) instead of being split
@@ -250,7 +251,8 @@ pub struct WarnockStats {
     /// Depth evaluations in pixel-level windows.
     pub pixel_depth_tests: u64,
     /// Candidates of pixel-level windows skipped because they lie behind every pixel already
-    /// resolved there.
+    /// resolved there (counted per strip of at most 65536 pixels, which a window of up to
+    /// that many pixels is as a whole).
     pub pixel_skipped: u64,
     /// BVH nodes in the tree (0 for the list variant).
     pub bvh_nodes: u64,
@@ -596,7 +598,7 @@ fn pixels(r: &PixelRect) -> u64 {
 /// and a lower bound on its depths. `tri.wide` is [`Tri::NONE`] when the `i32` edges are exact
 /// over the box; otherwise the exact `i64` edges are recomputed from the row when needed
 /// ([`Prim::edges`]): such triangles are few (wider than [`bin::SPAN_MIN_WIDTH`] pixels, or
-/// huge), so 60 bytes a triangle stay in cache where the shared setup's 160 would not.
+/// huge), so 68 bytes a triangle stay in cache where the shared setup's 160 would not.
 ///
 /// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
 #[derive(Clone, Copy, Debug)]
@@ -636,11 +638,14 @@ impl Prim {
             },
         };
         let b = tri.bbox();
-        if pixels(&b) <= TINY_BOX && tri.wide == Tri::NONE {
+        // (The setup has tested boxes of up to `bin::TINY_BOX` pixels already.)
+        if pixels(&b) <= TINY_BOX && pixels(&b) > bin::TINY_BOX as u64 {
+            let e = Prim { tri, zlo: 0.0 }.edges(tris);
             let mut any = false;
-            for y in 0..b.height() {
-                for x in 0..b.width() {
-                    any |= (0..3).all(|i| tri.c[i] + tri.a[i] * x + tri.b[i] * y >= 0);
+            for y in b.y0..b.y1 {
+                for x in b.x0..b.x1 {
+                    let (dx, dy) = (i64::from(x - e.ox), i64::from(y - e.oy));
+                    any |= (0..3).all(|i| e.c[i] + e.a[i] * dx + e.b[i] * dy >= 0);
                 }
             }
             if !any {
@@ -785,8 +790,13 @@ impl Prim {
     }
 }
 
+/// The most pixels of the tile a window is resolved in ([`Worker::resolve_pixels`]): larger
+/// windows (only with a large [`WarnockConfig::pixel_window`]) and single triangles' boxes are
+/// resolved in strips of whole rows, each with its own scan.
+const TILE_PIXELS: usize = 1 << 16;
+
 /// Bboxes of at most this many pixels are tested pixel by pixel for coverage
-/// ([`Prim::candidate_box`]).
+/// ([`Prim::new`]).
 const TINY_BOX: u64 = 8;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -983,7 +993,7 @@ const GROUP: usize = 4;
 #[derive(Default)]
 struct Tables {
     prims: Vec<Prim>,
-    /// `prims[i].setup.bbox`, packed (see [`Ctx::boxes`]).
+    /// `prims[i].bbox()`, packed (see [`Ctx::boxes`]).
     boxes: Vec<PixelRect>,
     /// `prims[i].zlo`, packed (for [`refit`]).
     zlo: Vec<f32>,
@@ -1207,7 +1217,7 @@ struct Worker<'a> {
     stack: Vec<(u32, bool)>,
     /// Scratch: a pixel-level window's candidates (depth bound, prim) as sort keys.
     order: Vec<u64>,
-    /// Scratch: the depth and id tile a pixel-level window is drawn into.
+    /// Scratch: the depth and id tile a pixel-level or single window is drawn into.
     tile: (Vec<f32>, Vec<u32>),
 }
 
@@ -1467,10 +1477,11 @@ impl<'a> Worker<'a> {
         (found, complete)
     }
 
-    /// The pixel-level rule at every pixel of a small window: each pixel takes the nearest
-    /// survivor covering its centre ([`VisibilityBuffer::closer`], against the cleared
-    /// background), exactly as a one-pixel window would. The survivors are drawn one after
-    /// another into a cleared tile of the window's size with the z-buffer's kernels (exact
+    /// The pixel-level rule at every pixel of `region` (a pixel-level window, or a single
+    /// candidate's box within its window): each pixel takes the nearest survivor covering its
+    /// centre ([`VisibilityBuffer::closer`], against the cleared background), exactly as a
+    /// one-pixel window would. The survivors are drawn one after another into a cleared tile
+    /// of the region (in strips of at most [`TILE_PIXELS`]) with the z-buffer's kernels (exact
     /// integer coverage, the depth expression of [`DepthPlane::at`], the same `closer` test;
     /// [`raster::draw_tri`]), and the tile is copied into the canvas; `closer` is a strict total
     /// order on the candidates that can win, so the order of the scan does not matter. Returns
@@ -1480,36 +1491,10 @@ impl<'a> Worker<'a> {
     fn resolve_pixels(
         &mut self,
         canvas: &mut Canvas<'_>,
-        w: &PixelRect,
+        region: &PixelRect,
         survivors: Range<usize>,
     ) -> u64 {
         let mut tests = 0u64;
-        let (ww, wh) = (w.width() as usize, w.height() as usize);
-        let (mut depth, mut id) = std::mem::take(&mut self.tile);
-        depth.clear();
-        depth.resize(ww * wh, 1.0);
-        id.clear();
-        id.resize(ww * wh, VisibilityBuffer::NONE);
-        let mut band = Band {
-            depth: &mut depth,
-            id: &mut id,
-            width: ww,
-            x0: w.x0,
-            y0: w.y0,
-            y1: w.y1,
-            blocks: BlockWidth::Auto,
-        };
-        // The largest depth now in the window (background counts as 1.0): a candidate whose
-        // depth lower bound exceeds it cannot be the nearest at any pixel, so it is skipped.
-        // Refreshed once the candidates scanned since the last refresh have covered boxes of
-        // half the window's pixels (a refresh reads the whole window, so this keeps its cost
-        // below the drawing's; any schedule gives the same result, since a stale maximum is
-        // never below the true one); the scan goes in increasing bound order, so the first
-        // candidate behind it ends the scan. A skipped candidate's depth at any pixel
-        // it covers is at least its bound, strictly more than the depth there, so it would lose
-        // `closer` (no tie on equal depths) — the result is the same as scanning everything.
-        let (mut far, mut dirty) = (f32::INFINITY, 0u64);
-        let refresh = (pixels(w) / 2).max(1);
         // Nearest lower bound first, so the far test can end the scan.
         let mut order = std::mem::take(&mut self.order);
         order.clear();
@@ -1520,34 +1505,67 @@ impl<'a> Worker<'a> {
             u64::from(ordered_bits(zlo)) << 32 | u64::from(e.prim)
         }));
         order.sort_unstable();
-        for (k, &key) in order.iter().enumerate() {
-            let zlo = from_ordered_bits((key >> 32) as u32);
-            if dirty >= refresh {
-                far = row_max(band.depth);
-                dirty = 0;
+        let (mut depth, mut id) = std::mem::take(&mut self.tile);
+        let ww = region.width() as usize;
+        let strip = (TILE_PIXELS / ww.max(1)).max(1) as i32;
+        let mut y0 = region.y0;
+        while y0 < region.y1 {
+            let y1 = (y0 + strip).min(region.y1);
+            let s = PixelRect { y0, y1, ..*region };
+            depth.clear();
+            depth.resize(pixels(&s) as usize, 1.0);
+            id.clear();
+            id.resize(pixels(&s) as usize, VisibilityBuffer::NONE);
+            let mut band = Band {
+                depth: &mut depth,
+                id: &mut id,
+                width: ww,
+                x0: s.x0,
+                y0,
+                y1,
+                blocks: BlockWidth::Auto,
+            };
+            // The largest depth now in the strip (background counts as 1.0): a candidate
+            // whose depth lower bound exceeds it cannot be the nearest at any pixel, so it is
+            // skipped. Refreshed once the candidates scanned since the last refresh have
+            // covered boxes of half the strip's pixels (a refresh reads the whole strip, so
+            // this keeps its cost below the drawing's; any schedule gives the same result,
+            // since a stale maximum is never below the true one); the scan goes in increasing
+            // bound order, so the first candidate behind it ends the scan. A skipped
+            // candidate's depth at any pixel it covers is at least its bound, strictly more
+            // than the depth there, so it would lose `closer` (no tie on equal depths) — the
+            // result is the same as scanning everything.
+            let (mut far, mut dirty) = (f32::INFINITY, 0u64);
+            let refresh = (pixels(&s) / 2).max(1);
+            for (k, &key) in order.iter().enumerate() {
+                let zlo = from_ordered_bits((key >> 32) as u32);
+                if dirty >= refresh {
+                    far = row_max(band.depth);
+                    dirty = 0;
+                }
+                if zlo > far {
+                    // This and every later candidate (larger bounds) lie behind the strip.
+                    self.stats.pixel_skipped += (order.len() - k) as u64;
+                    break;
+                }
+                let prim = &self.ctx.prims[key as u32 as usize];
+                dirty += pixels(&intersect(&prim.bbox(), &s));
+                tests += if prim.tri.wide == Tri::NONE {
+                    raster::draw_tri(&prim.tri, &[], &mut band)
+                } else {
+                    // `tri.wide` is 0 for a wide prim: its edges, recomputed, are the only
+                    // entry.
+                    let wide = bin::wide_edges(self.ctx.tris.xy[prim.tri.row as usize]);
+                    raster::draw_tri(&prim.tri, std::slice::from_ref(&wide), &mut band)
+                } as u64;
             }
-            if zlo > far {
-                // This and every later candidate (larger bounds) lie behind the whole window.
-                self.stats.pixel_skipped += (order.len() - k) as u64;
-                break;
+            let rows = depth.chunks_exact(ww).zip(id.chunks_exact(ww));
+            for (y, (d, i)) in (y0..y1).zip(rows) {
+                let (ids, depths) = canvas.row(y, s.x0, s.x1);
+                ids.copy_from_slice(i);
+                depths.copy_from_slice(d);
             }
-            let prim = &self.ctx.prims[key as u32 as usize];
-            dirty += pixels(&intersect(&prim.bbox(), w));
-            tests += if prim.tri.wide == Tri::NONE {
-                raster::draw_tri(&prim.tri, &[], &mut band)
-            } else {
-                let wide = bin::wide_edges(self.ctx.tris.xy[prim.tri.row as usize]);
-                let tri = Tri {
-                    wide: 0,
-                    ..prim.tri
-                };
-                raster::draw_tri(&tri, std::slice::from_ref(&wide), &mut band)
-            } as u64;
-        }
-        for (y, (d, i)) in (w.y0..w.y1).zip(depth.chunks_exact(ww).zip(id.chunks_exact(ww))) {
-            let (ids, depths) = canvas.row(y, w.x0, w.x1);
-            ids.copy_from_slice(i);
-            depths.copy_from_slice(d);
+            y0 = y1;
         }
         self.tile = (depth, id);
         self.order = order;
@@ -1633,8 +1651,10 @@ impl<'a> Worker<'a> {
                     },
                 );
             } else {
-                // Rasterised within the window: the pixel-level scan of one candidate.
-                self.resolve_pixels(canvas, &w, start..keep);
+                // Rasterised within the window (over its box, where it may cover pixels): the
+                // pixel-level scan of one candidate.
+                let r = intersect(&prim.bbox(), &w);
+                self.resolve_pixels(canvas, &r, start..keep);
                 self.record(w, Decision::Single);
             }
         } else if pixels(&w) <= pixel_window {
