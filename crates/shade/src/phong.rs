@@ -384,6 +384,7 @@ impl<'a> Pass<'a> {
     }
 
     /// The setup of screen row `row`; `None` for a zero-area row.
+    #[inline(always)]
     pub(crate) fn row_setup(&self, row: usize) -> Option<RowSetup> {
         let weights = RowWeights::new(self.screen, row)?;
         let scene = self.scene;
