@@ -20,7 +20,6 @@ use euc::rasterizer::{BackfaceCullingEnabled, Triangles};
 use euc::{Interpolate, Pipeline};
 use glam::{Mat4, Vec3};
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
-use prism::shade::{Lighting, ShadeConfig, Shading};
 
 /// World position and normal, interpolated by euc.
 #[derive(Clone, Copy)]
@@ -93,12 +92,7 @@ fn frame_benches(c: &mut Criterion) {
             for algorithm in HsrAlgorithm::ALL {
                 let config = FrameConfig {
                     hsr: algorithm,
-                    shade: ShadeConfig {
-                        shading: Shading::Phong,
-                        lighting: Lighting::Blinn,
-                        ..ShadeConfig::default()
-                    },
-                    ..FrameConfig::new()
+                    ..common::blinn_phong_frame()
                 };
                 group.bench_function(
                     BenchmarkId::from_parameter(format!("prism-{}", algorithm.name())),
@@ -112,14 +106,7 @@ fn frame_benches(c: &mut Criterion) {
                 .num_threads(1)
                 .build()
                 .expect("a one-thread pool");
-            let config = FrameConfig {
-                shade: ShadeConfig {
-                    shading: Shading::Phong,
-                    lighting: Lighting::Blinn,
-                    ..ShadeConfig::default()
-                },
-                ..FrameConfig::new()
-            };
+            let config = common::blinn_phong_frame();
             group.bench_function(BenchmarkId::from_parameter("prism-zbuffer-1thread"), |b| {
                 one.install(|| {
                     b.iter(|| black_box(pipeline::render(scene, &camera, &config, &mut frame)));

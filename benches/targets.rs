@@ -18,7 +18,7 @@ use std::time::Duration;
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
-use prism::shade::{Lighting, ShadeConfig, Shading, Target};
+use prism::shade::Target;
 use prism::{Camera, FrameSize, Lights, Projection};
 
 fn targets(c: &mut Criterion) {
@@ -39,14 +39,7 @@ fn targets(c: &mut Criterion) {
         .lights
         .push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::ONE);
     let bounds = scene.bounds().expect("FlightHelmet has bounds");
-    let config = FrameConfig {
-        shade: ShadeConfig {
-            shading: Shading::Phong,
-            lighting: Lighting::Blinn,
-            ..ShadeConfig::default()
-        },
-        ..FrameConfig::new()
-    };
+    let config = common::blinn_phong_frame();
     for (w, h) in [(1920, 1080), (3840, 2160)] {
         let size = FrameSize::new(w, h).expect("a valid size");
         let projection = Projection::Perspective {

@@ -134,6 +134,20 @@ pub fn screen(scene: &Scene, camera: &Camera) -> (ScreenTriangles, Vec<u32>) {
     (tris, selection)
 }
 
+/// The frame the frame benches time: per-pixel (Phong) shading with Blinn-Phong lighting, the
+/// other options at their defaults (z-buffer, back faces culled, sRGB output).
+pub fn blinn_phong_frame() -> prism::pipeline::FrameConfig {
+    use prism::shade::{Lighting, ShadeConfig, Shading};
+    prism::pipeline::FrameConfig {
+        shade: ShadeConfig {
+            shading: Shading::Phong,
+            lighting: Lighting::Blinn,
+            ..ShadeConfig::default()
+        },
+        ..prism::pipeline::FrameConfig::new()
+    }
+}
+
 /// A rayon pool of `threads` threads.
 pub fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
