@@ -639,30 +639,13 @@ impl Prim {
         };
         let b = tri.bbox();
         // (The setup has tested boxes of up to `bin::TINY_BOX` pixels already.)
-        if pixels(&b) <= TINY_BOX && pixels(&b) > bin::TINY_BOX as u64 {
-            let e = Prim { tri, zlo: 0.0 }.edges(tris);
-            let mut any = false;
-            for y in b.y0..b.y1 {
-                for x in b.x0..b.x1 {
-                    let (dx, dy) = (i64::from(x - e.ox), i64::from(y - e.oy));
-                    any |= (0..3).all(|i| e.c[i] + e.a[i] * dx + e.b[i] * dy >= 0);
-                }
-            }
-            if !any {
-                return Some(Prim::dead(row));
-            }
+        if pixels(&b) <= TINY_BOX
+            && pixels(&b) > bin::TINY_BOX as u64
+            && !bin::covers_a_centre(&bin::wide_edges(tris.xy[r]), &b)
+        {
+            return Some(Prim::dead(row));
         }
-        let c = [
-            tri.depth_at(b.x0, b.y0),
-            tri.depth_at(b.x1 - 1, b.y0),
-            tri.depth_at(b.x0, b.y1 - 1),
-            tri.depth_at(b.x1 - 1, b.y1 - 1),
-        ];
-        let zlo = if c.iter().any(|v| v.is_nan()) {
-            f32::NEG_INFINITY
-        } else {
-            c[0].min(c[1]).min(c[2]).min(c[3])
-        };
+        let zlo = corner_depths(&tri, &b).map_or(f32::NEG_INFINITY, min4);
         Some(Prim { tri, zlo })
     }
 
@@ -755,39 +738,37 @@ impl Prim {
     /// the plane gives NaN.
     #[inline]
     fn max_depth(&self, w: &PixelRect) -> f32 {
-        let t = &self.tri;
-        let c = [
-            t.depth_at(w.x0, w.y0),
-            t.depth_at(w.x1 - 1, w.y0),
-            t.depth_at(w.x0, w.y1 - 1),
-            t.depth_at(w.x1 - 1, w.y1 - 1),
-        ];
-        if c.iter().any(|v| v.is_nan()) {
-            f32::INFINITY
-        } else {
-            c[0].max(c[1]).max(c[2]).max(c[3])
-        }
+        corner_depths(&self.tri, w).map_or(f32::INFINITY, |c| c[0].max(c[1]).max(c[2]).max(c[3]))
     }
 
     /// A lower bound of `depth_at` over the pixels of `w` the triangle covers.
     #[inline]
     fn min_depth(&self, w: &PixelRect) -> f32 {
-        let t = &self.tri;
         let r = intersect(&self.bbox(), w);
         if r.is_empty() {
             return f32::INFINITY;
         }
-        let c = [
-            t.depth_at(r.x0, r.y0),
-            t.depth_at(r.x1 - 1, r.y0),
-            t.depth_at(r.x0, r.y1 - 1),
-            t.depth_at(r.x1 - 1, r.y1 - 1),
-        ];
-        if c.iter().any(|v| v.is_nan()) {
-            return self.zlo;
-        }
-        c[0].min(c[1]).min(c[2]).min(c[3]).max(self.zlo)
+        corner_depths(&self.tri, &r).map_or(self.zlo, |c| min4(c).max(self.zlo))
     }
+}
+
+/// The computed depths at the four corner pixels of `r` (not empty): their minimum and maximum
+/// are the extremes of `depth_at` over `r`, bit for bit (see the module docs); `None` if one of
+/// them is NaN.
+#[inline]
+fn corner_depths(t: &Tri, r: &PixelRect) -> Option<[f32; 4]> {
+    let c = [
+        t.depth_at(r.x0, r.y0),
+        t.depth_at(r.x1 - 1, r.y0),
+        t.depth_at(r.x0, r.y1 - 1),
+        t.depth_at(r.x1 - 1, r.y1 - 1),
+    ];
+    (!c.iter().any(|v| v.is_nan())).then_some(c)
+}
+
+#[inline]
+fn min4(c: [f32; 4]) -> f32 {
+    c[0].min(c[1]).min(c[2]).min(c[3])
 }
 
 /// The most pixels of the tile a window is resolved in ([`Worker::resolve_pixels`]): larger

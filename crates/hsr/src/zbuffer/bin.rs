@@ -238,22 +238,11 @@ pub fn setup_tri(xy: [glam::IVec2; 3], z: [f32; 3], size: FrameSize, row: u32) -
     }
     let sign: i64 = if raw > 0 { 1 } else { -1 };
     let area2 = raw * sign;
-    let s1 = i64::from(one);
-    let (fa, fb, fc, sc) = edges(xy, sign);
+    let (fa, fb, fc, scaled) = edges(xy, sign);
+    let (sa, sb, sc) = (scaled.a, scaled.b, scaled.c);
     let (x0, y0) = (bbox.x0, bbox.y0);
-    let sa = fa.map(|a| a / s1);
-    let sb = fb.map(|b| b / s1);
-    if bbox.width() * bbox.height() <= TINY_BOX {
-        let mut any = false;
-        for y in bbox.y0..bbox.y1 {
-            for x in bbox.x0..bbox.x1 {
-                let (x, y) = (i64::from(x), i64::from(y));
-                any |= (0..3).all(|i| sa[i] * x + sb[i] * y + sc[i] >= 0);
-            }
-        }
-        if !any {
-            return Setup::Empty;
-        }
+    if bbox.width() * bbox.height() <= TINY_BOX && !covers_a_centre(&scaled, &bbox) {
+        return Setup::Empty;
     }
     let af = area2 as f64;
     let ev = |i: usize| (fa[i] * i64::from(x0) + fb[i] * i64::from(y0) + fc[i]) as f64 / af;
@@ -290,20 +279,15 @@ pub fn setup_tri(xy: [glam::IVec2; 3], z: [f32; 3], size: FrameSize, row: u32) -
         tri.b[i] = sb[i] as i32;
         tri.c[i] = c as i32;
     }
-    let wide = (!narrow).then_some(WideEdges {
-        a: sa,
-        b: sb,
-        c: sc,
-    });
-    Setup::Tri(tri, wide)
+    Setup::Tri(tri, (!narrow).then_some(scaled))
 }
 
 /// The shared setup's full-scale edge functions of a triangle whose `orient2d` has sign `sign`
-/// (`a`, `b`, `c`: `E = a·x + b·y + c`, positive inside), and the scaled offsets with the fill
-/// rule folded in: `(c − bias) / SUBPIXEL_ONE`, rounded down.
+/// (`a`, `b`, `c`: `E = a·x + b·y + c`, positive inside), and their exact scaled form: `a` and
+/// `b` divided by `SUBPIXEL_ONE` (they are multiples of it), the offsets with the fill rule
+/// folded in, `(c − bias) / SUBPIXEL_ONE` rounded down.
 #[inline(always)]
-#[allow(clippy::type_complexity)]
-fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], [i64; 3]) {
+fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], WideEdges) {
     let s1 = i64::from(SUBPIXEL_ONE);
     let mut fa = [0i64; 3];
     let mut fb = [0i64; 3];
@@ -323,7 +307,27 @@ fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], [i64
         fc[i] = c;
         sc[i] = (c - i64::from(!top_left)).div_euclid(s1);
     }
-    (fa, fb, fc, sc)
+    let scaled = WideEdges {
+        a: fa.map(|a| a / s1),
+        b: fb.map(|b| b / s1),
+        c: sc,
+    };
+    (fa, fb, fc, scaled)
+}
+
+/// Whether the exact scaled edges `w` (frame coordinates) cover the centre of a pixel of `b`:
+/// every pixel tested (for tiny boxes).
+#[inline(always)]
+#[must_use]
+pub fn covers_a_centre(w: &WideEdges, b: &PixelRect) -> bool {
+    let mut any = false;
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
+            let (x, y) = (i64::from(x), i64::from(y));
+            any |= (0..3).all(|i| w.a[i] * x + w.b[i] * y + w.c[i] >= 0);
+        }
+    }
+    any
 }
 
 /// The exact scaled edges of a triangle with area (the ones [`setup_tri`] returns for a wide
@@ -335,13 +339,7 @@ pub fn wide_edges(xy: [glam::IVec2; 3]) -> WideEdges {
     } else {
         -1
     };
-    let (fa, fb, _, sc) = edges(xy, sign);
-    let s1 = i64::from(SUBPIXEL_ONE);
-    WideEdges {
-        a: fa.map(|a| a / s1),
-        b: fb.map(|b| b / s1),
-        c: sc,
-    }
+    edges(xy, sign).3
 }
 
 /// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists).
