@@ -42,11 +42,7 @@ fn targets(c: &mut Criterion) {
     let config = common::blinn_phong_frame();
     for (w, h) in [(1920, 1080), (3840, 2160)] {
         let size = FrameSize::new(w, h).expect("a valid size");
-        let projection = Projection::Perspective {
-            fov_y: 45f32.to_radians(),
-            near: 0.1,
-            far: 100.0,
-        };
+        let projection = Projection::perspective_default();
         let camera = Camera::fit_from(&bounds, Vec3::new(0.45, 0.35, 1.0), projection, size);
         let mut group = c.benchmark_group(format!("targets/FlightHelmet/{w}x{h}"));
         group
@@ -54,7 +50,6 @@ fn targets(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(500))
             .measurement_time(Duration::from_secs(2));
         let mut frame = Frame::new(&camera);
-        let mut rgb8 = vec![0u8; 3 * size.pixels()];
         for threads in [2, 1] {
             let pool = common::pool(threads);
             group.bench_function(format!("frame/{threads}-threads"), |b| {
@@ -65,7 +60,7 @@ fn targets(c: &mut Criterion) {
             if w != 1920 {
                 continue;
             }
-            pool.install(|| pipeline::render(&scene, &camera, &config, &mut frame));
+            // The frame bench left the frame prepared: the visibility benches time the pass alone.
             for hsr in [HsrAlgorithm::ZBuffer, HsrAlgorithm::Warnock] {
                 let config = FrameConfig { hsr, ..config };
                 group.bench_function(
@@ -81,6 +76,7 @@ fn targets(c: &mut Criterion) {
                     },
                 );
             }
+            // The z-buffer's visibility again, for the shading bench.
             pool.install(|| pipeline::render(&scene, &camera, &config, &mut frame));
             group.bench_function(format!("shade/{threads}-threads"), |b| {
                 pool.install(|| {
@@ -91,7 +87,7 @@ fn targets(c: &mut Criterion) {
                             &frame.vis,
                             &camera,
                             &config.shade,
-                            Target::Srgb8(&mut rgb8),
+                            Target::Srgb8(&mut frame.rgb8),
                         ))
                     });
                 });

@@ -40,9 +40,10 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
     let mut reference = VisibilityBuffer::new(tris.size);
     let rs = zbuffer::render_reference(tris, selection, &mut reference);
     let mut outs = Vec::new();
-    for threads in [1, 2] {
+    let pools = [pool(1), pool(2)];
+    for (threads, pool) in [1, 2].into_iter().zip(&pools) {
         let mut v = VisibilityBuffer::new(FrameSize::new(3, 5).unwrap());
-        let s = pool(threads).install(|| zbuffer::render_into(tris, selection, &mut v));
+        let s = pool.install(|| zbuffer::render_into(tris, selection, &mut v));
         outs.push((format!("{threads} threads"), v, s));
     }
     for blocks in [BlockWidth::Auto, BlockWidth::Four, BlockWidth::Eight] {
@@ -53,7 +54,7 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
             v.depth.fill(-3.0);
             let config = ZBufferConfig { parallel, blocks };
             // Two threads, so `parallel` runs the banded pass.
-            let s = pool(2).install(|| zbuffer::render_with(tris, selection, &mut v, &config));
+            let s = pools[1].install(|| zbuffer::render_with(tris, selection, &mut v, &config));
             outs.push((format!("{blocks:?} blocks, parallel {parallel}"), v, s));
         }
     }

@@ -629,7 +629,7 @@ impl Prim {
     /// picture, only which windows need splitting).
     fn new(tris: &ScreenTriangles, row: u32) -> Option<Prim> {
         let r = row as usize;
-        let tri = match bin::setup_tri(tris.xy[r], tris.z[r], tris.size, row) {
+        let tri = match bin::setup_tri::<TINY_BOX>(tris.xy[r], tris.z[r], tris.size, row) {
             Setup::ZeroArea => return None,
             Setup::Empty => return Some(Prim::dead(row)),
             Setup::Tri(tri, wide) => Tri {
@@ -638,13 +638,6 @@ impl Prim {
             },
         };
         let b = tri.bbox();
-        // (The setup has tested boxes of up to `bin::TINY_BOX` pixels already.)
-        if pixels(&b) <= TINY_BOX
-            && pixels(&b) > bin::TINY_BOX as u64
-            && !bin::covers_a_centre(&bin::wide_edges(tris.xy[r]), &b)
-        {
-            return Some(Prim::dead(row));
-        }
         let zlo = corner_depths(&tri, &b).map_or(f32::NEG_INFINITY, min4);
         Some(Prim { tri, zlo })
     }
@@ -778,7 +771,7 @@ const TILE_PIXELS: usize = 1 << 16;
 
 /// Bboxes of at most this many pixels are tested pixel by pixel for coverage
 /// ([`Prim::new`]).
-const TINY_BOX: u64 = 8;
+const TINY_BOX: i32 = 8;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Class {

@@ -27,8 +27,9 @@
 //!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
 //!    test as branch-free lane selects written on integer masks (the form LLVM turns into SIMD;
 //!    boolean selects were scalarised into branches). The block loops are compiled twice, 8
-//!    lanes for AVX2 and 4 for the baseline target, picked at run time ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values
-//!    do not fit `i32`, is drawn span by span: per row the exact covered column range is solved
+//!    lanes for AVX2 and 4 for the baseline target, picked at run time
+//!    ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values do not fit `i32`, is
+//!    drawn span by span: per row the exact covered column range is solved
 //!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
 //!    with no edge test at all.
 //!
@@ -63,7 +64,7 @@ use std::sync::{Mutex, TryLockError};
 /// Pixels per block in the widest inner loop (AVX2); the baseline loop uses 4.
 pub const LANES: usize = 8;
 
-/// The lane-block width of the z-buffer's inner loops: a switch for tests and benchmarks.
+/// The lane-block width of the z-buffer's inner loops: a switch for tests.
 /// Every choice gives the same bits: each pixel's coverage and depth are the same expressions
 /// whatever the block width.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

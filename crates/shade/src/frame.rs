@@ -546,9 +546,9 @@ pub(crate) struct BandPixels<'a> {
     pub(crate) out: BandOut<'a>,
 }
 
-/// Pixels per band at most, once a band has more than one row: with a linear target the band's
-/// planes (12 bytes a pixel), its ids and its encoded bytes then stay in a core's L2 cache
-/// between shading and encoding.
+/// Pixels per band at most, once a band has more than one row: with a linear image the band's
+/// planes (12 bytes a pixel), its ids (and, for [`crate::Target::Both`], its encoded bytes) then
+/// stay in a core's L2 cache between shading and encoding.
 const BAND_PIXELS: usize = 32 * 1024;
 
 /// Rows per band of a frame `width` pixels wide: up to [`BAND_ROWS`], fewer for wide frames.

@@ -22,7 +22,8 @@
 //! 2. **Light** (vectorised, per batch): each step is a loop over the batch's columns —
 //!    normalise the normals, the directions to the viewer, then per directional light `N·L`, the
 //!    specular cosine, the power, and the sum as a select — so the compiler evaluates 4 pixels
-//!    per instruction instead of one `Vec3` at a time. A point light adds one more column loop
+//!    per instruction (8 in the AVX2 copy of [`light_batch`], picked at run time) instead of
+//!    one `Vec3` at a time. A point light adds one more column loop
 //!    first (the direction to it and the attenuated intensity per pixel; 2× faster than the
 //!    scalar loop on sphere-10k at 1080p); spot lights (cones, flaps) keep a scalar loop over
 //!    the batch. The per-light constants are

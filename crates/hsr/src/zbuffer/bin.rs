@@ -180,7 +180,7 @@ pub fn setup(
     row: u32,
     chunk: &mut Chunk,
 ) -> bool {
-    match setup_tri(xy, z, size, row) {
+    match setup_tri::<TINY_BOX>(xy, z, size, row) {
         Setup::ZeroArea => false,
         Setup::Empty => true,
         Setup::Tri(mut tri, wide) => {
@@ -199,8 +199,8 @@ pub fn setup(
 pub enum Setup {
     /// Zero area: no triangle (the shared setup rejects it too).
     ZeroArea,
-    /// Set up, but it covers no pixel centre: its box misses the frame, or is a tiny box
-    /// ([`TINY_BOX`]) with no covered centre.
+    /// Set up, but it covers no pixel centre: its box misses the frame, or is a tiny box (of
+    /// at most `TINY` pixels) with no covered centre.
     Empty,
     /// A triangle to draw; when its edge values do not fit `i32` over the box, also its exact
     /// `i64` edges (and [`Tri::wide`] is to be set to where the caller keeps them).
@@ -210,12 +210,18 @@ pub enum Setup {
 /// Sets up one triangle with exactly the arithmetic of `TriangleSetup::from_vertices` (so the
 /// depth plane has the same bits).
 ///
-/// Triangles whose box is at most [`TINY_BOX`] pixels are tested pixel by pixel first (exact
-/// integer edge tests) and dropped when they cover no pixel centre, before any floating-point
-/// work: in dense meshes a large share of the triangles fall between pixel centres.
+/// Triangles whose box is at most `TINY` pixels are tested pixel by pixel first (exact integer
+/// edge tests) and dropped when they cover no pixel centre, before any floating-point work: in
+/// dense meshes a large share of the triangles fall between pixel centres. The z-buffer uses
+/// [`TINY_BOX`]; Warnock tests larger boxes (a dropped triangle is no candidate anywhere).
 #[inline(always)]
 #[must_use]
-pub fn setup_tri(xy: [glam::IVec2; 3], z: [f32; 3], size: FrameSize, row: u32) -> Setup {
+pub fn setup_tri<const TINY: i32>(
+    xy: [glam::IVec2; 3],
+    z: [f32; 3],
+    size: FrameSize,
+    row: u32,
+) -> Setup {
     let raw = orient2d(xy[0], xy[1], xy[2]);
     if raw == 0 {
         return Setup::ZeroArea;
@@ -241,7 +247,7 @@ pub fn setup_tri(xy: [glam::IVec2; 3], z: [f32; 3], size: FrameSize, row: u32) -
     let (fa, fb, fc, scaled) = edges(xy, sign);
     let (sa, sb, sc) = (scaled.a, scaled.b, scaled.c);
     let (x0, y0) = (bbox.x0, bbox.y0);
-    if bbox.width() * bbox.height() <= TINY_BOX && !covers_a_centre(&scaled, &bbox) {
+    if bbox.width() * bbox.height() <= TINY && !covers_a_centre(&scaled, &bbox) {
         return Setup::Empty;
     }
     let af = area2 as f64;
@@ -318,8 +324,7 @@ fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], Wide
 /// Whether the exact scaled edges `w` (frame coordinates) cover the centre of a pixel of `b`:
 /// every pixel tested (for tiny boxes).
 #[inline(always)]
-#[must_use]
-pub fn covers_a_centre(w: &WideEdges, b: &PixelRect) -> bool {
+fn covers_a_centre(w: &WideEdges, b: &PixelRect) -> bool {
     let mut any = false;
     for y in b.y0..b.y1 {
         for x in b.x0..b.x1 {

@@ -425,7 +425,7 @@ fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::zbuffer::bin::{Setup, setup_tri};
+    use crate::zbuffer::bin::{Setup, TINY_BOX, setup_tri};
     use glam::IVec2;
     use prism_core::FrameSize;
     use prism_core::raster::SUBPIXEL_ONE;
@@ -451,7 +451,7 @@ mod tests {
             let base = IVec2::new(next(97 * SUBPIXEL_ONE), next(61 * SUBPIXEL_ONE));
             let xy = [0, 1, 2].map(|_| base + IVec2::new(next(reach), next(reach)) - reach / 2);
             let z = [0, 1, 2].map(|_| next(1000) as f32 / 1000.0);
-            if let Setup::Tri(mut t, w) = setup_tri(xy, z, size, row) {
+            if let Setup::Tri(mut t, w) = setup_tri::<TINY_BOX>(xy, z, size, row) {
                 if let Some(w) = w {
                     t.wide = wide.len() as u32;
                     wide.push(w);
