@@ -430,14 +430,76 @@ fn bvh_and_list_identical_on_large_scenes() {
     bvh_equals_list("field", &build(&field), size);
     match shared() {
         Some(s) => {
-            let path = s.join("models/FlightHelmet/glTF/FlightHelmet.gltf");
-            match prism_io::load(&path) {
-                Ok(l) => bvh_equals_list("FlightHelmet", &l.scene, size),
-                Err(e) => println!("skipping FlightHelmet: {e}"),
+            // FlightHelmet lists its triangles in mesh order; the Stanford bunny's scan lists
+            // them in no spatial order, so the BVH's groups are formed along a Morton curve.
+            for (name, file) in [
+                ("FlightHelmet", "models/FlightHelmet/glTF/FlightHelmet.gltf"),
+                ("StanfordBunny", "models/StanfordBunny/stanford-bunny.obj"),
+            ] {
+                match prism_io::load(&s.join(file)) {
+                    Ok(l) => bvh_equals_list(name, &l.scene, size),
+                    Err(e) => println!("skipping {name}: {e}"),
+                }
             }
         }
-        None => println!("skipping: ../shared not found"),
+        None => println!("skipping the shared models: ../shared not found"),
     }
+}
+
+/// A selection in no spatial order (a mesh's rows shuffled) gives the same buffers as the
+/// mesh order, and the BVH variant's queries visit about as many nodes: its groups are formed
+/// along a Morton curve then, not of consecutive rows (which would span the whole mesh, and
+/// every window's query would visit most of the tree).
+#[test]
+fn shuffled_selection_is_grouped_spatially() {
+    let field = prism_core::procedural::wavy_field(80, 4.0, 0.25);
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(&field, m, false);
+    let scene = b.build().unwrap();
+    let size = FrameSize::new(480, 270).unwrap();
+    let camera = Camera::fit(
+        &scene.bounds().unwrap(),
+        Projection::perspective_default(),
+        size,
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let ordered = all_rows(&tris);
+    // A fixed pseudo-random permutation (Fisher-Yates with a linear congruential generator).
+    let mut shuffled = ordered.clone();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    for i in (1..shuffled.len()).rev() {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        shuffled.swap(i, (state >> 33) as usize % (i + 1));
+    }
+    let reference = zbuffer::render(&tris, &ordered);
+    let config = WarnockConfig::default();
+    let (a, sa) = pool(2).install(|| warnock::render(&tris, &ordered, &config));
+    let (b, sb) = pool(2).install(|| warnock::render(&tris, &shuffled, &config));
+    let (b1, sb1) = pool(1).install(|| warnock::render(&tris, &shuffled, &config));
+    assert!(
+        a == reference && b == reference,
+        "Warnock differs from the z-buffer"
+    );
+    assert_eq!(depth_bits(&a), depth_bits(&b));
+    assert_eq!(
+        (&b, &sb),
+        (&b1, &sb1),
+        "the shuffled order differs by thread count"
+    );
+    assert_eq!(sa.windows_per_level, sb.windows_per_level);
+    println!(
+        "BVH nodes visited: mesh order {}, shuffled {}",
+        sa.bvh_nodes_visited, sb.bvh_nodes_visited
+    );
+    assert!(
+        sb.bvh_nodes_visited <= 2 * sa.bvh_nodes_visited,
+        "shuffled rows visit {} BVH nodes, the mesh order {}",
+        sb.bvh_nodes_visited,
+        sa.bvh_nodes_visited
+    );
 }
 
 /// `pixel_window = 1` (the classic descent to single pixels), 64, 256, 512, 1024, the default 2048

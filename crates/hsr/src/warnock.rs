@@ -76,7 +76,13 @@
 //! consecutive selected rows: each group's screen-space box (x, y the pixel bboxes, z the depth
 //! ranges, united) is one obvhs primitive, so the build handles a quarter of the triangles (rows
 //! that follow each other in a mesh are mostly neighbours on screen, so a group's box is barely
-//! larger than a leaf of four triangles would be). obvhs runs with its cheapest settings
+//! larger than a leaf of four triangles would be). Not every file lists its triangles so: a
+//! sample of groups is checked first (`coherent`), and a selection in no spatial order (the
+//! Stanford bunny's scan: its groups' boxes are 460 times their triangles', and the queries
+//! visited 12 times the nodes FlightHelmet's do) is reordered along a Morton curve of the rows'
+//! box centres before the setup (`spatial_order`, a two-pass counting sort; 2.4× faster on
+//! the bunny at 1080p). The picture does not depend on the order of the rows, only the work
+//! does. obvhs runs with its cheapest settings
 //! (`fastest_build`: PLOC with the minimum search radius, no reinsertion, no collapse; its
 //! buffers are kept between frames, see `BUILDER`), on one thread while the triangles are set
 //! up on the others, in selection order. The tree is laid out depth first in 16-byte nodes (a
@@ -405,8 +411,18 @@ pub fn render_into(
         vis.id.fill(VisibilityBuffer::NONE);
     }
     let tables = TABLES.with_borrow_mut(std::mem::take);
+    let mut spatial = ORDER.with_borrow_mut(std::mem::take);
     let (tables, bvh) = match config.candidates {
         Candidates::Bvh => {
+            // The BVH groups consecutive rows: when the selection order is not spatially
+            // coherent, the rows are reordered along a Morton curve first (the picture does
+            // not depend on the order of the rows, only the work does).
+            let selection = if coherent(tris, selection) {
+                selection
+            } else {
+                spatial_order(tris, selection, &mut spatial);
+                &spatial.rows[..]
+            };
             // obvhs builds over groups of `GROUP` consecutive selected rows (their screen-space
             // boxes, united); the triangles are set up in selection order meanwhile, and each
             // obvhs leaf (one group) becomes a flat leaf over its contiguous rows.
@@ -559,6 +575,7 @@ pub fn render_into(
     }
     if tables.prims.capacity() <= BUILDER_KEEP {
         TABLES.with_borrow_mut(|t| *t = tables);
+        ORDER.with_borrow_mut(|o| *o = spatial);
     }
     stats
 }
@@ -954,6 +971,116 @@ fn refit(nodes: &mut [Node], boxes: &[PixelRect], zlo: &[f32], parallel: bool) {
                 link: n.link,
             };
         }
+    }
+}
+
+/// Spatial reordering of the selection for the BVH's groups, kept between frames on each
+/// thread: the order, and scratch for its keys and the first sort pass.
+#[derive(Default)]
+struct Order {
+    rows: Vec<u32>,
+    keys: Vec<u16>,
+    tmp: Vec<(u16, u32)>,
+}
+
+thread_local! {
+    static ORDER: RefCell<Order> = RefCell::new(Order::default());
+}
+
+/// Groups sampled by [`coherent`]: every `COHERENCE_SAMPLE`th.
+const COHERENCE_SAMPLE: usize = 8;
+
+/// How much larger than its rows' boxes together a group's box may be, on average, for the
+/// selection order to be kept ([`coherent`]).
+const COHERENCE_LIMIT: f64 = 16.0;
+
+/// A row's box in sub-pixel units: `(min, max)` of its vertices.
+#[inline]
+fn subpixel_box(tris: &ScreenTriangles, row: u32) -> (glam::IVec2, glam::IVec2) {
+    let xy = &tris.xy[row as usize];
+    (xy[0].min(xy[1]).min(xy[2]), xy[0].max(xy[1]).max(xy[2]))
+}
+
+/// Whether groups of [`GROUP`] consecutive rows of `selection` are compact on screen: the
+/// boxes of a sample of groups are on average at most [`COHERENCE_LIMIT`] times the area of
+/// their rows' boxes together. Rows that follow each other in a mesh are usually neighbours
+/// (FlightHelmet: 1.9×, BrainStem 3.5×), but not in every file: the Stanford bunny's scan lists
+/// its triangles in no spatial order (460×), and grouping them as they come gives boxes
+/// spanning most of the model, which every window's query then visits.
+fn coherent(tris: &ScreenTriangles, selection: &[u32]) -> bool {
+    let area = |(lo, hi): (glam::IVec2, glam::IVec2)| {
+        let d = (hi - lo).as_dvec2() + 1.0;
+        d.x * d.y
+    };
+    let (mut union, mut rows) = (0.0, 0.0);
+    for group in selection.chunks(GROUP).step_by(COHERENCE_SAMPLE) {
+        let (mut lo, mut hi) = subpixel_box(tris, group[0]);
+        for &row in group {
+            let b = subpixel_box(tris, row);
+            rows += area(b);
+            (lo, hi) = (lo.min(b.0), hi.max(b.1));
+        }
+        union += area((lo, hi));
+    }
+    union <= COHERENCE_LIMIT * rows
+}
+
+/// Spreads the low 8 bits of `v` to the even bits of a `u16`.
+#[inline]
+fn spread8(v: u32) -> u16 {
+    let mut v = v & 0xff;
+    v = (v | (v << 4)) & 0x0f0f;
+    v = (v | (v << 2)) & 0x3333;
+    ((v | (v << 1)) & 0x5555) as u16
+}
+
+/// `selection` reordered along a Morton curve over a grid of at most 256 × 256 cells on the
+/// frame, by the cell of each row's box centre (stable: rows of a cell keep their selection
+/// order). Two passes of a byte-wide counting sort: linear in the rows.
+fn spatial_order(tris: &ScreenTriangles, selection: &[u32], order: &mut Order) {
+    let side = i64::from(tris.size.width().max(tris.size.height()));
+    // Cells of 2^shift sub-pixel units: the fewest that still put the frame's last sub-pixel
+    // in cell 255 or before.
+    let shift = ((side << SUBPIXEL_BITS) - 1)
+        .max(1)
+        .ilog2()
+        .saturating_sub(7);
+    let Order { rows, keys, tmp } = order;
+    keys.clear();
+    keys.extend(selection.iter().map(|&row| {
+        let (lo, hi) = subpixel_box(tris, row);
+        let c = (lo.as_i64vec2() + hi.as_i64vec2()) / 2;
+        let cell = |v: i64| (v.max(0) >> shift).min(255) as u32;
+        spread8(cell(c.x)) | (spread8(cell(c.y)) << 1)
+    }));
+    // Low byte first, then the high byte (each pass stable).
+    let mut count = [0u32; 257];
+    for &k in keys.iter() {
+        count[usize::from(k & 0xff) + 1] += 1;
+    }
+    for b in 0..256 {
+        count[b + 1] += count[b];
+    }
+    tmp.clear();
+    tmp.resize(selection.len(), (0, 0));
+    for (&k, &row) in keys.iter().zip(selection) {
+        let at = &mut count[usize::from(k & 0xff)];
+        tmp[*at as usize] = (k, row);
+        *at += 1;
+    }
+    let mut count = [0u32; 257];
+    for &(k, _) in tmp.iter() {
+        count[usize::from(k >> 8) + 1] += 1;
+    }
+    for b in 0..256 {
+        count[b + 1] += count[b];
+    }
+    rows.clear();
+    rows.resize(selection.len(), 0);
+    for &(k, row) in tmp.iter() {
+        let at = &mut count[usize::from(k >> 8)];
+        rows[*at as usize] = row;
+        *at += 1;
     }
 }
 
@@ -1696,7 +1823,76 @@ fn split(w: &PixelRect) -> impl Iterator<Item = PixelRect> {
 mod tests {
     use super::*;
     use obvhs::bvh2::builder::build_bvh2;
+    use prism_core::{FrameSize, TriangleId};
     use std::time::Duration;
+
+    /// A grid of small triangles over a 256 × 128 frame, row by row (spatially coherent).
+    fn grid() -> ScreenTriangles {
+        let one = 1 << SUBPIXEL_BITS;
+        let mut t = ScreenTriangles {
+            size: FrameSize::new(256, 128).unwrap(),
+            ..ScreenTriangles::default()
+        };
+        for y in 0..32 {
+            for x in 0..64 {
+                let p = |dx: i32, dy: i32| glam::IVec2::new((4 * x + dx) * one, (4 * y + dy) * one);
+                t.source.push(TriangleId(t.xy.len() as u32));
+                t.xy.push([p(0, 0), p(3, 0), p(0, 3)]);
+                t.z.push([0.5; 3]);
+                t.inv_w.push([1.0; 3]);
+                t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+            }
+        }
+        t
+    }
+
+    /// `rows` in a fixed pseudo-random order.
+    fn shuffle(rows: &mut [u32]) {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for i in (1..rows.len()).rev() {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            rows.swap(i, (state >> 33) as usize % (i + 1));
+        }
+    }
+
+    /// Rows in mesh order are coherent; the same rows shuffled are not.
+    #[test]
+    fn coherence_tells_mesh_order_from_no_order() {
+        let t = grid();
+        let mut rows: Vec<u32> = (0..t.len() as u32).collect();
+        assert!(coherent(&t, &rows));
+        shuffle(&mut rows);
+        assert!(!coherent(&t, &rows));
+    }
+
+    /// The spatial order is a permutation of the selection, sorted by the Morton key of each
+    /// row's box centre, ties in selection order; and its groups are as compact as the mesh
+    /// order's.
+    #[test]
+    fn spatial_order_is_a_stable_morton_sort() {
+        let t = grid();
+        let mut rows: Vec<u32> = (0..t.len() as u32).collect();
+        shuffle(&mut rows);
+        let mut order = Order::default();
+        spatial_order(&t, &rows, &mut order);
+        let mut sorted = order.rows.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..t.len() as u32).collect::<Vec<_>>());
+        // The keys again (the frame's side is 256 pixels: cells of one pixel).
+        let key = |row: u32| {
+            let (lo, hi) = subpixel_box(&t, row);
+            let c = ((lo + hi) / 2) >> SUBPIXEL_BITS;
+            spread8(c.x as u32) | (spread8(c.y as u32) << 1)
+        };
+        let position = |row: u32| rows.iter().position(|&r| r == row).unwrap();
+        for w in order.rows.windows(2) {
+            let (a, b) = (key(w[0]), key(w[1]));
+            assert!(a < b || (a == b && position(w[0]) < position(w[1])));
+        }
+        assert!(coherent(&t, &order.rows));
+    }
 
     /// The sort key of the pixel-level scan orders depths as `total_cmp` does and gives them
     /// back exactly.
