@@ -6,7 +6,8 @@
 //! Group `frame/<scene>/<width>x<height>`: `prism-<algorithm>` (rayon's global pool),
 //! `prism-zbuffer-1thread` (the z-buffer frame on a one-thread pool: euc draws on one thread) and
 //! `euc`. Every Prism frame ends with the exact 8-bit sRGB encode; euc's fragment shader clamps
-//! and packs its colour. Throughput is pixels.
+//! and packs its colour. Throughput is pixels. Scenes: the procedural matrix and the real
+//! models of `../shared/models` ([`common::REAL_MODELS`], skipped with a message without it).
 //! Run: `cargo bench --bench frame` (`PRISM_BENCH_FULL=1` for the huge cases).
 #![allow(missing_docs)]
 
@@ -76,7 +77,7 @@ impl Pipeline for EucBlinn<'_> {
 
 fn frame_benches(c: &mut Criterion) {
     let mut cases = common::procedural_cases();
-    cases.extend(common::flight_helmet());
+    cases.extend(common::real_models());
     for case in &cases {
         let scene = &case.scene;
         let indices: Vec<u32> = scene.triangles.vertices.iter().flatten().copied().collect();

@@ -8,7 +8,8 @@
 //! (`geometry::transform_into`), `par-1t` and `par-2t` (the pipeline's `transform_parallel` on
 //! pools of 1 and 2 threads). Throughput is the selected (scene) triangles, so reports read in
 //! triangles per second. Scenes: procedural 1k–100k (1M and 4K with
-//! `PRISM_BENCH_FULL=1`), depth-complex sphere clouds, and FlightHelmet when ../shared exists.
+//! `PRISM_BENCH_FULL=1`), depth-complex sphere clouds, and the real models of ../shared/models
+//! (Duck to FlightHelmet, see `common::REAL_MODELS`) when it exists.
 //!
 //! Run: `cargo bench --bench hsr` (a few minutes), `PRISM_BENCH_FULL=1 cargo bench --bench hsr`,
 //! or filter: `cargo bench --bench hsr -- FlightHelmet/1920x1080`.
@@ -27,7 +28,7 @@ use prism::{ScreenTriangles, geometry};
 
 fn zbuffer_benches(c: &mut Criterion) {
     let mut cases = common::procedural_cases();
-    cases.extend(common::flight_helmet());
+    cases.extend(common::real_models());
     let (one, two) = (common::pool(1), common::pool(2));
     for case in &cases {
         for res in common::resolutions() {

@@ -2,6 +2,7 @@
 //! detection over the tables, in triangles per second; and the hidden-surface algorithms side by
 //! side on the same screen table (visibility only), in triangles per second.
 //!
+//! Scenes: a sphere and a field of 100k triangles and the real models of ../shared/models.
 //! `cargo bench --bench passes`; `PRISM_BENCH_FULL=1` adds the 1M-triangle cases.
 
 // `criterion_group!` generates an undocumented public function.
@@ -19,7 +20,7 @@ fn cases() -> Vec<common::Case> {
     if common::full() {
         cases.push(common::sphere(1_000_000));
     }
-    cases.extend(common::flight_helmet());
+    cases.extend(common::real_models());
     cases
 }
 

@@ -95,23 +95,57 @@ pub fn shared_models() -> Option<PathBuf> {
         .find(|m| m.is_dir())
 }
 
-/// FlightHelmet, or `None` (with a message) when ../shared is absent or it does not load.
-pub fn flight_helmet() -> Option<Case> {
+/// The real models of ../shared/models with enough triangles to time (name, file), smallest
+/// first.
+pub const REAL_MODELS: [(&str, &str); 7] = [
+    ("Duck", "Duck/glTF-Binary/Duck.glb"),
+    (
+        "LightsPunctualLamp",
+        "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
+    ),
+    ("UtahTeapot", "UtahTeapot/teapot.obj"),
+    (
+        "DamagedHelmet",
+        "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
+    ),
+    ("BrainStem", "BrainStem/glTF-Binary/BrainStem.glb"),
+    ("StanfordBunny", "StanfordBunny/stanford-bunny.obj"),
+    ("FlightHelmet", "FlightHelmet/glTF/FlightHelmet.gltf"),
+];
+
+/// One real model, or `None` (with a message) when ../shared is absent or it does not load.
+pub fn real_model(name: &str, file: &str) -> Option<Case> {
     let Some(models) = shared_models() else {
-        eprintln!("skipping FlightHelmet: ../shared not found");
+        eprintln!("skipping {name}: ../shared not found");
         return None;
     };
-    let path = models.join("FlightHelmet/glTF/FlightHelmet.gltf");
-    match prism::io::load(&path) {
+    match prism::io::load(&models.join(file)) {
         Ok(loaded) => Some(Case {
-            name: "FlightHelmet".into(),
+            name: name.into(),
             scene: loaded.scene,
         }),
         Err(e) => {
-            eprintln!("skipping FlightHelmet: {e}");
+            eprintln!("skipping {name}: {e}");
             None
         }
     }
+}
+
+/// Every model of [`REAL_MODELS`] that loads (none, with a message, without ../shared).
+pub fn real_models() -> Vec<Case> {
+    if shared_models().is_none() {
+        eprintln!("skipping the real models: ../shared not found");
+        return Vec::new();
+    }
+    REAL_MODELS
+        .iter()
+        .filter_map(|&(name, file)| real_model(name, file))
+        .collect()
+}
+
+/// FlightHelmet, or `None` (with a message) when ../shared is absent or it does not load.
+pub fn flight_helmet() -> Option<Case> {
+    real_model("FlightHelmet", "FlightHelmet/glTF/FlightHelmet.gltf")
 }
 
 /// The camera every bench uses: the scene fitted in a perspective view.
