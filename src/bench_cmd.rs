@@ -28,6 +28,10 @@ pub struct BenchArgs {
     /// Folder for report.md and the plots.
     #[arg(short = 'o', long = "out", default_value = "prism-bench")]
     pub out: PathBuf,
+    /// Also time this model file (glTF, GLB or OBJ) with every algorithm and shading mode, in a
+    /// table of real models (repeatable).
+    #[arg(long = "model", value_name = "FILE")]
+    pub models: Vec<PathBuf>,
 }
 
 /// One measured cell of the matrix.
@@ -115,7 +119,20 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         (Shading::Gouraud, "gouraud"),
         (Shading::Phong, "phong"),
     ];
-    let scenes = scenes(args.quick);
+    let mut scenes = scenes(args.quick);
+    for path in &args.models {
+        let loaded =
+            prism::io::load(path).with_context(|| format!("loading {}", path.display()))?;
+        let name = path.file_stem().map_or_else(
+            || path.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        scenes.push(BenchScene {
+            series: "models",
+            name,
+            scene: loaded.scene,
+        });
+    }
     let total = scenes.len() * HsrAlgorithm::ALL.len() * shadings.len();
     let mut rows = Vec::with_capacity(total);
     let started = Instant::now();
@@ -249,10 +266,15 @@ fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
         "\n![time against triangle count](time_vs_triangles.png)\n"
     );
     let _ = writeln!(s, "![time against depth complexity](time_vs_depth.png)\n");
+    factors(&mut s, rows);
     for (series, title) in [
         ("triangles", "Growing triangle count (one sphere)"),
         ("depth", "Growing depth complexity (sphere clouds)"),
+        ("models", "Real models"),
     ] {
+        if !rows.iter().any(|r| r.series == series) {
+            continue;
+        }
         let _ = writeln!(s, "## {title}\n");
         let _ = writeln!(
             s,
@@ -284,6 +306,56 @@ fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
         let _ = writeln!(s);
     }
     s
+}
+
+/// The visibility pass's time of `algorithm` on the row's scene with Phong shading.
+fn phong_hsr_ms(rows: &[Row], scene: &str, algorithm: HsrAlgorithm) -> Option<f64> {
+    rows.iter()
+        .find(|r| r.scene == scene && r.shading == "phong" && r.algorithm == algorithm.name())
+        .map(|r| r.hsr_ms)
+}
+
+/// The summary table: per scene of at least 10 000 triangles, Warnock (BVH) against the
+/// z-buffer and against the list variant (the issue's two Warnock targets), Phong rows.
+fn factors(s: &mut String, rows: &[Row]) {
+    let mut scenes: Vec<(&str, usize)> = Vec::new();
+    for r in rows.iter().filter(|r| r.triangles >= 10_000) {
+        if !scenes.iter().any(|&(n, _)| n == r.scene) {
+            scenes.push((&r.scene, r.triangles));
+        }
+    }
+    if scenes.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Warnock's factors (scenes of 10 000 triangles or more)\n"
+    );
+    let _ = writeln!(
+        s,
+        "Visibility pass, Phong rows: `warnock` (candidates from the BVH) over the z-buffer, and \
+         `warnock-list` (candidates passed down) over `warnock` (above 1: the BVH is faster).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| scene | triangles | zbuffer ms | warnock ms | warnock / zbuffer | warnock-list / warnock |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    for (scene, triangles) in scenes {
+        let ms = |a| phong_hsr_ms(rows, scene, a).unwrap_or(f64::NAN);
+        let (z, w, l) = (
+            ms(HsrAlgorithm::ZBuffer),
+            ms(HsrAlgorithm::Warnock),
+            ms(HsrAlgorithm::WarnockList),
+        );
+        let _ = writeln!(
+            s,
+            "| {scene} | {triangles} | {z:.3} | {w:.3} | {:.2} | {:.2} |",
+            w / z,
+            l / w
+        );
+    }
+    let _ = writeln!(s);
 }
 
 fn json(rows: &[Row], size: FrameSize) -> String {

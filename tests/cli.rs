@@ -201,3 +201,62 @@ fn camera_and_light_flags_apply() {
     assert!(!o.status.success());
     assert!(!stderr(&o).contains("panicked"));
 }
+
+/// The shared models folder (../shared/models), if present.
+fn shared_models() -> Option<PathBuf> {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared").join("models"))
+        .find(|m| m.is_dir())
+}
+
+/// `prism bench --quick` writes the report (tables for every algorithm and shading mode, the
+/// Warnock factors, the real-model table for `--model`), two plots of the plot size, and with
+/// `--json` one object with a row per scene, algorithm and shading mode.
+#[test]
+fn bench_writes_the_report_plots_and_json() {
+    let dir = tmp("bench");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut args = vec!["bench", "--quick", "--json", "-o", dir.to_str().unwrap()];
+    let duck = shared_models().map(|m| m.join("Duck/glTF-Binary/Duck.glb"));
+    if let Some(duck) = &duck {
+        args.extend(["--model", duck.to_str().unwrap()]);
+    } else {
+        println!("no ../shared: the report is checked without a real model");
+    }
+    let o = prism(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for heading in [
+        "## Warnock's factors",
+        "## Growing triangle count",
+        "## Growing depth complexity",
+    ] {
+        assert!(report.contains(heading), "no `{heading}` in the report");
+    }
+    assert_eq!(report.contains("## Real models"), duck.is_some());
+    for algorithm in ["zbuffer", "painter", "warnock", "warnock-list", "raycast"] {
+        for shading in ["flat", "gouraud", "phong"] {
+            assert!(
+                report.contains(&format!("| {algorithm} | {shading} |")),
+                "no {algorithm} / {shading} row"
+            );
+        }
+    }
+    for plot in ["time_vs_triangles.png", "time_vs_depth.png"] {
+        let img = image::open(dir.join(plot)).unwrap();
+        assert_eq!((img.width(), img.height()), (720, 450), "{plot}");
+    }
+    let json = String::from_utf8(o.stdout).unwrap();
+    let scenes = 6 + usize::from(duck.is_some());
+    assert_eq!(json.matches("\"algorithm\":").count(), scenes * 5 * 3);
+    let file = std::fs::read_to_string(dir.join("report.json")).unwrap();
+    assert!(json.trim_end() == file, "stdout and report.json differ");
+}
+
+#[test]
+fn bench_names_a_model_it_cannot_load() {
+    let missing = tmp("no-such-model.glb");
+    let o = prism(&["bench", "--quick", "--model", missing.to_str().unwrap()]);
+    assert_clean_failure(&o, "no-such-model.glb");
+}
