@@ -1,5 +1,6 @@
 //! `prism bench`: a fixed matrix of every hidden-surface algorithm ([`HsrAlgorithm::ALL`]) and
-//! shading mode over procedural scenes of growing triangle count and depth complexity. Writes a
+//! shading mode over procedural scenes of growing triangle count and depth complexity, and over
+//! the model files given with `--model`. Writes a
 //! Markdown report (`report.md`) with tables and two PNG plots drawn here into an RGB8 buffer
 //! (time against triangle count, time against depth complexity; one line per algorithm).
 //!
@@ -105,7 +106,8 @@ fn depth_complexity(frame: &Frame) -> f64 {
 /// Runs `prism bench`.
 ///
 /// # Errors
-/// When the output folder or a report file cannot be written.
+/// When a `--model` file does not load or has no triangles, or the output folder or a report
+/// file cannot be written.
 pub fn bench(args: &BenchArgs) -> Result<()> {
     let size = if args.quick {
         FrameSize::new(640, 480)
@@ -123,10 +125,22 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     for path in &args.models {
         let loaded =
             prism::io::load(path).with_context(|| format!("loading {}", path.display()))?;
-        let name = path.file_stem().map_or_else(
-            || path.display().to_string(),
-            |s| s.to_string_lossy().into_owned(),
-        );
+        // Checked now, not after minutes of timing the scenes before it.
+        if loaded.scene.bounds().is_none() {
+            anyhow::bail!("{}: the model has no triangles to time", path.display());
+        }
+        // Rows are matched by scene name: a repeated name gets a suffix, and a `|` would
+        // break the Markdown tables.
+        let stem = path
+            .file_stem()
+            .map_or_else(|| "model".into(), |s| s.to_string_lossy().replace('|', "/"));
+        let mut name = stem.clone();
+        for k in 2.. {
+            if !scenes.iter().any(|s| s.name == name) {
+                break;
+            }
+            name = format!("{stem}-{k}");
+        }
         scenes.push(BenchScene {
             series: "models",
             name,

@@ -211,18 +211,23 @@ fn shared_models() -> Option<PathBuf> {
 }
 
 /// `prism bench --quick` writes the report (tables for every algorithm and shading mode, the
-/// Warnock factors, the real-model table for `--model`), two plots of the plot size, and with
-/// `--json` one object with a row per scene, algorithm and shading mode.
+/// Warnock factors, the real-model table for `--model`, a repeated model under a new name), two
+/// plots of the plot size, and with `--json` one object with a row per scene, algorithm and
+/// shading mode.
 #[test]
 fn bench_writes_the_report_plots_and_json() {
     let dir = tmp("bench");
     let _ = std::fs::remove_dir_all(&dir);
     let mut args = vec!["bench", "--quick", "--json", "-o", dir.to_str().unwrap()];
-    let duck = shared_models().map(|m| m.join("Duck/glTF-Binary/Duck.glb"));
+    let duck = shared_models()
+        .map(|m| m.join("Duck/glTF-Binary/Duck.glb"))
+        .filter(|p| p.is_file());
     if let Some(duck) = &duck {
+        // Twice: the second copy is named Duck-2 (rows are matched by scene name).
+        args.extend(["--model", duck.to_str().unwrap()]);
         args.extend(["--model", duck.to_str().unwrap()]);
     } else {
-        println!("no ../shared: the report is checked without a real model");
+        println!("no ../shared Duck.glb: the report is checked without a real model");
     }
     let o = prism(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -235,6 +240,7 @@ fn bench_writes_the_report_plots_and_json() {
         assert!(report.contains(heading), "no `{heading}` in the report");
     }
     assert_eq!(report.contains("## Real models"), duck.is_some());
+    assert_eq!(report.contains("| Duck-2 | 4212 |"), duck.is_some());
     for algorithm in ["zbuffer", "painter", "warnock", "warnock-list", "raycast"] {
         for shading in ["flat", "gouraud", "phong"] {
             assert!(
@@ -248,15 +254,25 @@ fn bench_writes_the_report_plots_and_json() {
         assert_eq!((img.width(), img.height()), (720, 450), "{plot}");
     }
     let json = String::from_utf8(o.stdout).unwrap();
-    let scenes = 6 + usize::from(duck.is_some());
+    let scenes = 6 + 2 * usize::from(duck.is_some());
     assert_eq!(json.matches("\"algorithm\":").count(), scenes * 5 * 3);
     let file = std::fs::read_to_string(dir.join("report.json")).unwrap();
     assert!(json.trim_end() == file, "stdout and report.json differ");
 }
 
+/// A model that does not load, or has nothing to time, is named in a one-line error before
+/// any timing starts.
 #[test]
-fn bench_names_a_model_it_cannot_load() {
+fn bench_names_a_model_it_cannot_use() {
     let missing = tmp("no-such-model.glb");
     let o = prism(&["bench", "--quick", "--model", missing.to_str().unwrap()]);
     assert_clean_failure(&o, "no-such-model.glb");
+    let empty = tmp("bench-empty.gltf");
+    std::fs::write(
+        &empty,
+        br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[]}],"scene":0}"#,
+    )
+    .unwrap();
+    let o = prism(&["bench", "--quick", "--model", empty.to_str().unwrap()]);
+    assert_clean_failure(&o, "bench-empty.gltf: the model has no triangles");
 }

@@ -475,6 +475,12 @@ fn shuffled_selection_is_grouped_spatially() {
         shuffled.swap(i, (state >> 33) as usize % (i + 1));
     }
     let reference = zbuffer::render(&tris, &ordered);
+    let shuffled_reference = zbuffer::render(&tris, &shuffled);
+    assert!(
+        shuffled_reference == reference,
+        "the z-buffer depends on the row order"
+    );
+    assert_eq!(depth_bits(&shuffled_reference), depth_bits(&reference));
     let config = WarnockConfig::default();
     let (a, sa) = pool(2).install(|| warnock::render(&tris, &ordered, &config));
     let (b, sb) = pool(2).install(|| warnock::render(&tris, &shuffled, &config));

@@ -145,7 +145,8 @@ pub fn real_models() -> Vec<Case> {
 
 /// FlightHelmet, or `None` (with a message) when ../shared is absent or it does not load.
 pub fn flight_helmet() -> Option<Case> {
-    real_model("FlightHelmet", "FlightHelmet/glTF/FlightHelmet.gltf")
+    let &(name, file) = REAL_MODELS.last().expect("FlightHelmet is listed");
+    real_model(name, file)
 }
 
 /// The camera every bench uses: the scene fitted in a perspective view.

@@ -804,8 +804,8 @@ enum Class {
 /// depends on the tree's quality (see the example `warnock_timing`), so the cheapest build wins.
 const BVH_BUILD: BvhBuildParams = BvhBuildParams::fastest_build();
 
-/// Frames up to this many triangles (or groups) leave their buffers in [`BUILDER`] and
-/// [`TABLES`] for the next one.
+/// Frames up to this many triangles (or groups) leave their buffers in [`BUILDER`],
+/// [`TABLES`] and [`ORDER`] for the next one.
 const BUILDER_KEEP: usize = 1 << 18;
 
 thread_local! {
@@ -1002,8 +1002,8 @@ fn subpixel_box(tris: &ScreenTriangles, row: u32) -> (glam::IVec2, glam::IVec2) 
 }
 
 /// Whether groups of [`GROUP`] consecutive rows of `selection` are compact on screen: the
-/// boxes of a sample of groups are on average at most [`COHERENCE_LIMIT`] times the area of
-/// their rows' boxes together. Rows that follow each other in a mesh are usually neighbours
+/// boxes of a sample of groups cover at most [`COHERENCE_LIMIT`] times the area of their rows'
+/// boxes (both summed over the sample, so weighted by area). Rows that follow each other in a mesh are usually neighbours
 /// (FlightHelmet: 1.9×, BrainStem 3.5×), but not in every file: the Stanford bunny's scan lists
 /// its triangles in no spatial order (460×), and grouping them as they come gives boxes
 /// spanning most of the model, which every window's query then visits.
@@ -1034,24 +1034,31 @@ fn spread8(v: u32) -> u16 {
     ((v | (v << 1)) & 0x5555) as u16
 }
 
-/// `selection` reordered along a Morton curve over a grid of at most 256 × 256 cells on the
-/// frame, by the cell of each row's box centre (stable: rows of a cell keep their selection
-/// order). Two passes of a byte-wide counting sort: linear in the rows.
+/// `selection` reordered along a Morton curve, by the cell of each row's box centre (clamped
+/// to the frame) on a grid of at most 256 × 256 cells fitted to the centres' extent; stable:
+/// rows of a cell keep their selection order. Two passes of a byte-wide counting sort: linear
+/// in the rows. `order.keys[i]` is the key of `selection[i]`.
 fn spatial_order(tris: &ScreenTriangles, selection: &[u32], order: &mut Order) {
-    let side = i64::from(tris.size.width().max(tris.size.height()));
-    // Cells of 2^shift sub-pixel units: the fewest that still put the frame's last sub-pixel
-    // in cell 255 or before.
-    let shift = ((side << SUBPIXEL_BITS) - 1)
-        .max(1)
-        .ilog2()
-        .saturating_sub(7);
+    let frame = glam::I64Vec2::new(i64::from(tris.size.width()), i64::from(tris.size.height()))
+        << SUBPIXEL_BITS;
+    let centre = |row: u32| {
+        let (lo, hi) = subpixel_box(tris, row);
+        ((lo.as_i64vec2() + hi.as_i64vec2()) / 2).clamp(glam::I64Vec2::ZERO, frame)
+    };
+    let (mut lo, mut hi) = (frame, glam::I64Vec2::ZERO);
+    for &row in selection {
+        let c = centre(row);
+        (lo, hi) = (lo.min(c), hi.max(c));
+    }
+    // Cells of 2^shift sub-pixel units: the fewest that still put the extent's far end in
+    // cell 255 or before.
+    let shift = (hi - lo).max_element().max(1).ilog2().saturating_sub(7);
     let Order { rows, keys, tmp } = order;
     keys.clear();
     keys.extend(selection.iter().map(|&row| {
-        let (lo, hi) = subpixel_box(tris, row);
-        let c = (lo.as_i64vec2() + hi.as_i64vec2()) / 2;
-        let cell = |v: i64| (v.max(0) >> shift).min(255) as u32;
-        spread8(cell(c.x)) | (spread8(cell(c.y)) << 1)
+        let cell = (centre(row) - lo) >> shift;
+        let cell = cell.min(glam::I64Vec2::splat(255));
+        spread8(cell.x as u32) | (spread8(cell.y as u32) << 1)
     }));
     // Low byte first, then the high byte (each pass stable).
     let mut count = [0u32; 257];
@@ -1086,10 +1093,12 @@ fn spatial_order(tris: &ScreenTriangles, selection: &[u32], order: &mut Order) {
 
 /// Consecutive selected rows per obvhs primitive (and per flat leaf). Rows that follow each other
 /// in a mesh are mostly neighbours on screen, so a group's box is barely larger than its
-/// triangles', and the build handles a quarter of the primitives.
+/// triangles', and the build handles a quarter of the primitives (when they are not, the
+/// selection is reordered first: [`coherent`], [`spatial_order`]).
 const GROUP: usize = 4;
 
-/// The per-triangle tables of a frame, in selection order. Kept between frames on each thread
+/// The per-triangle tables of a frame, in the order of the rows given to the setup (the
+/// selection's, or its spatial reordering for the BVH). Kept between frames on each thread
 /// (see [`TABLES`]): written afresh every frame, but into memory already mapped.
 #[derive(Default)]
 struct Tables {
@@ -1826,21 +1835,27 @@ mod tests {
     use prism_core::{FrameSize, TriangleId};
     use std::time::Duration;
 
-    /// A grid of small triangles over a 256 × 128 frame, row by row (spatially coherent).
-    fn grid() -> ScreenTriangles {
+    /// A grid of small triangles over a `w × h` frame, row by row (spatially coherent), each
+    /// followed by a twin with the same box (so two rows share every cell), starting at pixel
+    /// `origin` (negative: the first columns and rows of the grid lie off the frame).
+    fn grid(w: u32, h: u32, origin: i32) -> ScreenTriangles {
         let one = 1 << SUBPIXEL_BITS;
         let mut t = ScreenTriangles {
-            size: FrameSize::new(256, 128).unwrap(),
+            size: FrameSize::new(w, h).unwrap(),
             ..ScreenTriangles::default()
         };
-        for y in 0..32 {
-            for x in 0..64 {
-                let p = |dx: i32, dy: i32| glam::IVec2::new((4 * x + dx) * one, (4 * y + dy) * one);
-                t.source.push(TriangleId(t.xy.len() as u32));
-                t.xy.push([p(0, 0), p(3, 0), p(0, 3)]);
-                t.z.push([0.5; 3]);
-                t.inv_w.push([1.0; 3]);
-                t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+        for y in 0..(h as i32 - origin) / 4 {
+            for x in 0..(w as i32 - origin) / 4 {
+                let p = |dx: i32, dy: i32| {
+                    glam::IVec2::new((origin + 4 * x + dx) * one, (origin + 4 * y + dy) * one)
+                };
+                for _twin in 0..2 {
+                    t.source.push(TriangleId(t.xy.len() as u32));
+                    t.xy.push([p(0, 0), p(3, 0), p(0, 3)]);
+                    t.z.push([0.5; 3]);
+                    t.inv_w.push([1.0; 3]);
+                    t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+                }
             }
         }
         t
@@ -1860,38 +1875,48 @@ mod tests {
     /// Rows in mesh order are coherent; the same rows shuffled are not.
     #[test]
     fn coherence_tells_mesh_order_from_no_order() {
-        let t = grid();
+        let t = grid(256, 128, 0);
         let mut rows: Vec<u32> = (0..t.len() as u32).collect();
         assert!(coherent(&t, &rows));
         shuffle(&mut rows);
         assert!(!coherent(&t, &rows));
     }
 
-    /// The spatial order is a permutation of the selection, sorted by the Morton key of each
-    /// row's box centre, ties in selection order; and its groups are as compact as the mesh
-    /// order's.
+    /// The spatial order is a permutation of the selection sorted by its keys, rows of equal
+    /// keys (the twins) in selection order, and its groups are compact again — on a small
+    /// frame, and on a wide one whose grid starts off the frame (centres clamped to it).
     #[test]
     fn spatial_order_is_a_stable_morton_sort() {
-        let t = grid();
-        let mut rows: Vec<u32> = (0..t.len() as u32).collect();
-        shuffle(&mut rows);
-        let mut order = Order::default();
-        spatial_order(&t, &rows, &mut order);
-        let mut sorted = order.rows.clone();
-        sorted.sort_unstable();
-        assert_eq!(sorted, (0..t.len() as u32).collect::<Vec<_>>());
-        // The keys again (the frame's side is 256 pixels: cells of one pixel).
-        let key = |row: u32| {
-            let (lo, hi) = subpixel_box(&t, row);
-            let c = ((lo + hi) / 2) >> SUBPIXEL_BITS;
-            spread8(c.x as u32) | (spread8(c.y as u32) << 1)
-        };
-        let position = |row: u32| rows.iter().position(|&r| r == row).unwrap();
-        for w in order.rows.windows(2) {
-            let (a, b) = (key(w[0]), key(w[1]));
-            assert!(a < b || (a == b && position(w[0]) < position(w[1])));
+        for (w, h, origin) in [(256, 128, 0), (1920, 1080, -40), (4000, 3, -8)] {
+            let t = grid(w, h, origin);
+            let mut rows: Vec<u32> = (0..t.len() as u32).collect();
+            shuffle(&mut rows);
+            let mut order = Order::default();
+            spatial_order(&t, &rows, &mut order);
+            let mut sorted = order.rows.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..t.len() as u32).collect::<Vec<_>>());
+            let mut key = vec![0u16; t.len()];
+            let mut position = vec![0usize; t.len()];
+            for (i, &row) in rows.iter().enumerate() {
+                (key[row as usize], position[row as usize]) = (order.keys[i], i);
+            }
+            let mut ties = 0;
+            for pair in order.rows.windows(2) {
+                let [a, b] = [pair[0], pair[1]].map(|r| r as usize);
+                assert!(key[a] <= key[b], "{w}x{h}: keys out of order");
+                if key[a] == key[b] {
+                    ties += 1;
+                    assert!(
+                        position[a] < position[b],
+                        "{w}x{h}: a tie out of selection order"
+                    );
+                }
+            }
+            assert!(ties >= t.len() / 2, "{w}x{h}: only {ties} ties");
+            // The twins share a cell, and so do neighbours on the coarse grids.
+            assert!(coherent(&t, &order.rows), "{w}x{h}: groups not compact");
         }
-        assert!(coherent(&t, &order.rows));
     }
 
     /// The sort key of the pixel-level scan orders depths as `total_cmp` does and gives them
