@@ -1,6 +1,7 @@
 //! One group per pass that is not a hidden-surface algorithm: the geometry stage and back-face
 //! detection over the tables, in triangles per second; and the hidden-surface algorithms side by
-//! side on the same screen table (visibility only), in triangles per second.
+//! side on the same screen table (visibility only), in triangles per second, each on rayon's
+//! global pool and on one thread.
 //!
 //! Scenes: a sphere and a field of 100k triangles and the real models of ../shared/models.
 //! `cargo bench --bench passes`; `PRISM_BENCH_FULL=1` adds the 1M-triangle cases.
@@ -59,7 +60,10 @@ fn geometry_and_backface(c: &mut Criterion) {
     }
 }
 
+/// Every hidden-surface algorithm on the same prepared frame: `<algorithm>` on rayon's global
+/// pool and `<algorithm>-1thread` on a pool of one, side by side.
 fn visibility(c: &mut Criterion) {
+    let one = common::pool(1);
     for case in cases() {
         let camera = common::camera(&case.scene, (1920, 1080));
         let mut group = c.benchmark_group(format!("visibility/{}/1920x1080", case.name));
@@ -71,6 +75,11 @@ fn visibility(c: &mut Criterion) {
             group.throughput(Throughput::Elements(frame.selection.rows.len() as u64));
             group.bench_function(hsr.name(), |b| {
                 b.iter(|| pipeline::visibility(&case.scene, &camera, &config, &mut frame))
+            });
+            group.bench_function(format!("{}-1thread", hsr.name()), |b| {
+                one.install(|| {
+                    b.iter(|| pipeline::visibility(&case.scene, &camera, &config, &mut frame))
+                })
             });
         }
         group.finish();
