@@ -1009,7 +1009,7 @@ fn subpixel_box(tris: &ScreenTriangles, row: u32) -> (glam::IVec2, glam::IVec2) 
 /// spanning most of the model, which every window's query then visits.
 fn coherent(tris: &ScreenTriangles, selection: &[u32]) -> bool {
     let area = |(lo, hi): (glam::IVec2, glam::IVec2)| {
-        let d = (hi - lo).as_dvec2() + 1.0;
+        let d = (hi.as_i64vec2() - lo.as_i64vec2()).as_dvec2() + 1.0;
         d.x * d.y
     };
     let (mut union, mut rows) = (0.0, 0.0);
@@ -1917,6 +1917,31 @@ mod tests {
             // The twins share a cell, and so do neighbours on the coarse grids.
             assert!(coherent(&t, &order.rows), "{w}x{h}: groups not compact");
         }
+    }
+
+    /// Rows at the ends of the `i32` range (far outside the frame) neither overflow the
+    /// coherence check nor the keys: they clamp to the frame's edges.
+    #[test]
+    fn extreme_coordinates_are_clamped() {
+        let mut t = grid(64, 64, 0);
+        let (lo, hi) = (glam::IVec2::splat(i32::MIN), glam::IVec2::splat(i32::MAX));
+        for xy in [[lo, hi, glam::IVec2::new(i32::MIN, i32::MAX)], [hi, hi, lo]] {
+            t.source.push(TriangleId(t.xy.len() as u32));
+            t.xy.push(xy);
+            t.z.push([0.5; 3]);
+            t.inv_w.push([1.0; 3]);
+            t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+        }
+        let mut rows: Vec<u32> = (0..t.len() as u32).rev().collect();
+        shuffle(&mut rows);
+        let n = t.len() as u32;
+        let _ = coherent(&t, &[n - 2, n - 1]);
+        let _ = coherent(&t, &rows);
+        let mut order = Order::default();
+        spatial_order(&t, &rows, &mut order);
+        let mut sorted = order.rows.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..t.len() as u32).collect::<Vec<_>>());
     }
 
     /// The sort key of the pixel-level scan orders depths as `total_cmp` does and gives them
