@@ -103,10 +103,7 @@ fn frame_benches(c: &mut Criterion) {
                 );
             }
             // Like for like with euc, which draws on one thread: the z-buffer frame on a pool of one.
-            let one = rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .build()
-                .expect("a one-thread pool");
+            let one = common::pool(1);
             let config = common::blinn_phong_frame();
             group.bench_function(BenchmarkId::from_parameter("prism-zbuffer-1thread"), |b| {
                 one.install(|| {

@@ -1,8 +1,8 @@
 //! `prism bench`: a fixed matrix of every hidden-surface algorithm ([`HsrAlgorithm::ALL`]) and
 //! shading mode over procedural scenes of growing triangle count and depth complexity, and over
-//! the model files given with `--model`. Writes a
-//! Markdown report (`report.md`) with tables and two PNG plots drawn here into an RGB8 buffer
-//! (time against triangle count, time against depth complexity; one line per algorithm).
+//! the model files given with `--model`. Writes a Markdown report (`report.md`) with tables and
+//! two PNG plots drawn here into an RGB8 buffer (time against triangle count, time against depth
+//! complexity; one line per algorithm).
 //!
 //! Timings are medians of a few frames in this one process, so the ratios between rows are
 //! meaningful even on a busy machine; absolute numbers are not comparable across runs.
@@ -296,14 +296,7 @@ fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
         );
         let _ = writeln!(s, "|---|---:|---:|---|---|---:|---:|---:|");
         for r in rows.iter().filter(|r| r.series == series) {
-            let base = rows
-                .iter()
-                .find(|b| {
-                    b.scene == r.scene
-                        && b.shading == r.shading
-                        && b.algorithm == HsrAlgorithm::ALL[0].name()
-                })
-                .map_or(f64::NAN, |b| b.hsr_ms);
+            let base = hsr_ms(rows, &r.scene, r.shading, HsrAlgorithm::ALL[0]);
             let _ = writeln!(
                 s,
                 "| {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.2} |",
@@ -322,11 +315,11 @@ fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
     s
 }
 
-/// The visibility pass's time of `algorithm` on the row's scene with Phong shading.
-fn phong_hsr_ms(rows: &[Row], scene: &str, algorithm: HsrAlgorithm) -> Option<f64> {
+/// The visibility pass's time of `algorithm` on `scene` with `shading` (NaN when not measured).
+fn hsr_ms(rows: &[Row], scene: &str, shading: &str, algorithm: HsrAlgorithm) -> f64 {
     rows.iter()
-        .find(|r| r.scene == scene && r.shading == "phong" && r.algorithm == algorithm.name())
-        .map(|r| r.hsr_ms)
+        .find(|r| r.scene == scene && r.shading == shading && r.algorithm == algorithm.name())
+        .map_or(f64::NAN, |r| r.hsr_ms)
 }
 
 /// The summary table: per scene of at least 10 000 triangles, Warnock (BVH) against the
@@ -356,7 +349,7 @@ fn factors(s: &mut String, rows: &[Row]) {
     );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
     for (scene, triangles) in scenes {
-        let ms = |a| phong_hsr_ms(rows, scene, a).unwrap_or(f64::NAN);
+        let ms = |a| hsr_ms(rows, scene, "phong", a);
         let (z, w, l) = (
             ms(HsrAlgorithm::ZBuffer),
             ms(HsrAlgorithm::Warnock),

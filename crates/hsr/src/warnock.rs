@@ -975,7 +975,8 @@ fn refit(nodes: &mut [Node], boxes: &[PixelRect], zlo: &[f32], parallel: bool) {
 }
 
 /// Spatial reordering of the selection for the BVH's groups, kept between frames on each
-/// thread: the order, and scratch for its keys and the first sort pass.
+/// thread: the order, the keys (of the selection's rows, in its order) and the first sort
+/// pass's output.
 #[derive(Default)]
 struct Order {
     rows: Vec<u32>,
@@ -990,7 +991,7 @@ thread_local! {
 /// Groups sampled by [`coherent`]: every `COHERENCE_SAMPLE`th.
 const COHERENCE_SAMPLE: usize = 8;
 
-/// How much larger than its rows' boxes together a group's box may be, on average, for the
+/// How much larger than its rows' boxes together the sampled groups' boxes may be for the
 /// selection order to be kept ([`coherent`]).
 const COHERENCE_LIMIT: f64 = 16.0;
 
@@ -1003,10 +1004,10 @@ fn subpixel_box(tris: &ScreenTriangles, row: u32) -> (glam::IVec2, glam::IVec2) 
 
 /// Whether groups of [`GROUP`] consecutive rows of `selection` are compact on screen: the
 /// boxes of a sample of groups cover at most [`COHERENCE_LIMIT`] times the area of their rows'
-/// boxes (both summed over the sample, so weighted by area). Rows that follow each other in a mesh are usually neighbours
-/// (FlightHelmet: 1.9×, BrainStem 3.5×), but not in every file: the Stanford bunny's scan lists
-/// its triangles in no spatial order (460×), and grouping them as they come gives boxes
-/// spanning most of the model, which every window's query then visits.
+/// boxes (both summed over the sample, so weighted by area). Rows that follow each other in a
+/// mesh are usually neighbours (FlightHelmet: 1.9×, BrainStem 3.5×), but not in every file: the
+/// Stanford bunny's scan lists its triangles in no spatial order (460×), and grouping them as
+/// they come gives boxes spanning most of the model, which every window's query then visits.
 fn coherent(tris: &ScreenTriangles, selection: &[u32]) -> bool {
     let area = |(lo, hi): (glam::IVec2, glam::IVec2)| {
         let d = (hi.as_i64vec2() - lo.as_i64vec2()).as_dvec2() + 1.0;
@@ -1061,33 +1062,35 @@ fn spatial_order(tris: &ScreenTriangles, selection: &[u32], order: &mut Order) {
         spread8(cell.x as u32) | (spread8(cell.y as u32) << 1)
     }));
     // Low byte first, then the high byte (each pass stable).
-    let mut count = [0u32; 257];
-    for &k in keys.iter() {
-        count[usize::from(k & 0xff) + 1] += 1;
-    }
-    for b in 0..256 {
-        count[b + 1] += count[b];
-    }
+    let n = selection.len();
     tmp.clear();
-    tmp.resize(selection.len(), (0, 0));
-    for (&k, &row) in keys.iter().zip(selection) {
-        let at = &mut count[usize::from(k & 0xff)];
-        tmp[*at as usize] = (k, row);
-        *at += 1;
-    }
-    let mut count = [0u32; 257];
-    for &(k, _) in tmp.iter() {
-        count[usize::from(k >> 8) + 1] += 1;
+    tmp.resize(n, (0, 0));
+    let pairs = keys.iter().copied().zip(selection.iter().copied());
+    counting_pass(pairs, 0, |i, k, row| tmp[i] = (k, row));
+    rows.clear();
+    rows.resize(n, 0);
+    counting_pass(tmp.iter().copied(), 8, |i, _, row| rows[i] = row);
+}
+
+/// One stable counting-sort pass over `(key, row)` pairs by the byte of the key at `shift`:
+/// `put(i, key, row)` for each pair, `i` its place in the sorted order.
+fn counting_pass(
+    pairs: impl Iterator<Item = (u16, u32)> + Clone,
+    shift: u32,
+    mut put: impl FnMut(usize, u16, u32),
+) {
+    let digit = |k: u16| usize::from((k >> shift) & 0xff);
+    let mut at = [0u32; 257];
+    for (k, _) in pairs.clone() {
+        at[digit(k) + 1] += 1;
     }
     for b in 0..256 {
-        count[b + 1] += count[b];
+        at[b + 1] += at[b];
     }
-    rows.clear();
-    rows.resize(selection.len(), 0);
-    for &(k, row) in tmp.iter() {
-        let at = &mut count[usize::from(k >> 8)];
-        rows[*at as usize] = row;
-        *at += 1;
+    for (k, row) in pairs {
+        let a = &mut at[digit(k)];
+        put(*a as usize, k, row);
+        *a += 1;
     }
 }
 
