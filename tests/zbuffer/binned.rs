@@ -46,7 +46,12 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         let s = pool.install(|| zbuffer::render_into(tris, selection, &mut v));
         outs.push((format!("{threads} threads"), v, s));
     }
-    for blocks in [BlockWidth::Auto, BlockWidth::Four, BlockWidth::Eight] {
+    for blocks in [
+        BlockWidth::Auto,
+        BlockWidth::Four,
+        BlockWidth::Eight,
+        BlockWidth::Sixteen,
+    ] {
         for parallel in [false, true] {
             let mut v = VisibilityBuffer::new(tris.size);
             // Reuse a dirty buffer of the right size: every pixel must be rewritten.

@@ -26,9 +26,9 @@
 //!    (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
 //!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
 //!    test as branch-free lane selects written on integer masks (the form LLVM turns into SIMD;
-//!    boolean selects were scalarised into branches). The block loops are compiled twice, 8
-//!    lanes for AVX2 and 4 for the baseline target, picked at run time
-//!    ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values do not fit `i32`, is
+//!    boolean selects were scalarised into branches). The block loops are compiled three
+//!    times, 16 lanes for AVX-512, 8 for AVX2 and 4 for the baseline target, picked at run
+//!    time ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values do not fit `i32`, is
 //!    drawn span by span: per row the exact covered column range is solved
 //!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
 //!    with no edge test at all.
@@ -61,8 +61,13 @@ use prism_core::{ScreenTriangles, VisibilityBuffer};
 use rayon::prelude::*;
 use std::sync::{Mutex, TryLockError};
 
-/// Pixels per block in the widest inner loop (AVX2); the baseline loop uses 4.
+/// Pixels per block of the AVX2 inner loops (the baseline loops use 4, the AVX-512 ones
+/// [`LANES_AVX512`]); bands and tiles narrower than this are drawn pixel by pixel on every CPU.
 pub const LANES: usize = 8;
+
+/// Pixels per block of the AVX-512 inner loops (one 512-bit register), used for bands and tiles
+/// at least this wide; narrower ones get blocks of [`LANES`].
+pub const LANES_AVX512: usize = 16;
 
 /// The lane-block width of the z-buffer's inner loops: a switch for tests.
 /// Every choice gives the same bits: each pixel's coverage and depth are the same expressions
@@ -70,14 +75,18 @@ pub const LANES: usize = 8;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum BlockWidth {
-    /// Picked at run time: blocks of [`LANES`] (8) compiled for AVX2 where the CPU has it,
-    /// otherwise blocks of 4 compiled for the baseline target (one SSE2 or NEON register).
+    /// Picked at run time: blocks of [`LANES_AVX512`] (16) compiled for AVX-512 where the CPU
+    /// has it (F, BW, VL and DQ), else blocks of [`LANES`] (8) compiled for AVX2 where it has
+    /// that, otherwise blocks of 4 compiled for the baseline target (one SSE2 or NEON register).
     #[default]
     Auto,
     /// Blocks of 4, compiled for the baseline target.
     Four,
     /// Blocks of 8, compiled for the baseline target.
     Eight,
+    /// Blocks of 16 (of 8 in bands and tiles narrower than 16), compiled for the baseline
+    /// target.
+    Sixteen,
 }
 
 /// What the z-buffer did.

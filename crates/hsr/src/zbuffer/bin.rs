@@ -7,7 +7,7 @@
 //! sort into one flat array (`offsets` per band, compressed-row style). A band reads its
 //! triangles chunk after chunk, each chunk's list in order: selection order.
 
-use super::LANES;
+use super::LANES_AVX512;
 use prism_core::raster::{PixelRect, SUBPIXEL_ONE, orient2d};
 use prism_core::{FrameSize, ScreenTriangles};
 use rayon::prelude::*;
@@ -276,10 +276,11 @@ pub fn setup_tri<const TINY: i32>(
         let (dx, dy) = (sa[i] * w, sb[i] * h);
         let lo = c + dx.min(0) + dy.min(0);
         let hi = c + dx.max(0) + dy.max(0);
-        // Lane blocks reach up to `LANES - 1` columns past the box (and may start up to
-        // `LANES - 1` before it). Those lanes are masked, and the lane sums wrap, so their values
-        // do not matter; keeping the margin in range anyway means no lane value ever wraps.
-        let m = LANES as i64 * sa[i].abs();
+        // Lane blocks reach up to `LANES_AVX512 - 1` columns past the box (and may start up to
+        // `LANES_AVX512 - 1` before it), the widest blocks. Those lanes are masked, and the lane
+        // sums wrap, so their values do not matter; keeping the margin in range anyway means no
+        // lane value ever wraps.
+        let m = LANES_AVX512 as i64 * sa[i].abs();
         narrow &= lo - m >= i64::from(i32::MIN) && hi + m <= i64::from(i32::MAX);
         tri.a[i] = sa[i] as i32;
         tri.b[i] = sb[i] as i32;

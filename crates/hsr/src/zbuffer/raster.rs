@@ -2,16 +2,22 @@
 //! (branch-free, so the compiler vectorises them), with per-lane edge tests for small boxes and
 //! exact per-row spans (no edge test at all) for wide ones.
 //!
-//! The block loops are compiled twice with `multiversion` and picked at run time: for the
-//! baseline target with blocks of 4 lanes (one SSE2 or NEON register), and for x86-64 with AVX2
-//! with blocks of [`LANES`] = 8 (one AVX2 register). The code is the same safe loop; each
-//! pixel's coverage and depth are computed by the same expressions whatever the block width, so
-//! the output is identical.
+//! The block loops are compiled three times with `multiversion` and picked at run time: for the
+//! baseline target with blocks of 4 lanes (one SSE2 or NEON register), for x86-64 with AVX2
+//! with blocks of [`LANES`] = 8 (one AVX2 register), and for x86-64 with AVX-512 with blocks of
+//! [`LANES_AVX512`] = 16 (one 512-bit register, its compares into mask registers and its selects
+//! as masked stores). The code is the same safe loop; each pixel's coverage and depth are
+//! computed by the same expressions whatever the block width, so the output is identical.
+//!
+//! Blocks of 16 were measured against blocks of 8 on an AVX-512 core (Intel Xeon, FlightHelmet,
+//! 2 threads): the visibility pass 3 % faster at 1920 × 1080 and 10 % at 3840 × 2160, where
+//! triangles are larger; 8-lane blocks compiled for AVX-512 were 10 % *slower* than the AVX2
+//! copy, so a band narrower than 16 pixels takes the AVX2 copy's width but not its code.
 
 use prism_core::VisibilityBuffer;
 
 use super::bin::{Bands, Chunk, Tri, WideEdges};
-use super::{BlockWidth, LANES, ZBufferStats};
+use super::{BlockWidth, LANES, LANES_AVX512, ZBufferStats};
 
 /// A rectangle of the frame being drawn: depth and id, row-major, `width` pixels a row. The
 /// z-buffer's bands span the whole frame width (`x0` is 0); Warnock's pixel-level windows are
@@ -134,6 +140,10 @@ fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) 
             BlockWidth::Auto => draw_spans(tri, w, band, total),
             BlockWidth::Four => spans_fixed::<4>(tri, w, band, total),
             BlockWidth::Eight => spans_fixed::<8>(tri, w, band, total),
+            BlockWidth::Sixteen if band.width >= LANES_AVX512 => {
+                spans_fixed::<LANES_AVX512>(tri, w, band, total);
+            }
+            BlockWidth::Sixteen => spans_fixed::<LANES>(tri, w, band, total),
         }
     } else if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
         // (Frames — and tiles — narrower than the widest block are drawn pixel by pixel
@@ -145,6 +155,10 @@ fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) 
             BlockWidth::Auto => draw_lanes(tri, band, total),
             BlockWidth::Four => lanes_fixed::<4>(tri, band, total),
             BlockWidth::Eight => lanes_fixed::<8>(tri, band, total),
+            BlockWidth::Sixteen if band.width >= LANES_AVX512 => {
+                lanes_fixed::<LANES_AVX512>(tri, band, total);
+            }
+            BlockWidth::Sixteen => lanes_fixed::<LANES>(tri, band, total),
         }
     }
 }
@@ -180,12 +194,26 @@ fn columns(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
 }
 
 /// A small triangle: every row of its box, in lane blocks with the three edge tests.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
 fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
     multiversion::target::match_target! {
+        "x86_64+avx512f+avx512bw+avx512vl+avx512dq" => {
+            if band.width >= LANES_AVX512 {
+                lanes_rows::<LANES_AVX512>(tri, band, total);
+            } else {
+                draw_lanes_avx2(tri, band, total);
+            }
+        }
         "x86_64+avx2" => lanes_rows::<LANES>(tri, band, total),
         _ => lanes_rows::<4>(tri, band, total),
     }
+}
+
+/// [`lanes_rows`] in blocks of [`LANES`] compiled for AVX2 (the AVX-512 copy of
+/// [`draw_lanes`] calls it for bands narrower than [`LANES_AVX512`]).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn draw_lanes_avx2<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
+    lanes_rows::<LANES>(tri, band, total);
 }
 
 /// [`draw_lanes`] with blocks of `L` lanes.
@@ -328,12 +356,26 @@ fn span(w: &WideEdges, y: i32, x0: i32, x1: i32) -> (i32, i32) {
 }
 
 /// A wide triangle: per row the exact covered span, drawn in blocks with no edge test.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
 fn draw_spans<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, total: &mut Totals) {
     multiversion::target::match_target! {
+        "x86_64+avx512f+avx512bw+avx512vl+avx512dq" => {
+            if band.width >= LANES_AVX512 {
+                spans_rows::<LANES_AVX512>(tri, w, band, total);
+            } else {
+                draw_spans_avx2(tri, w, band, total);
+            }
+        }
         "x86_64+avx2" => spans_rows::<LANES>(tri, w, band, total),
         _ => spans_rows::<4>(tri, w, band, total),
     }
+}
+
+/// [`spans_rows`] in blocks of [`LANES`] compiled for AVX2 (the AVX-512 copy of
+/// [`draw_spans`] calls it for bands narrower than [`LANES_AVX512`]).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn draw_spans_avx2<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, total: &mut Totals) {
+    spans_rows::<LANES>(tri, w, band, total);
 }
 
 /// [`draw_spans`] with blocks of `L` lanes.
@@ -461,7 +503,12 @@ mod tests {
         }
         assert!(wide.len() > 20 && tris.len() > 300);
         let (fw, fh) = (97usize, 61usize);
-        for blocks in [BlockWidth::Auto, BlockWidth::Four, BlockWidth::Eight] {
+        for blocks in [
+            BlockWidth::Auto,
+            BlockWidth::Four,
+            BlockWidth::Eight,
+            BlockWidth::Sixteen,
+        ] {
             let (mut depth, mut id) =
                 (vec![1.0f32; fw * fh], vec![VisibilityBuffer::NONE; fw * fh]);
             let mut frame = Band {
