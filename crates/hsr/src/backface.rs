@@ -185,6 +185,12 @@ fn gather(pos: &[Vec3], [a, b, c]: [u32; 3]) -> [f32; 9] {
 
 /// The object-space pass over `tris` into `out` (same length): blocks of [`LANES`] faces are
 /// gathered into lanes (`[coordinate][lane]`) and classified lane by lane without branches.
+/// Compiled twice and picked at run time: for the baseline target (the 8 lanes in two SSE2
+/// registers) and for AVX2 (one register); no fused multiply-add, so the same bits. The AVX2
+/// copy classified FlightHelmet 20 % faster (0.47 → 0.38 ms on one thread of an Intel Xeon);
+/// an AVX-512 copy was level with it. Classifying and counting in the same task, instead of
+/// two passes, was measured 20 % slower on 2 threads and is not done.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn classify_block(tris: &[[u32; 3]], pos: &[Vec3], viewer: Viewer, out: &mut [u8]) {
     // One loop per viewer kind, so neither has a branch on it.
     match viewer {
@@ -193,6 +199,7 @@ fn classify_block(tris: &[[u32; 3]], pos: &[Vec3], viewer: Viewer, out: &mut [u8
     }
 }
 
+#[inline(always)]
 fn classify_lanes<const PARALLEL: bool>(
     tris: &[[u32; 3]],
     pos: &[Vec3],
