@@ -21,7 +21,9 @@
 //!    set, behind a mutex; a concurrent call uses fresh ones), so a stream of frames neither
 //!    allocates nor page-faults.
 //! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers,
-//!    cleared with one `fill`). A triangle whose box is at most [`bin::SPAN_MIN_WIDTH`] pixels
+//!    cleared with one `fill`), the bands with the most bin entries first, so the pass ends on
+//!    light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
+//!    the workers slept a quarter less often per pass). A triangle whose box is at most [`bin::SPAN_MIN_WIDTH`] pixels
 //!    wide is stepped row by row in lane blocks aligned to multiples of their width
 //!    (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
 //!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
@@ -228,13 +230,21 @@ pub fn render_with(
         s
     };
     let parts: Vec<ZBufferStats> = if config.parallel {
-        vis.depth
-            .par_chunks_mut(stride)
-            .zip(vis.id.par_chunks_mut(stride))
+        // Heaviest bands first (by bin entries), dealt alternately to the two halves rayon
+        // splits the list into, so each half runs in decreasing cost and the pass ends on light
+        // bands: a shorter tail with one thread idle. Any order gives the same buffers.
+        let mut jobs: Vec<_> = vis
+            .depth
+            .chunks_mut(stride)
+            .zip(vis.id.chunks_mut(stride))
             .enumerate()
-            .with_max_len(1)
-            .map(work)
-            .collect()
+            .collect();
+        let cost: Vec<usize> = (0..jobs.len())
+            .map(|b| chunks.iter().map(|c| c.band(b).len()).sum())
+            .collect();
+        let slot = deal_by_cost(&cost);
+        jobs.sort_unstable_by_key(|job| slot[job.0]);
+        jobs.into_par_iter().with_max_len(1).map(work).collect()
     } else {
         vis.depth
             .chunks_mut(stride)
@@ -250,6 +260,20 @@ pub fn render_with(
         *g = pool;
     }
     stats
+}
+
+/// The position of each job in a list that rayon splits in halves: jobs in decreasing `cost`
+/// (ties by index), dealt alternately to the first and the second half, so that each half —
+/// and, split again, each quarter — runs its jobs heaviest first.
+fn deal_by_cost(cost: &[usize]) -> Vec<usize> {
+    let mut by_cost: Vec<usize> = (0..cost.len()).collect();
+    by_cost.sort_unstable_by_key(|&b| (std::cmp::Reverse(cost[b]), b));
+    let half = cost.len().div_ceil(2);
+    let mut slot = vec![0; cost.len()];
+    for (rank, &b) in by_cost.iter().enumerate() {
+        slot[b] = rank / 2 + if rank % 2 == 1 { half } else { 0 };
+    }
+    slot
 }
 
 /// One thread: no bands at all. Each chunk of the selection is set up and drawn at once, in
@@ -324,4 +348,38 @@ pub fn render_reference(
         }
     }
     stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::deal_by_cost;
+
+    /// The slots are a permutation, and each half of the list (and the first half's halves)
+    /// holds its jobs in decreasing cost, the heaviest job first.
+    #[test]
+    fn bands_are_dealt_heaviest_first_to_both_halves() {
+        for cost in [
+            vec![],
+            vec![5],
+            vec![1, 9, 3, 9, 0, 7, 2],
+            (0..34).map(|b| (b * 37 % 11) * 100 + b).collect::<Vec<_>>(),
+        ] {
+            let slot = deal_by_cost(&cost);
+            let mut order = vec![usize::MAX; cost.len()];
+            for (b, &s) in slot.iter().enumerate() {
+                assert_eq!(order[s], usize::MAX, "slot {s} dealt twice");
+                order[s] = b;
+            }
+            let half = cost.len().div_ceil(2);
+            for part in [&order[..half], &order[half..], &order[..half / 2]] {
+                assert!(
+                    part.windows(2).all(|w| cost[w[0]] >= cost[w[1]]),
+                    "{cost:?}: {part:?}"
+                );
+            }
+            if let Some(max) = cost.iter().max() {
+                assert_eq!(cost[order[0]], *max);
+            }
+        }
+    }
 }
