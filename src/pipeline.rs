@@ -76,6 +76,13 @@ pub fn transform_parallel_kept(
     scratch: &mut GeometryScratch,
     out: &mut ScreenTriangles,
 ) -> GeometryStats {
+    project_parallel(scene, camera, scratch);
+    transform_projected_kept(scene, camera, keep, scratch, out)
+}
+
+/// The first step of [`transform_parallel_kept`]: every scene vertex projected into `scratch`,
+/// in parallel. It needs no selection, so [`prepare`] runs it beside back-face culling.
+fn project_parallel(scene: &Scene, camera: &Camera, scratch: &mut GeometryScratch) {
     let positions = &scene.vertices.position;
     let projected = &mut scratch.projected;
     projected.resize(positions.len(), ProjectedVertex::default());
@@ -83,6 +90,16 @@ pub fn transform_parallel_kept(
         .par_chunks_mut(VERTEX_CHUNK)
         .zip(positions.par_chunks(VERTEX_CHUNK))
         .for_each(|(o, p)| geometry::project_vertices(p, camera, o));
+}
+
+/// The rest of [`transform_parallel_kept`], after [`project_parallel`] filled `scratch`.
+fn transform_projected_kept(
+    scene: &Scene,
+    camera: &Camera,
+    keep: Option<&[u32]>,
+    scratch: &mut GeometryScratch,
+    out: &mut ScreenTriangles,
+) -> GeometryStats {
     let projected = &scratch.projected;
     // Ranges of the scene's triangles, or of the list.
     let run = |range: std::ops::Range<usize>, out: &mut ScreenTriangles| match keep {
@@ -265,7 +282,9 @@ impl FrameConfig {
 /// Milliseconds spent in each pass of one frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PassTimes {
-    /// Geometry stage.
+    /// Geometry stage. When back faces are culled before it, its vertex projection runs beside
+    /// the culling (each timed on its own), so `geometry + backface` can exceed the wall time
+    /// the two took.
     pub geometry: f64,
     /// Back-face selection.
     pub backface: f64,
@@ -378,11 +397,23 @@ pub fn prepare(
         && !config.record_overlay;
     frame.culled_early = early;
     if early {
+        // The vertex projection needs no selection: it runs beside the culling, filling the
+        // threads' gaps between the culling's steps. Each is timed on its own.
+        let ((stats, backface_ms), project_ms) = rayon::join(
+            || {
+                let t = Instant::now();
+                let s =
+                    backface::keep_scene_into(scene, camera, &mut frame.facing, &mut frame.keep);
+                (s, ms_since(t))
+            },
+            || {
+                let t = Instant::now();
+                project_parallel(scene, camera, &mut frame.geometry);
+                ms_since(t)
+            },
+        );
         let t = Instant::now();
-        let stats = backface::keep_scene_into(scene, camera, &mut frame.facing, &mut frame.keep);
-        let backface_ms = ms_since(t);
-        let t = Instant::now();
-        let geometry = transform_parallel_kept(
+        let geometry = transform_projected_kept(
             scene,
             camera,
             Some(&frame.keep),
@@ -393,7 +424,7 @@ pub fn prepare(
         rows.clear();
         rows.extend(0..frame.screen.len() as u32);
         frame.selection.stats = stats;
-        return (geometry, ms_since(t), backface_ms);
+        return (geometry, project_ms + ms_since(t), backface_ms);
     }
     let t = Instant::now();
     let geometry = transform_parallel(scene, camera, &mut frame.geometry, &mut frame.screen);
