@@ -179,7 +179,9 @@ struct RenderArgs {
     /// Render this many frames and report the median times.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
     frames: u32,
-    /// Print one JSON object of statistics on stdout.
+    /// Print one JSON object of statistics on stdout. Its "ms" are wall times per pass; the
+    /// vertex projection runs beside back-face culling, so "geometry" and "backface" overlap
+    /// and "frame" is the whole.
     #[arg(long)]
     stats: bool,
 }

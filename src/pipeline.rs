@@ -283,8 +283,10 @@ impl FrameConfig {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PassTimes {
     /// Geometry stage. When back faces are culled before it, its vertex projection runs beside
-    /// the culling (each timed on its own), so `geometry + backface` can exceed the wall time
-    /// the two took.
+    /// the culling, in a `rayon::join`: `backface` and the projection's part of `geometry` are
+    /// then the wall times of the join's two sides, which overlap (and either side may run
+    /// some of the other's chunks while it waits), so `geometry + backface` exceeds the wall
+    /// time the two took; `frame` is the figure to trust for the whole.
     pub geometry: f64,
     /// Back-face selection.
     pub backface: f64,
@@ -398,7 +400,8 @@ pub fn prepare(
     frame.culled_early = early;
     if early {
         // The vertex projection needs no selection: it runs beside the culling, filling the
-        // threads' gaps between the culling's steps. Each is timed on its own.
+        // threads' gaps between the culling's steps. Each side's wall time is kept (they
+        // overlap: see `PassTimes::geometry`).
         let ((stats, backface_ms), project_ms) = rayon::join(
             || {
                 let t = Instant::now();

@@ -95,7 +95,8 @@ fn procedural_scenes_at_odd_sizes() {
         ("cloud", procedural::sphere_cloud(30, 4.0, 0.6, 8, 16, 7)),
     ];
     // Widths around the block widths too: below 8 every path is pixel by pixel, at 8 the last
-    // block of a row starts at column 0.
+    // block of a row starts at column 0, from 9 to 15 blocks of 16 fall back to 8, and at 16 the
+    // last 16-lane block starts at column 0.
     let sizes = [
         (1, 1),
         (1, 97),
@@ -104,6 +105,10 @@ fn procedural_scenes_at_odd_sizes() {
         (7, 33),
         (8, 64),
         (9, 40),
+        (15, 31),
+        (16, 33),
+        (17, 29),
+        (31, 17),
         (63, 65),
         (64, 64),
         (129, 67),

@@ -406,3 +406,57 @@ pub fn select_into(
     out.stats = stats;
     stats
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The copy of the lane pass that the CPU picks, the baseline body called directly, and the
+    /// one-face form give the same flags, for both kinds of viewer and a count of faces that is
+    /// not a multiple of the lane width.
+    #[test]
+    fn every_copy_of_the_lane_pass_gives_the_one_face_flags() {
+        let mut seed = 0x1234_5678_u32;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            seed
+        };
+        let pos: Vec<Vec3> = (0..300)
+            .map(|_| {
+                let mut c = || (next() % 2001) as f32 / 100.0 - 10.0;
+                Vec3::new(c(), c(), c())
+            })
+            .collect();
+        let tris: Vec<[u32; 3]> = (0..1003).map(|_| [0, 1, 2].map(|_| next() % 300)).collect();
+        for viewer in [
+            Viewer::Eye(Vec3::new(0.5, 30.0, -2.0)),
+            Viewer::Parallel {
+                p: Vec3::new(0.0, 0.6, 0.8),
+                pp: 1.0,
+            },
+        ] {
+            let one: Vec<u8> = tris
+                .iter()
+                .map(|&t| match viewer {
+                    Viewer::Parallel { .. } => face_flag::<true>(gather(&pos, t), viewer),
+                    Viewer::Eye(_) => face_flag::<false>(gather(&pos, t), viewer),
+                })
+                .collect();
+            let mut picked = vec![0; tris.len()];
+            classify_block(&tris, &pos, viewer, &mut picked);
+            let mut baseline = vec![0; tris.len()];
+            match viewer {
+                Viewer::Parallel { .. } => {
+                    classify_lanes::<true>(&tris, &pos, viewer, &mut baseline)
+                }
+                Viewer::Eye(_) => classify_lanes::<false>(&tris, &pos, viewer, &mut baseline),
+            }
+            assert_eq!(picked, one);
+            assert_eq!(baseline, one);
+            // Both facings occur.
+            assert!(one.iter().any(|&f| f & FRONT != 0) && one.iter().any(|&f| f & FRONT == 0));
+        }
+    }
+}

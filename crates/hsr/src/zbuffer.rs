@@ -86,8 +86,8 @@ pub enum BlockWidth {
     Four,
     /// Blocks of 8, compiled for the baseline target.
     Eight,
-    /// Blocks of 16 (of 8 in bands and tiles narrower than 16), compiled for the baseline
-    /// target.
+    /// Blocks of 16 (of 8 in bands and tiles 8 to 15 pixels wide; pixel by pixel below 8, as
+    /// for every width), compiled for the baseline target.
     Sixteen,
 }
 
@@ -262,16 +262,18 @@ pub fn render_with(
     stats
 }
 
-/// The position of each job in a list that rayon splits in halves: jobs in decreasing `cost`
-/// (ties by index), dealt alternately to the first and the second half, so that each half —
-/// and, split again, each quarter — runs its jobs heaviest first.
+/// The position of each job in a list that rayon splits in halves (at `len / 2`, as its
+/// indexed producers do): jobs in decreasing `cost` (ties by index), dealt alternately to the
+/// second half and the first — the second half is the larger by one when the count is odd —
+/// so that each half, and each half of a half, runs its jobs heaviest first. Another split
+/// only makes the order less useful, never the result different.
 fn deal_by_cost(cost: &[usize]) -> Vec<usize> {
     let mut by_cost: Vec<usize> = (0..cost.len()).collect();
     by_cost.sort_unstable_by_key(|&b| (std::cmp::Reverse(cost[b]), b));
-    let half = cost.len().div_ceil(2);
+    let mid = cost.len() / 2;
     let mut slot = vec![0; cost.len()];
     for (rank, &b) in by_cost.iter().enumerate() {
-        slot[b] = rank / 2 + if rank % 2 == 1 { half } else { 0 };
+        slot[b] = rank / 2 + if rank % 2 == 0 { mid } else { 0 };
     }
     slot
 }
@@ -354,14 +356,15 @@ pub fn render_reference(
 mod tests {
     use super::deal_by_cost;
 
-    /// The slots are a permutation, and each half of the list (and the first half's halves)
-    /// holds its jobs in decreasing cost, the heaviest job first.
+    /// The slots are a permutation; each half of the list as rayon splits it (and each half of
+    /// a half) holds its jobs in decreasing cost, and the two heaviest jobs start the halves.
     #[test]
     fn bands_are_dealt_heaviest_first_to_both_halves() {
         for cost in [
             vec![],
             vec![5],
             vec![1, 9, 3, 9, 0, 7, 2],
+            vec![4, 8, 6],
             (0..34).map(|b| (b * 37 % 11) * 100 + b).collect::<Vec<_>>(),
         ] {
             let slot = deal_by_cost(&cost);
@@ -370,15 +373,23 @@ mod tests {
                 assert_eq!(order[s], usize::MAX, "slot {s} dealt twice");
                 order[s] = b;
             }
-            let half = cost.len().div_ceil(2);
-            for part in [&order[..half], &order[half..], &order[..half / 2]] {
+            // Rayon's split: at len / 2, then each half at its own half.
+            let mid = cost.len() / 2;
+            let (first, second) = order.split_at(mid);
+            let quarters = [&first[..mid / 2], &second[second.len() / 2..]];
+            for part in [first, second, quarters[0], quarters[1]] {
                 assert!(
                     part.windows(2).all(|w| cost[w[0]] >= cost[w[1]]),
                     "{cost:?}: {part:?}"
                 );
             }
-            if let Some(max) = cost.iter().max() {
-                assert_eq!(cost[order[0]], *max);
+            // The two heaviest jobs start the two halves.
+            let mut sorted = cost.clone();
+            sorted.sort_unstable_by(|a, b| b.cmp(a));
+            if cost.len() >= 2 {
+                let mut starts = [cost[first[0]], cost[second[0]]];
+                starts.sort_unstable_by(|a, b| b.cmp(a));
+                assert_eq!(starts, [sorted[0], sorted[1]], "{cost:?}");
             }
         }
     }

@@ -146,9 +146,9 @@ fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) 
             BlockWidth::Sixteen => spans_fixed::<LANES>(tri, w, band, total),
         }
     } else if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
-        // (Frames — and tiles — narrower than the widest block are drawn pixel by pixel
-        // whatever the block width, so they take one path on every CPU; so do wide
-        // triangles, in `spans_rows`.)
+        // (Frames — and tiles — narrower than [`LANES`] are drawn pixel by pixel whatever the
+        // block width, so they take one path on every CPU; so do wide triangles, in
+        // `spans_rows`.)
         draw_scalar(tri, band, total);
     } else {
         match band.blocks {
@@ -532,6 +532,10 @@ mod tests {
                 (50, 40, 47, 21),
                 (90, 0, 7, 61),
                 (13, 13, 8, 8),
+                (2, 20, 9, 11),
+                (40, 3, 15, 20),
+                (60, 30, 16, 16),
+                (20, 44, 17, 12),
                 (61, 7, 1, 1),
                 (0, 0, 50, 30),
                 (50, 0, 47, 30),
@@ -552,7 +556,7 @@ mod tests {
                     blocks,
                 };
                 let n: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut tile)).sum();
-                if k >= 7 {
+                if k >= 11 {
                     quarters += n;
                 }
                 for y in 0..h {
