@@ -179,12 +179,12 @@ fn bulk_encode_of_flat_runs_equals_scalar_encode() {
         s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
         let len = 1 + (s >> 33) as usize % 90;
         let end = (start + len).min(n);
-        if (s >> 20) % 3 != 0 {
+        if !(s >> 20).is_multiple_of(3) {
             let c = [0, 1, 2].map(|k| specials[((s >> (40 + 4 * k)) % 7) as usize]);
             for (plane, v) in p.planes_mut().into_iter().zip(c) {
                 plane[start..end].fill(v);
             }
-            if (s >> 60) % 2 == 0 {
+            if (s >> 60).is_multiple_of(2) {
                 // One plane breaks the run at one sample.
                 p.b[(start + end) / 2] = 0.25;
             }

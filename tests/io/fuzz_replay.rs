@@ -18,10 +18,10 @@ fn check(bytes: &[u8], what: &str) {
     let result = prism_io::gltf::load_slice(bytes, None);
     let took = start.elapsed();
     assert!(took < LIMIT, "{what}: took {took:?}");
-    if let Ok(loaded) = result {
-        if let Err(e) = loaded.scene.validate() {
-            panic!("{what}: returned an invalid scene: {e}");
-        }
+    if let Ok(loaded) = result
+        && let Err(e) = loaded.scene.validate()
+    {
+        panic!("{what}: returned an invalid scene: {e}");
     }
 }
 

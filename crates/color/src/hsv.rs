@@ -110,7 +110,7 @@ pub fn srgb8_to_hsv_planes_seq(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     const BLOCK: usize = 64;
     const K: f32 = 1.0 / 255.0;
     assert!(
-        rgb8.len() % 3 == 0,
+        rgb8.len().is_multiple_of(3),
         "interleaved RGB length must be a multiple of 3"
     );
     let n = rgb8.len() / 3;
@@ -187,7 +187,7 @@ pub fn rgb_to_hsv_planes(src: [&[f32]; 3], dst: [&mut [f32]; 3]) {
 /// If `rgb8.len()` is not a multiple of 3 or a plane's length is not `rgb8.len() / 3`.
 pub fn srgb8_to_hsv_planes(rgb8: &[u8], dst: [&mut [f32]; 3]) {
     assert!(
-        rgb8.len() % 3 == 0,
+        rgb8.len().is_multiple_of(3),
         "interleaved RGB length must be a multiple of 3"
     );
     let n = rgb8.len() / 3;

@@ -121,10 +121,10 @@ fn draw_line(
             } else {
                 0.0
             };
-            if let Some((on, off)) = dash {
-                if (t * len2.sqrt()) % (on + off) > on {
-                    continue;
-                }
+            if let Some((on, off)) = dash
+                && (t * len2.sqrt()) % (on + off) > on
+            {
+                continue;
             }
             let dist = (p - (p0 + d * t)).length();
             img.blend(x, y, rgb, half + 0.5 - dist);

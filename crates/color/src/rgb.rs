@@ -467,7 +467,7 @@ fn interleave_with(src: [&[f32]; 3], out: &mut [u8], f: impl Fn(f32) -> u8) {
 
 fn check_interleaved_in(rgb8: &[u8], dst: &[&mut [f32]; 3]) {
     assert!(
-        rgb8.len() % 3 == 0,
+        rgb8.len().is_multiple_of(3),
         "interleaved RGB length must be a multiple of 3"
     );
     check_lengths(rgb8.len() / 3, dst);

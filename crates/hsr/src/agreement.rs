@@ -188,15 +188,16 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
         return Mismatch::Unexplained;
     };
     let covers = |s: &Option<TriangleSetup>| s.as_ref().is_some_and(|s| s.covers(x, y));
-    if let (Some(a), Some(b)) = (&sr, &so) {
-        if covers(&sr) && covers(&so) {
-            let (da, db) = (a.depth_at(x, y), b.depth_at(x, y));
-            if f64::from((da - db).abs()) < near_tie_tolerance(a, b) {
-                return Mismatch::NearTie;
-            }
-            if near_plane_crossing(a, b, x, y) {
-                return Mismatch::Intersection;
-            }
+    if let (Some(a), Some(b)) = (&sr, &so)
+        && covers(&sr)
+        && covers(&so)
+    {
+        let (da, db) = (a.depth_at(x, y), b.depth_at(x, y));
+        if f64::from((da - db).abs()) < near_tie_tolerance(a, b) {
+            return Mismatch::NearTie;
+        }
+        if near_plane_crossing(a, b, x, y) {
+            return Mismatch::Intersection;
         }
     }
     let near_edge =

@@ -680,10 +680,10 @@ impl<'a> Sorter<'a> {
                     self.stats.swaps += 1;
                     let st = &mut self.state[q as usize];
                     *st |= MOVED;
-                    if *st & IN_FRONT != 0 {
-                        if let Some(i) = self.front.iter().rposition(|&f| f == q) {
-                            self.front.remove(i);
-                        }
+                    if *st & IN_FRONT != 0
+                        && let Some(i) = self.front.iter().rposition(|&f| f == q)
+                    {
+                        self.front.remove(i);
                     }
                     self.state[q as usize] |= IN_FRONT;
                     self.front.push(q);
@@ -976,10 +976,10 @@ impl<'a> Sorter<'a> {
         let (hs, hn) = self.hrange[vi];
         // Retire the victim.
         self.state[vi] |= DONE;
-        if self.state[vi] & IN_FRONT != 0 {
-            if let Some(i) = self.front.iter().rposition(|&f| f == victim) {
-                self.front.remove(i);
-            }
+        if self.state[vi] & IN_FRONT != 0
+            && let Some(i) = self.front.iter().rposition(|&f| f == victim)
+        {
+            self.front.remove(i);
         }
         for positive in [true, false] {
             let half = HalfPlane { positive, ..line };

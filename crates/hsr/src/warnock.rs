@@ -1117,7 +1117,7 @@ struct Tables {
 impl Tables {
     /// Appends dead entries up to a multiple of `group` (whole BVH leaves).
     fn pad(&mut self, group: usize) {
-        while self.prims.len() % group != 0 {
+        while !self.prims.len().is_multiple_of(group) {
             let dead = Prim::dead(VisibilityBuffer::NONE);
             self.boxes.push(dead.bbox());
             self.zlo.push(dead.zlo);

@@ -192,10 +192,10 @@ pub fn shade_to(
     config: &ShadeConfig,
     mut target: Target<'_>,
 ) -> usize {
-    if let Target::Linear(image) | Target::Both(image, _) = &mut target {
-        if image.size() != vis.size() {
-            image.clear(vis.size(), config.background);
-        }
+    if let Target::Linear(image) | Target::Both(image, _) = &mut target
+        && image.size() != vis.size()
+    {
+        image.clear(vis.size(), config.background);
     }
     // Every pass below writes every pixel (the background where nothing is visible), in parallel.
     match config.lighting {

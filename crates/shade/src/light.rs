@@ -408,10 +408,10 @@ impl Spot {
     /// As [`warn::spot_factor`].
     #[inline]
     fn factor(&self, position: Vec3, p: Vec3, from_light: Vec3) -> f32 {
-        if let Some((f, frame)) = &self.flaps {
-            if !warn::flaps_contain(f, position, *frame, p) {
-                return 0.0;
-            }
+        if let Some((f, frame)) = &self.flaps
+            && !warn::flaps_contain(f, position, *frame, p)
+        {
+            return 0.0;
         }
         let cos_gamma = self.aim.dot(from_light);
         let cone = match self.cone {

@@ -89,10 +89,10 @@ pub fn flaps_contain(
 #[inline]
 #[must_use]
 pub fn spot_factor(lights: &Lights, i: usize, p: Vec3, from_light: Vec3) -> f32 {
-    if let Some(f) = &lights.flaps[i] {
-        if !flaps_contain(f, lights.position[i], lights.frame(i), p) {
-            return 0.0;
-        }
+    if let Some(f) = &lights.flaps[i]
+        && !flaps_contain(f, lights.position[i], lights.frame(i), p)
+    {
+        return 0.0;
     }
     let cos_gamma = lights.direction[i].dot(from_light);
     let cone = match &lights.cone[i] {

@@ -143,13 +143,13 @@ fn validate(root: &::gltf::json::Root) -> Result<(), String> {
     }
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
-            if let Some(i) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) {
-                if i.value() >= root.accessors.len() {
-                    return Err(format!(
-                        "meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist",
-                        i.value()
-                    ));
-                }
+            if let Some(i) = prim.attributes.get(&Checked::Valid(Semantic::Positions))
+                && i.value() >= root.accessors.len()
+            {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist",
+                    i.value()
+                ));
             }
         }
     }
@@ -335,23 +335,23 @@ impl<'c> Builder<'c> {
                 stack.push((child.index(), world, depth + 1));
             }
         }
-        if let Some((cam, world)) = self.camera {
-            if let Some(c) = doc.as_json().cameras.get(cam) {
-                self.scene.camera = self.camera_from(c, world);
-                self.stats.camera_rejected = self.scene.camera.is_none();
-            }
+        if let Some((cam, world)) = self.camera
+            && let Some(c) = doc.as_json().cameras.get(cam)
+        {
+            self.scene.camera = self.camera_from(c, world);
+            self.stats.camera_rejected = self.scene.camera.is_none();
         }
         Ok(())
     }
 
     fn material_for(&mut self, prim: &::gltf::Primitive) -> (MaterialId, bool) {
-        if let Some(i) = prim.material().index() {
-            if i < self.scene.materials.len() {
-                return (
-                    MaterialId(i as u32),
-                    self.double_sided.get(i).copied().unwrap_or(false),
-                );
-            }
+        if let Some(i) = prim.material().index()
+            && i < self.scene.materials.len()
+        {
+            return (
+                MaterialId(i as u32),
+                self.double_sided.get(i).copied().unwrap_or(false),
+            );
         }
         // The glTF default material is white, metallic 1, roughness 1. Taken literally it would
         // be black under Phong (see `phong_from_metallic_roughness`), so it is treated as a
