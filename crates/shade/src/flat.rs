@@ -1,7 +1,7 @@
 //! Flat shading: one colour per triangle, from its face normal, with the illumination model
 //! evaluated once at the triangle's centroid (where the vertex colours are averaged too).
 //!
-//! The colour is computed once per screen row when the pixel pass first meets it (the per-task
+//! The colour is computed once per screen row when the pixel pass first meets it (the per-thread
 //! row cache of [`crate::frame::RowCache`]; clipped pieces of one triangle each compute the same
 //! value), and every other pixel of the row is a look-up.
 

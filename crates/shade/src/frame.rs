@@ -225,13 +225,13 @@ pub(crate) fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y:
     }
 }
 
-/// Entries of a per-task [`RowCache`] (a power of two).
+/// Entries of a per-thread [`RowCache`] (a power of two).
 const CACHE: usize = 1024;
 
-/// A direct-mapped cache of per-row values, keyed by screen row, kept per rayon task across the
-/// bands it shades: a row id changes rarely along a scanline, and a band meets the same
+/// A direct-mapped cache of per-row values, keyed by screen row, kept per worker thread across
+/// the bands it shades in one call: a row id changes rarely along a scanline, and a band meets the same
 /// triangles on each of its scanlines. Values must be pure functions of the row, so the image
-/// never depends on what a task happened to cache.
+/// never depends on what a thread happened to cache.
 pub(crate) struct RowCache<T> {
     tag: Vec<u32>,
     value: Vec<Option<T>>,
@@ -570,8 +570,8 @@ struct Job<'a> {
 /// the cache); an 8-bit-only target gets the band's codes directly, so no linear plane is
 /// written anywhere.
 ///
-/// `init` makes per-task scratch state (a cache, say), which the band function may keep across
-/// the bands it is given; the band function must write every pixel of its band, and what it
+/// `init` makes scratch state (a cache, say), one per worker thread for the call, which the band
+/// function may keep across the bands that thread is given; the band function must write every pixel of its band, and what it
 /// writes must not depend on the state's history (a cache of pure values is fine), so the image
 /// is bit-identical for any thread count and band size. The band function returns the number
 /// of covered pixels of its band; the sum over the bands is returned.
@@ -586,6 +586,7 @@ pub(crate) fn for_each_band<S, I, F>(
     band: F,
 ) -> usize
 where
+    S: Send,
     I: Fn() -> S + Sync + Send,
     F: Fn(&mut S, BandPixels<'_>) -> usize + Sync + Send,
 {
@@ -642,7 +643,27 @@ where
         }
     };
     if parallel {
-        jobs.into_par_iter().map_init(init, run).sum()
+        // One band per rayon job, so the pass ends on a single band (a coarser split can leave
+        // one thread idle for several, and an idle rayon worker soon sleeps: waking it costs
+        // more than a band). Scratch states are kept per worker thread for the call, not made
+        // per job; a job outside the pool's workers makes its own.
+        let slots: Vec<std::sync::Mutex<Option<S>>> = (0..rayon::current_num_threads())
+            .map(|_| std::sync::Mutex::new(None))
+            .collect();
+        jobs.into_par_iter()
+            .with_max_len(1)
+            .map(|job| {
+                let slot = rayon::current_thread_index().and_then(|i| slots.get(i));
+                let mut state = slot
+                    .and_then(|s| s.lock().ok()?.take())
+                    .unwrap_or_else(&init);
+                let covered = run(&mut state, job);
+                if let Some(mut s) = slot.and_then(|s| s.lock().ok()) {
+                    *s = Some(state);
+                }
+                covered
+            })
+            .sum()
     } else {
         let mut state = init();
         jobs.into_iter().map(|job| run(&mut state, job)).sum()

@@ -33,7 +33,7 @@
 //!
 //! Shading is parallel over bands of rows with rayon and bit-identical for any thread count:
 //! every pixel depends only on its own visibility entry and on per-row values that are pure
-//! functions of the row (cached per task, see `frame::RowCache`). Per pixel the weights of the
+//! functions of the row (cached per thread, see `frame::RowCache`). Per pixel the weights of the
 //! source triangle's vertices come from planes set up once per screen row (three plane
 //! evaluations and a reciprocal), and runs of background pixels are plain fills. Phong shading
 //! gathers each scanline's covered pixels into columns and lights them with vectorised loops
