@@ -23,15 +23,15 @@
 //! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers,
 //!    cleared with one `fill`), the bands with the most bin entries first, so the pass ends on
 //!    light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
-//!    the workers slept a quarter less often per pass). A triangle whose box is at most [`bin::SPAN_MIN_WIDTH`] pixels
-//!    wide is stepped row by row in lane blocks aligned to multiples of their width
-//!    (neighbours' blocks then overlap exactly or not at all, which keeps store-to-load
-//!    forwarding working), with the three `i32` edge tests, exact depths and the tie-breaking
-//!    test as branch-free lane selects written on integer masks (the form LLVM turns into SIMD;
-//!    boolean selects were scalarised into branches). The block loops are compiled three
-//!    times, 16 lanes for AVX-512, 8 for AVX2 and 4 for the baseline target, picked at run
-//!    time ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values do not fit `i32`, is
-//!    drawn span by span: per row the exact covered column range is solved
+//!    the workers slept a quarter less often per pass). A triangle whose box is at most
+//!    [`bin::SPAN_MIN_WIDTH`] pixels wide is stepped row by row in lane blocks aligned to
+//!    multiples of their width (neighbours' blocks then overlap exactly or not at all, which
+//!    keeps store-to-load forwarding working), with the three `i32` edge tests, exact depths
+//!    and the tie-breaking test as branch-free lane selects written on integer masks (the form
+//!    LLVM turns into SIMD; boolean selects were scalarised into branches). The block loops are
+//!    compiled three times, 16 lanes for AVX-512, 8 for AVX2 and 4 for the baseline target,
+//!    picked at run time ([`BlockWidth::Auto`]). A wider triangle, or one whose edge values do
+//!    not fit `i32`, is drawn span by span: per row the exact covered column range is solved
 //!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
 //!    with no edge test at all.
 //!

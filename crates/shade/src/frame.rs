@@ -229,9 +229,9 @@ pub(crate) fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y:
 const CACHE: usize = 1024;
 
 /// A direct-mapped cache of per-row values, keyed by screen row, kept per worker thread across
-/// the bands it shades in one call: a row id changes rarely along a scanline, and a band meets the same
-/// triangles on each of its scanlines. Values must be pure functions of the row, so the image
-/// never depends on what a thread happened to cache.
+/// the bands it shades in one call: a row id changes rarely along a scanline, and a band meets
+/// the same triangles on each of its scanlines. Values must be pure functions of the row, so
+/// the image never depends on what a thread happened to cache.
 pub(crate) struct RowCache<T> {
     tag: Vec<u32>,
     value: Vec<Option<T>>,
@@ -571,10 +571,11 @@ struct Job<'a> {
 /// written anywhere.
 ///
 /// `init` makes scratch state (a cache, say), one per worker thread for the call, which the band
-/// function may keep across the bands that thread is given; the band function must write every pixel of its band, and what it
-/// writes must not depend on the state's history (a cache of pure values is fine), so the image
-/// is bit-identical for any thread count and band size. The band function returns the number
-/// of covered pixels of its band; the sum over the bands is returned.
+/// function may keep across the bands that thread is given; the band function must write every
+/// pixel of its band, and what it writes must not depend on the state's history (a cache of
+/// pure values is fine), so the image is bit-identical for any thread count and band size. The
+/// band function returns the number of covered pixels of its band; the sum over the bands is
+/// returned.
 ///
 /// # Panics
 /// If the target's buffers are not `vis`'s size (`3 · pixels` bytes for the 8-bit one).

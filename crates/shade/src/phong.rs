@@ -7,8 +7,8 @@
 //! # The per-pixel path
 //! Each screen row is set up once — the perspective weight planes of its source triangle
 //! ([`RowWeights`]), the three vertices' positions, normals and colours gathered, the material,
-//! the double-sided flip and the exponent law folded in — in a small per-thread cache keyed by the
-//! row ([`crate::frame::RowCache`]). The setup is cheap on purpose: on dense meshes most
+//! the double-sided flip and the exponent law folded in — in a small per-thread cache keyed by
+//! the row ([`crate::frame::RowCache`]). The setup is cheap on purpose: on dense meshes most
 //! triangles cover a handful of pixels (FlightHelmet at 1080p: about 13 000 visible rows, 17
 //! pixels and 4-pixel runs on average), so it is bound by the cache misses on the row and vertex
 //! tables. Per band of rows, a first scan therefore lists the rows the cache lacks and loads their
