@@ -15,6 +15,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod awake;
 pub mod builtin;
 pub mod overlay;
 pub mod pipeline;

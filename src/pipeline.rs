@@ -247,6 +247,12 @@ pub struct FrameConfig {
     /// Also write the linear image into [`Frame::image`] (for halftoning, overlays or colour
     /// measurements); without it the frame writes only [`Frame::rgb8`], which is faster.
     pub linear: bool,
+    /// Keep the pool's other rayon workers from sleeping between the frame's parallel steps
+    /// ([`crate::awake::keep_awake`]: they wait in a steal loop until the frame ends, or until
+    /// they have found nothing to do for [`crate::awake::IDLE_LIMIT`]). Frames are faster
+    /// where waking a sleeping worker is slow; turn it off to leave the cores idle between
+    /// steps. The output is the same either way.
+    pub keep_awake: bool,
 }
 
 impl Default for FrameConfig {
@@ -258,6 +264,7 @@ impl Default for FrameConfig {
             record_overlay: false,
             cull_before_geometry: true,
             linear: false,
+            keep_awake: true,
         }
     }
 }
@@ -490,6 +497,20 @@ pub fn render(
     config: &FrameConfig,
     frame: &mut Frame,
 ) -> FrameStats {
+    if config.keep_awake {
+        crate::awake::keep_awake(|| render_frame(scene, camera, config, frame))
+    } else {
+        render_frame(scene, camera, config, frame)
+    }
+}
+
+/// [`render`] without [`FrameConfig::keep_awake`].
+fn render_frame(
+    scene: &Scene,
+    camera: &Camera,
+    config: &FrameConfig,
+    frame: &mut Frame,
+) -> FrameStats {
     let start = Instant::now();
     let mut ms = PassTimes::default();
     let (geometry, geometry_ms, backface_ms) = prepare(scene, camera, config, frame);
@@ -632,6 +653,34 @@ mod tests {
             }
             assert_eq!(stats, rs);
             assert_eq!(whole, reference);
+        }
+    }
+
+    /// Holding the workers awake ([`FrameConfig::keep_awake`]) changes only timing: the picture
+    /// and the visibility buffer are the same bits on one thread without it and on two and
+    /// three threads with it, for every algorithm.
+    #[test]
+    fn keeping_workers_awake_changes_no_pixel() {
+        let scene = scene();
+        let size = FrameSize::new(173, 111).unwrap();
+        let camera = &cameras(&scene, size)[0];
+        for hsr in HsrAlgorithm::ALL {
+            let config = FrameConfig {
+                keep_awake: false,
+                ..FrameConfig::with_hsr(hsr)
+            };
+            let mut reference = Frame::new(camera);
+            pool(1).install(|| render(&scene, camera, &config, &mut reference));
+            let config = FrameConfig {
+                keep_awake: true,
+                ..config
+            };
+            for threads in [2, 3] {
+                let mut frame = Frame::new(camera);
+                pool(threads).install(|| render(&scene, camera, &config, &mut frame));
+                assert_eq!(frame.rgb8, reference.rgb8, "{hsr:?}, {threads} threads");
+                assert_eq!(frame.vis.id, reference.vis.id, "{hsr:?}, {threads} threads");
+            }
         }
     }
 

@@ -461,9 +461,12 @@ impl<'a> Pass<'a> {
                         }
                         // Load the run's pixels (a value per cache line) so that writing
                         // them later hits the cache.
-                        for k in (x..end).step_by(16).chain([end - 1]) {
+                        let mut k = x;
+                        while k < end {
                             warm ^= px.out.peek(o + k);
+                            k += 16;
                         }
+                        warm ^= px.out.peek(o + end - 1);
                     }
                     x = end;
                 }
