@@ -4,8 +4,10 @@
 //! two PNG plots drawn here into an RGB8 buffer (time against triangle count, time against depth
 //! complexity; one line per algorithm).
 //!
-//! Timings are medians of a few frames in this one process, so the ratios between rows are
-//! meaningful even on a busy machine; absolute numbers are not comparable across runs.
+//! Timings are medians of a few frames in this one process, the frames of a scene's runs taken
+//! in turn (one frame of each run, then the next round), so a slow spell of a busy machine falls
+//! on all of a scene's rows alike and the ratios between them stay meaningful; absolute numbers
+//! are not comparable across runs.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -150,52 +152,71 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let total = scenes.len() * HsrAlgorithm::ALL.len() * shadings.len();
     let mut rows = Vec::with_capacity(total);
     let started = Instant::now();
+    let mut done = 0;
     for bs in &scenes {
         let bounds = bs.scene.bounds().context("empty bench scene")?;
         let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
         let mut frame = Frame::new(&camera);
+        let runs: Vec<(HsrAlgorithm, &'static str, FrameConfig)> = HsrAlgorithm::ALL
+            .iter()
+            .flat_map(|&algorithm| {
+                shadings.iter().map(move |&(shading, shading_name)| {
+                    let config = FrameConfig {
+                        hsr: algorithm,
+                        shade: ShadeConfig {
+                            shading,
+                            lighting: Lighting::Blinn,
+                            ..ShadeConfig::default()
+                        },
+                        ..FrameConfig::new()
+                    };
+                    (algorithm, shading_name, config)
+                })
+            })
+            .collect();
+        let progress = |i: usize, algorithm: HsrAlgorithm, shading_name: &str, rep: usize| {
+            eprint!(
+                "\r[{:>3}/{total}] {:<14} {:<10} {:<8} frame {rep}/{reps} {:>6.1}s ",
+                done + i + 1,
+                bs.name,
+                algorithm.name(),
+                shading_name,
+                started.elapsed().as_secs_f64()
+            );
+        };
+        // One warm-up frame per run, then the runs' frames taken in turn, `reps` rounds: a slow
+        // spell of the machine then falls on every run of the scene alike, not on one.
+        let mut triangles = Vec::with_capacity(runs.len());
         let mut dc = None;
-        for &algorithm in &HsrAlgorithm::ALL {
-            for &(shading, shading_name) in &shadings {
-                eprint!(
-                    "\r[{:>3}/{total}] {:<14} {:<10} {:<8} {:>6.1}s ",
-                    rows.len() + 1,
-                    bs.name,
-                    algorithm.name(),
-                    shading_name,
-                    started.elapsed().as_secs_f64()
-                );
-                let config = FrameConfig {
-                    hsr: algorithm,
-                    shade: ShadeConfig {
-                        shading,
-                        lighting: Lighting::Blinn,
-                        ..ShadeConfig::default()
-                    },
-                    ..FrameConfig::new()
-                };
-                // One warm-up frame, then the median of `reps`.
-                let first = pipeline::render(&bs.scene, &camera, &config, &mut frame);
-                let mut hsr = Vec::with_capacity(reps);
-                let mut all = Vec::with_capacity(reps);
-                for _ in 0..reps {
-                    let s = pipeline::render(&bs.scene, &camera, &config, &mut frame);
-                    hsr.push(s.ms.hsr);
-                    all.push(s.ms.frame);
-                }
-                let d = *dc.get_or_insert_with(|| depth_complexity(&frame));
-                rows.push(Row {
-                    series: bs.series,
-                    scene: bs.name.clone(),
-                    triangles: first.triangles,
-                    depth_complexity: d,
-                    algorithm: algorithm.name(),
-                    shading: shading_name,
-                    hsr_ms: median(hsr),
-                    frame_ms: median(all),
-                });
+        for (i, (algorithm, shading_name, config)) in runs.iter().enumerate() {
+            progress(i, *algorithm, shading_name, 0);
+            triangles.push(pipeline::render(&bs.scene, &camera, config, &mut frame).triangles);
+            dc.get_or_insert_with(|| depth_complexity(&frame));
+        }
+        let d = dc.unwrap_or(0.0);
+        let mut hsr = vec![Vec::with_capacity(reps); runs.len()];
+        let mut all = vec![Vec::with_capacity(reps); runs.len()];
+        for rep in 1..=reps {
+            for (i, (algorithm, shading_name, config)) in runs.iter().enumerate() {
+                progress(i, *algorithm, shading_name, rep);
+                let s = pipeline::render(&bs.scene, &camera, config, &mut frame);
+                hsr[i].push(s.ms.hsr);
+                all[i].push(s.ms.frame);
             }
         }
+        for (i, (algorithm, shading_name, _)) in runs.iter().enumerate() {
+            rows.push(Row {
+                series: bs.series,
+                scene: bs.name.clone(),
+                triangles: triangles[i],
+                depth_complexity: d,
+                algorithm: algorithm.name(),
+                shading: shading_name,
+                hsr_ms: median(std::mem::take(&mut hsr[i])),
+                frame_ms: median(std::mem::take(&mut all[i])),
+            });
+        }
+        done += runs.len();
     }
     eprintln!(
         "\rdone: {} runs in {:.1}s{:40}",
@@ -255,9 +276,10 @@ fn markdown(rows: &[Row], size: FrameSize, reps: usize) -> String {
     let _ = writeln!(s, "# prism bench\n");
     let _ = writeln!(
         s,
-        "Frame {}×{}, median of {reps} frames after one warm-up, back faces culled, Blinn-Phong \
-         lighting; `hsr` is the visibility pass, `frame` the whole pipeline. Ratios between rows of \
-         this one run are meaningful; absolute times depend on the machine's load.\n",
+        "Frame {}×{}, median of {reps} frames after one warm-up (a scene's rows measured in turn, \
+         a frame of each per round), back faces culled, Blinn-Phong lighting; `hsr` is the \
+         visibility pass, `frame` the whole pipeline. Ratios between rows of this one run are \
+         meaningful; absolute times depend on the machine's load.\n",
         size.width(),
         size.height()
     );
