@@ -225,8 +225,13 @@ pub(crate) fn reference_weights(screen: &ScreenTriangles, row: usize, x: i32, y:
     }
 }
 
-/// Entries of a per-thread [`RowCache`] (a power of two).
-const CACHE: usize = 1024;
+/// Entries of a per-thread [`RowCache`] (a power of two). FlightHelmet at 1920×1080 shows
+/// 12 900 visible rows; set-ups per Phong pass with 1024 entries: 18 650 (conflicts evict rows
+/// the next scanlines or band still need), 2048: 15 240, 4096: 13 780, 8192: 13 370. The
+/// pass was 3 % faster with 4096 entries than with 1024 (its minimum over 300 passes, 2
+/// threads, ten alternating rounds), and no faster with 8192. (Keeping the caches between
+/// calls instead of allocating them anew, about 1.2 MB a thread, measured no faster.)
+const CACHE: usize = 4096;
 
 /// A direct-mapped cache of per-row values, keyed by screen row, kept per worker thread across
 /// the bands it shades in one call: a row id changes rarely along a scanline, and a band meets
