@@ -399,7 +399,11 @@ pub fn render_into(
     } else if config.parallel {
         const CLEAR: usize = 1 << 16;
         rayon::join(
-            || vis.depth.par_chunks_mut(CLEAR).for_each(|d| d.fill(1.0)),
+            || {
+                vis.depth
+                    .par_chunks_mut(CLEAR)
+                    .for_each(VisibilityBuffer::clear_depth);
+            },
             || {
                 vis.id
                     .par_chunks_mut(CLEAR)
@@ -407,7 +411,7 @@ pub fn render_into(
             },
         );
     } else {
-        vis.depth.fill(1.0);
+        VisibilityBuffer::clear_depth(&mut vis.depth);
         vis.id.fill(VisibilityBuffer::NONE);
     }
     let tables = TABLES.with_borrow_mut(std::mem::take);

@@ -289,7 +289,7 @@ fn render_direct(
     pool: &mut Vec<bin::Chunk>,
     blocks: BlockWidth,
 ) -> ZBufferStats {
-    vis.depth.fill(1.0);
+    VisibilityBuffer::clear_depth(&mut vis.depth);
     vis.id.fill(VisibilityBuffer::NONE);
     if pool.is_empty() {
         pool.push(bin::Chunk::default());

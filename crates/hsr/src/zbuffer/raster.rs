@@ -79,7 +79,7 @@ struct Totals {
 
 /// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
 pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mut ZBufferStats) {
-    band.depth.fill(1.0);
+    VisibilityBuffer::clear_depth(band.depth);
     band.id.fill(VisibilityBuffer::NONE);
     let mut total = Totals::default();
     let mut warm = 0u32;
