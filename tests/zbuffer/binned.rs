@@ -51,6 +51,7 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         BlockWidth::Four,
         BlockWidth::Eight,
         BlockWidth::Sixteen,
+        BlockWidth::EightByTwo,
     ] {
         for parallel in [false, true] {
             let mut v = VisibilityBuffer::new(tris.size);

@@ -78,7 +78,8 @@ pub const LANES_AVX512: usize = 16;
 #[non_exhaustive]
 pub enum BlockWidth {
     /// Picked at run time: blocks of [`LANES_AVX512`] (16) compiled for AVX-512 where the CPU
-    /// has it (F, BW, VL and DQ), else blocks of [`LANES`] (8) compiled for AVX2 where it has
+    /// has it (F, BW, VL and DQ) — for small triangles 8 columns × 2 rows, as
+    /// [`BlockWidth::EightByTwo`] — else blocks of [`LANES`] (8) compiled for AVX2 where it has
     /// that, otherwise blocks of 4 compiled for the baseline target (one SSE2 or NEON register).
     #[default]
     Auto,
@@ -89,6 +90,10 @@ pub enum BlockWidth {
     /// Blocks of 16 (of 8 in bands and tiles 8 to 15 pixels wide; pixel by pixel below 8, as
     /// for every width), compiled for the baseline target.
     Sixteen,
+    /// Blocks of 8 columns × 2 rows for small triangles of two rows or more in bands of two
+    /// rows or more (the AVX-512 blocks), otherwise as [`BlockWidth::Sixteen`]; compiled for
+    /// the baseline target.
+    EightByTwo,
 }
 
 /// What the z-buffer did.
