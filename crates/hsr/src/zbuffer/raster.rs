@@ -6,8 +6,9 @@
 //! baseline target with blocks of 4 lanes (one SSE2 or NEON register), for x86-64 with AVX2
 //! with blocks of [`LANES`] = 8 (one AVX2 register), and for x86-64 with AVX-512 with blocks of
 //! [`LANES_AVX512`] = 16 (one 512-bit register, its compares into mask registers and its selects
-//! as masked stores). The code is the same safe loop; each pixel's coverage and depth are
-//! computed by the same expressions whatever the block width, so the output is identical.
+//! as masked stores) — for small triangles of two rows or more as 8 columns × 2 rows
+//! (`lanes_pairs`). The code is the same safe loop; each pixel's coverage and depth are
+//! computed by the same expressions whatever the block shape, so the output is identical.
 //!
 //! Blocks of 16 were measured against blocks of 8 on an AVX-512 core (Intel Xeon, FlightHelmet,
 //! 2 threads): the visibility pass 3 % faster at 1920 × 1080 and 10 % at 3840 × 2160, where
