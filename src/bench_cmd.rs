@@ -187,13 +187,12 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         // One warm-up frame per run, then the runs' frames taken in turn, `reps` rounds: a slow
         // spell of the machine then falls on every run of the scene alike, not on one.
         let mut triangles = Vec::with_capacity(runs.len());
-        let mut dc = None;
         for (i, (algorithm, shading_name, config)) in runs.iter().enumerate() {
             progress(i, *algorithm, shading_name, 0);
             triangles.push(pipeline::render(&bs.scene, &camera, config, &mut frame).triangles);
-            dc.get_or_insert_with(|| depth_complexity(&frame));
         }
-        let d = dc.unwrap_or(0.0);
+        // Every run shares the geometry and the selection, and the count is order-free.
+        let d = depth_complexity(&frame);
         let mut hsr = vec![Vec::with_capacity(reps); runs.len()];
         let mut all = vec![Vec::with_capacity(reps); runs.len()];
         for rep in 1..=reps {

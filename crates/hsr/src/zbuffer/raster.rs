@@ -355,24 +355,13 @@ fn lanes_pairs(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
             d[W..].copy_from_slice(&band.depth[at + width..at + width + W]);
             ids[..W].copy_from_slice(&band.id[at..at + W]);
             ids[W..].copy_from_slice(&band.id[at + width..at + width + W]);
-            let (z0, dzdx, dzdy, row) = (tri.z0, tri.dzdx, tri.dzdy, tri.row);
+            let (z0, dzdx, dzdy) = (tri.z0, tri.dzdx, tri.dzdy);
             let (fx, fy) = (dx as f32, dy as f32);
             let mut z = [0f32; L];
             for k in 0..L {
                 z[k] = (z0 + dzdx * (fx + lane_x[k])) + dzdy * (fy + lane_y[k]);
             }
-            let rs = (row ^ 0x8000_0000) as i32;
-            for k in 0..L {
-                let lt = -i32::from(z[k] < d[k]);
-                let eq = -i32::from(z[k] == d[k]);
-                let lower = -i32::from(rs < (ids[k] ^ 0x8000_0000) as i32);
-                let w = ((lt | (eq & lower)) & inside[k]) as u32;
-                let old = d[k].to_bits();
-                d[k] = f32::from_bits(old ^ ((old ^ z[k].to_bits()) & w));
-                ids[k] = (row & w) | (ids[k] & !w);
-                counts.fragments[k] = counts.fragments[k].wrapping_sub(inside[k] as u32);
-                counts.writes[k] = counts.writes[k].wrapping_sub(w);
-            }
+            resolve(&mut d, &mut ids, &z, &inside, tri.row, counts);
             band.depth[at..at + W].copy_from_slice(&d[..W]);
             band.depth[at + width..at + width + W].copy_from_slice(&d[W..]);
             band.id[at..at + W].copy_from_slice(&ids[..W]);
@@ -427,6 +416,25 @@ fn block<const EDGES: bool, const L: usize>(
     for k in 0..L {
         z[k] = (z0 + dzdx * (fx + lane_f[k])) + zy;
     }
+    resolve(d, ids, &z, &inside, row, counts);
+}
+
+/// The depth test of a block: lanes `inside` (all-ones / all-zero masks) whose depth `z` is
+/// closer than the buffer's `d`, or as close with a lower `row` than its id (the tie break),
+/// take `z` and `row`, with branch-free selects; the lanes' fragments and writes are counted.
+#[inline(always)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
+fn resolve<const L: usize>(
+    d: &mut [f32; L],
+    ids: &mut [u32; L],
+    z: &[f32; L],
+    inside: &[i32; L],
+    row: u32,
+    counts: &mut Counts<L>,
+) {
     // `row < id` unsigned, as a signed compare with the sign bits flipped.
     let rs = (row ^ 0x8000_0000) as i32;
     let mut win = [0i32; L];
