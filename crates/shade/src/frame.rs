@@ -214,6 +214,34 @@ impl LineWeights {
         let w2 = self.a[2] * x + self.c[2];
         normalized(w0, w1, w2)
     }
+
+    /// [`LineWeights::at`] at columns `x + k` for `k < L` at once, per lane the same operations
+    /// (so the same bits) in fixed-size arrays the compiler vectorises: the weights `w[j][k]`,
+    /// and whether any lane is one where `at` gives `None` (whose weights are then garbage).
+    #[inline(always)]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+    )]
+    pub(crate) fn block<const L: usize>(&self, x: i32) -> ([[f32; L]; 3], bool) {
+        let mut w = [[0f32; L]; 3];
+        let mut bad = false;
+        for k in 0..L {
+            let x = f64::from(x + k as i32);
+            let w0 = self.a[0] * x + self.c[0];
+            let w1 = self.a[1] * x + self.c[1];
+            let w2 = self.a[2] * x + self.c[2];
+            let d = w0 + w1 + w2;
+            // `d == 0 || !d.is_finite()` as two vector compares (`0 · d` is 0 exactly when `d`
+            // is finite) and an or-reduction.
+            bad |= (d == 0.0) | (d * 0.0 != 0.0);
+            let inv = 1.0 / d;
+            w[0][k] = (w0 * inv) as f32;
+            w[1][k] = (w1 * inv) as f32;
+            w[2][k] = (w2 * inv) as f32;
+        }
+        (w, bad)
+    }
 }
 
 /// The shared weights of the core crate, for the rare pixels [`RowWeights::at`] cannot do.
@@ -251,7 +279,7 @@ impl<T: Clone> RowCache<T> {
     }
 
     /// The slot holding row `id`'s value, computing it with `f` on a miss.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn slot(&mut self, id: u32, f: impl FnOnce() -> Option<T>) -> usize {
         let slot = id as usize & (CACHE - 1);
         if self.tag[slot] != id {
@@ -273,7 +301,7 @@ impl<T: Clone> RowCache<T> {
 
     /// Stores the value of a claimed `id` unless another id has claimed its slot since (which
     /// then computes its own; a later look-up of `id` recomputes it).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn fill(&mut self, id: u32, f: impl FnOnce() -> Option<T>) {
         let slot = id as usize & (CACHE - 1);
         if self.tag[slot] == id {
@@ -673,5 +701,65 @@ where
     } else {
         let mut state = init();
         jobs.into_iter().map(|job| run(&mut state, job)).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`LineWeights::block`] gives [`LineWeights::at`]'s weights bit for bit in every lane
+    /// where `at` gives some, and says so exactly when a lane has none (a zero, infinite or
+    /// NaN denominator).
+    #[test]
+    #[allow(clippy::needless_range_loop, reason = "lanes of several arrays")]
+    fn line_blocks_are_the_pixel_weights() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut lines: Vec<LineWeights> = (0..2000)
+            .map(|_| LineWeights {
+                a: [next() * 1e-3, next() * 1e-2, next()],
+                c: [next(), next() * 3.0, next() * 1e3],
+            })
+            .collect();
+        // Denominators that vanish at one column (x = 5), or are infinite or NaN everywhere.
+        lines.push(LineWeights {
+            a: [1.0, 1.0, 0.0],
+            c: [-2.0, -8.0, 0.0],
+        });
+        lines.push(LineWeights {
+            a: [0.0; 3],
+            c: [f64::INFINITY, 1.0, 2.0],
+        });
+        lines.push(LineWeights {
+            a: [0.0; 3],
+            c: [f64::NAN, 1.0, 2.0],
+        });
+        let mut bad_blocks = 0;
+        for line in &lines {
+            for x in [0, 1, 3, 4, 5, 7, 600, 1917] {
+                let (w, bad) = line.block::<4>(x);
+                let mut any = false;
+                for k in 0..4 {
+                    match line.at(x + k as i32) {
+                        Some(v) => assert_eq!(
+                            [w[0][k], w[1][k], w[2][k]].map(f32::to_bits),
+                            v.to_array().map(f32::to_bits),
+                            "x {x}, lane {k}"
+                        ),
+                        None => any = true,
+                    }
+                }
+                assert_eq!(bad, any, "x {x}");
+                bad_blocks += usize::from(bad);
+            }
+        }
+        // The zero denominator is in the blocks at 3, 4 and 5; the others are bad everywhere.
+        assert_eq!(bad_blocks, 3 + 2 * 8);
     }
 }

@@ -16,9 +16,16 @@
 //! they are set up.
 //!
 //! The pixels are then done in two steps per scanline:
-//! 1. **Gather** (scalar, per run of one row): the weights (three plane evaluations along the
-//!    scanline and a reciprocal) and the three blends of position, normal and colour, written as
-//!    columns of a [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows).
+//! 1. **Gather** (per run of one row, in blocks of [`GATHER`] = 4 pixels as fixed-size lane
+//!    arrays): the weights (three plane evaluations along the scanline and a reciprocal, in
+//!    `f64`) and the three blends of position, normal and colour, written as columns of a
+//!    [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows). A block at a run's end
+//!    writes lanes past it, which the next run overwrites. Runs are short (3.8 pixels on average
+//!    for FlightHelmet at 1080p), so blocks of 4 beat blocks of 8, and the band's work is
+//!    compiled for AVX2 as well ([`shade_band`]): 57 M instructions a Phong pass against 64.5 M
+//!    for the scalar gather compiled for the baseline, and the pass 6 % faster (minimum of 300
+//!    passes, 2 threads, six alternating rounds). An AVX-512 copy of the band was no faster
+//!    with blocks of 8 and 8× *slower* with blocks of 4 (LLVM made lane stores scatters).
 //! 2. **Light** (vectorised, per batch): each step is a loop over the batch's columns —
 //!    normalise the normals, the directions to the viewer, then per directional light `N·L`, the
 //!    specular cosine, the power, and the sum as a select — so the compiler evaluates 4 pixels
@@ -39,7 +46,8 @@ use glam::{Vec3, Vec3A};
 use prism_core::{Scene, ScreenTriangles, VisibilityBuffer};
 
 use crate::frame::{
-    BandOut, RowCache, RowWeights, Viewer, face, for_each_band, reference_weights, run_end,
+    BandOut, BandPixels, RowCache, RowWeights, Viewer, face, for_each_band, reference_weights,
+    run_end,
 };
 use crate::light::{self, Exponent, Prepared};
 use prism_core::Attenuation;
@@ -48,24 +56,32 @@ use prism_core::Attenuation;
 /// first-level cache.
 const BATCH: usize = 256;
 
+/// Pixels of a run interpolated at once by [`Pass::gather`]: one block of lanes (fixed-size
+/// arrays, so the compiler vectorises the weights and the blends across pixels).
+const GATHER: usize = 4;
+
+/// Length of the columns [`Pass::gather`] writes: a batch and the lanes a last block may write
+/// past its end (they are overwritten or never read).
+const ROOM: usize = BATCH + GATHER;
+
 /// Up to [`BATCH`] covered pixels of one scanline as columns (structure of arrays): what the
 /// interpolation gathered per pixel, before any normalisation or lighting.
 pub(crate) struct Batch {
     len: usize,
     /// Column of each pixel in its scanline.
-    x: [u32; BATCH],
+    x: [u32; ROOM],
     /// Interpolated position.
-    p: [[f32; BATCH]; 3],
+    p: [[f32; ROOM]; 3],
     /// Interpolated normal, flipped for double-sided back faces, not yet normalised.
-    n: [[f32; BATCH]; 3],
+    n: [[f32; ROOM]; 3],
     /// `Kd` times the interpolated vertex colour.
-    kd: [[f32; BATCH]; 3],
+    kd: [[f32; ROOM]; 3],
     /// `Ks`.
-    ks: [[f32; BATCH]; 3],
+    ks: [[f32; ROOM]; 3],
     /// `Ka · Ia`: where the light sum starts.
-    ambient: [[f32; BATCH]; 3],
+    ambient: [[f32; ROOM]; 3],
     /// The specular exponent of each pixel.
-    exponent: [Exponent; BATCH],
+    exponent: [Exponent; ROOM],
     /// Whether the exponents of the batch differ.
     mixed: bool,
     /// Scratch: the direction to the viewer.
@@ -88,13 +104,13 @@ impl Batch {
     pub(crate) fn new() -> Box<Self> {
         Box::new(Batch {
             len: 0,
-            x: [0; BATCH],
-            p: [[0.0; BATCH]; 3],
-            n: [[0.0; BATCH]; 3],
-            kd: [[0.0; BATCH]; 3],
-            ks: [[0.0; BATCH]; 3],
-            ambient: [[0.0; BATCH]; 3],
-            exponent: [Exponent::Int(0); BATCH],
+            x: [0; ROOM],
+            p: [[0.0; ROOM]; 3],
+            n: [[0.0; ROOM]; 3],
+            kd: [[0.0; ROOM]; 3],
+            ks: [[0.0; ROOM]; 3],
+            ambient: [[0.0; ROOM]; 3],
+            exponent: [Exponent::Int(0); ROOM],
             mixed: false,
             v: [[0.0; BATCH]; 3],
             ndotl: [0.0; BATCH],
@@ -105,17 +121,68 @@ impl Batch {
             codes: [0; 3 * BATCH],
         })
     }
+}
 
-    #[inline(always)]
-    fn put(c: &mut [[f32; BATCH]; 3], j: usize, v: Vec3) {
-        c[0][j] = v.x;
-        c[1][j] = v.y;
-        c[2][j] = v.z;
+/// Writes pixels `x + k` (`k < GATHER`) of a run set up as `s`, with weights `w[·][k]`, as the
+/// column entries `j + k` of `batch`: the blends of position, normal and colour per lane, each component
+/// in the order of the reference's `blend` (so the same bits), and the row's constants.
+#[inline(always)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
+fn put_block(s: &RowSetup, w: &[[f32; GATHER]; 3], batch: &mut Batch, j: usize, x: u32) {
+    const L: usize = GATHER;
+    fn lanes(c: &mut [f32; ROOM], j: usize) -> &mut [f32; L] {
+        (&mut c[j..j + L]).try_into().expect("GATHER lanes")
     }
+    let blend_into = |a: &[[f32; 3]; 3], c: usize, out: &mut [f32; L]| {
+        let (a0, a1, a2) = (a[0][c], a[1][c], a[2][c]);
+        for k in 0..L {
+            out[k] = a0 * w[0][k] + a1 * w[1][k] + a2 * w[2][k];
+        }
+    };
+    // Negation is a sign flip, whichever side of the normalisation it is done.
+    let flip = if s.flip { 0x8000_0000u32 } else { 0 };
+    let position = s.position.map(|v| v.to_array());
+    let normal = s.normal.map(|v| v.to_array());
+    let colors = s.color.map(|c| c.map(|v| v.to_array()));
+    let (diffuse, specular, ambient) = (
+        s.diffuse.to_array(),
+        s.specular.to_array(),
+        s.ambient.to_array(),
+    );
+    for c in 0..3 {
+        blend_into(&position, c, lanes(&mut batch.p[c], j));
+        let n = lanes(&mut batch.n[c], j);
+        blend_into(&normal, c, n);
+        for v in n.iter_mut() {
+            *v = f32::from_bits(v.to_bits() ^ flip);
+        }
+        let kd = lanes(&mut batch.kd[c], j);
+        let diffuse = diffuse[c];
+        match &colors {
+            Some(colors) => {
+                blend_into(colors, c, kd);
+                for v in kd.iter_mut() {
+                    *v *= diffuse;
+                }
+            }
+            None => kd.fill(diffuse),
+        }
+        lanes(&mut batch.ks[c], j).fill(specular[c]);
+        lanes(&mut batch.ambient[c], j).fill(ambient[c]);
+    }
+    let xs: &mut [u32; L] = (&mut batch.x[j..j + L]).try_into().expect("GATHER lanes");
+    for (k, v) in xs.iter_mut().enumerate() {
+        *v = x + k as u32;
+    }
+    batch.exponent[j..j + L].fill(s.exponent);
 }
 
 /// The vertex values `a` blended with the weights `w`: `a₀·w.x + a₁·w.y + a₂·w.z`, in the
 /// order `Vec3` would do it (so the same bits).
+#[cfg(test)]
 #[inline(always)]
 fn blend(a: &[Vec3A; 3], w: Vec3) -> Vec3A {
     a[0] * w.x + a[1] * w.y + a[2] * w.z
@@ -434,81 +501,12 @@ impl<'a> Pass<'a> {
             pending: Vec::new(),
         };
         let code = background.to_array().map(prism_color::rgb::linear_to_srgb8);
-        for_each_band(vis, target, parallel, init, |st, mut px| {
-            let y0 = px.start / width.max(1);
-            st.runs.clear();
-            st.pending.clear();
-            let mut warm = 0u32;
-            let mut covered = 0;
-            for (line, ids) in px.id.chunks(width).enumerate() {
-                let o = line * width;
-                let mut x = 0;
-                while x < ids.len() {
-                    let id = ids[x];
-                    let end = run_end(ids, x, id);
-                    if id == VisibilityBuffer::NONE {
-                        px.out.fill(o + x, o + end, background, code);
-                    } else {
-                        covered += end - x;
-                        st.runs.push(Run {
-                            line: line as u32,
-                            start: x as u32,
-                            end: end as u32,
-                            id,
-                        });
-                        if st.cache.claim(id) {
-                            st.pending.push(id);
-                        }
-                        // Load the run's pixels (a value per cache line) so that writing
-                        // them later hits the cache.
-                        let mut k = x;
-                        while k < end {
-                            warm ^= px.out.peek(o + k);
-                            k += 16;
-                        }
-                        warm ^= px.out.peek(o + end - 1);
-                    }
-                    x = end;
-                }
+        for_each_band(vis, target, parallel, init, |st, px| {
+            #[cfg(test)]
+            if self.baseline {
+                return band_body::<BLINN>(self, st, px, width, background, code);
             }
-            std::hint::black_box(warm);
-            self.touch(&st.pending);
-            for &id in &st.pending {
-                st.cache.fill(id, || self.row_setup(id as usize));
-            }
-            let Scratch {
-                cache, batch, runs, ..
-            } = st;
-            let out = &mut px.out;
-            let mut i = 0;
-            while i < runs.len() {
-                let line = runs[i].line as usize;
-                let o = line * width;
-                let y = (y0 + line) as i32;
-                batch.len = 0;
-                while let Some(run) = runs.get(i).filter(|r| r.line as usize == line) {
-                    i += 1;
-                    let (id, mut x, end) = (run.id, run.start as usize, run.end as usize);
-                    let slot = cache.slot(id, || self.row_setup(id as usize));
-                    let Some(s) = cache.get(slot) else {
-                        out.fill(o + x, o + end, background, code);
-                        continue;
-                    };
-                    while x < end {
-                        if batch.len == BATCH {
-                            self.light::<BLINN>(&mut *batch, out, o);
-                            batch.len = 0;
-                        }
-                        let to = end.min(x + BATCH - batch.len);
-                        self.gather(s, batch, x, to, y, id as usize);
-                        x = to;
-                    }
-                }
-                if batch.len > 0 {
-                    self.light::<BLINN>(&mut *batch, out, o);
-                }
-            }
-            covered
+            shade_band::<BLINN>(self, st, px, width, background, code)
         })
     }
 
@@ -546,6 +544,7 @@ impl<'a> Pass<'a> {
     /// Interpolates pixels `x0..x1` of scanline `y` of screen row `row` set up as `s` into the
     /// next entries of `batch` (which must have room).
     #[inline(always)]
+    #[allow(clippy::needless_range_loop, reason = "lanes of several arrays")]
     fn gather(&self, s: &RowSetup, batch: &mut Batch, x0: usize, x1: usize, y: i32, row: usize) {
         let j0 = batch.len;
         let j1 = j0 + (x1 - x0);
@@ -556,27 +555,22 @@ impl<'a> Pass<'a> {
             batch.mixed = true;
         }
         let line = s.weights.line(y);
-        // Per pixel, even the row's constants: runs are a few pixels long on dense meshes,
-        // where a store per pixel beats a fill loop per run.
-        for (j, x) in (j0..j1).zip(x0..x1) {
-            let w = match line.at(x as i32) {
-                Some(w) => w,
-                None => reference_weights(self.screen, row, x as i32, y),
-            };
-            let n = blend(&s.normal, w);
-            // Flipping before the normalisation gives the same bits as after it.
-            let n = if s.flip { -n } else { n };
-            let kd = match &s.color {
-                Some(c) => s.diffuse * blend(c, w),
-                None => s.diffuse,
-            };
-            batch.x[j] = x as u32;
-            Batch::put(&mut batch.p, j, blend(&s.position, w).into());
-            Batch::put(&mut batch.n, j, n.into());
-            Batch::put(&mut batch.kd, j, kd.into());
-            Batch::put(&mut batch.ks, j, s.specular);
-            Batch::put(&mut batch.ambient, j, s.ambient);
-            batch.exponent[j] = s.exponent;
+        let (mut j, mut x) = (j0, x0);
+        while x < x1 {
+            let (mut w, bad) = line.block::<GATHER>(x as i32);
+            if bad {
+                // Rare: a lane whose perspective denominator vanished gets the shared weights.
+                for k in 0..GATHER.min(x1 - x) {
+                    let xk = (x + k) as i32;
+                    if line.at(xk).is_none() {
+                        let r = reference_weights(self.screen, row, xk, y);
+                        [w[0][k], w[1][k], w[2][k]] = r.to_array();
+                    }
+                }
+            }
+            put_block(s, &w, batch, j, x as u32);
+            x += GATHER;
+            j += GATHER;
         }
         batch.len = j1;
     }
@@ -621,6 +615,108 @@ impl<'a> Pass<'a> {
         }
         sum
     }
+}
+
+/// One band of [`Pass::shade`]: compiled twice with `multiversion` and picked at run time (for
+/// the baseline target and for AVX2, whose 256-bit registers hold a gather block's four `f64`
+/// weights); the copies use no fused multiply-add, so they give the same bits. The lighting
+/// inside is [`light_batch`], dispatched on its own.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn shade_band<'a, 'b, const BLINN: bool>(
+    pass: &Pass<'a>,
+    st: &mut Scratch,
+    px: BandPixels<'b>,
+    width: usize,
+    background: Vec3,
+    code: [u8; 3],
+) -> usize {
+    band_body::<BLINN>(pass, st, px, width, background, code)
+}
+
+/// The body of [`shade_band`], inlined into each of its copies.
+#[inline(always)]
+fn band_body<const BLINN: bool>(
+    pass: &Pass<'_>,
+    st: &mut Scratch,
+    mut px: BandPixels<'_>,
+    width: usize,
+    background: Vec3,
+    code: [u8; 3],
+) -> usize {
+    let y0 = px.start / width.max(1);
+    st.runs.clear();
+    st.pending.clear();
+    let mut warm = 0u32;
+    let mut covered = 0;
+    for (line, ids) in px.id.chunks(width).enumerate() {
+        let o = line * width;
+        let mut x = 0;
+        while x < ids.len() {
+            let id = ids[x];
+            let end = run_end(ids, x, id);
+            if id == VisibilityBuffer::NONE {
+                px.out.fill(o + x, o + end, background, code);
+            } else {
+                covered += end - x;
+                st.runs.push(Run {
+                    line: line as u32,
+                    start: x as u32,
+                    end: end as u32,
+                    id,
+                });
+                if st.cache.claim(id) {
+                    st.pending.push(id);
+                }
+                // Load the run's pixels (a value per cache line) so that writing
+                // them later hits the cache.
+                let mut k = x;
+                while k < end {
+                    warm ^= px.out.peek(o + k);
+                    k += 16;
+                }
+                warm ^= px.out.peek(o + end - 1);
+            }
+            x = end;
+        }
+    }
+    std::hint::black_box(warm);
+    pass.touch(&st.pending);
+    for &id in &st.pending {
+        st.cache.fill(id, || pass.row_setup(id as usize));
+    }
+    let Scratch {
+        cache, batch, runs, ..
+    } = st;
+    let out = &mut px.out;
+    let mut i = 0;
+    while i < runs.len() {
+        let line = runs[i].line as usize;
+        let o = line * width;
+        let y = (y0 + line) as i32;
+        batch.len = 0;
+        while let Some(run) = runs.get(i).filter(|r| r.line as usize == line) {
+            i += 1;
+            let (id, mut x, end) = (run.id, run.start as usize, run.end as usize);
+            let slot = cache.slot(id, || pass.row_setup(id as usize));
+            let Some(s) = cache.get(slot) else {
+                out.fill(o + x, o + end, background, code);
+                continue;
+            };
+            while x < end {
+                if batch.len == BATCH {
+                    pass.light::<BLINN>(&mut *batch, out, o);
+                    batch.len = 0;
+                }
+                let to = end.min(x + BATCH - batch.len);
+                pass.gather(s, batch, x, to, y, id as usize);
+                x = to;
+            }
+        }
+        if batch.len > 0 {
+            pass.light::<BLINN>(&mut *batch, out, o);
+        }
+    }
+    covered
 }
 
 /// Normalises and lights the pixels of `batch` and writes them to their columns of the scanline
