@@ -60,9 +60,15 @@ fn targets(c: &mut Criterion) {
             if w != 1920 {
                 continue;
             }
-            // The frame bench left the frame prepared: the visibility benches time the pass alone.
+            // The frame bench left the frame prepared: the visibility benches time the pass alone,
+            // filling the whole visibility buffer (depths included, which the frame, like
+            // `prism render`, does not keep).
             for hsr in [HsrAlgorithm::ZBuffer, HsrAlgorithm::Warnock] {
-                let config = FrameConfig { hsr, ..config };
+                let config = FrameConfig {
+                    hsr,
+                    keep_depth: true,
+                    ..config
+                };
                 group.bench_function(
                     format!("visibility-{}/{threads}-threads", hsr.name()),
                     |b| {

@@ -168,6 +168,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                             lighting: Lighting::Blinn,
                             ..ShadeConfig::default()
                         },
+                        // Every algorithm fills the whole visibility buffer, depths included,
+                        // so the rows compare like with like.
+                        keep_depth: true,
                         ..FrameConfig::new()
                     };
                     (algorithm, shading_name, config)

@@ -381,6 +381,7 @@ fn frame_config(args: &RenderArgs, hsr: HsrAlgorithm) -> FrameConfig {
     let mut config = FrameConfig::with_hsr(hsr);
     config.backface.cull = !args.no_cull;
     config.record_overlay = args.overlay.is_some();
+    config.keep_depth = args.depth.is_some();
     // The overlay and the halftone work on the linear image.
     config.linear = args.overlay.is_some() || args.halftone.method.is_some();
     config.shade.shading = match args.shading {

@@ -253,6 +253,11 @@ pub struct FrameConfig {
     /// where waking a sleeping worker is slow; turn it off to leave the cores idle between
     /// steps. The output is the same either way.
     pub keep_awake: bool,
+    /// Also keep the depth of every pixel in [`Frame::vis`] (for a depth image, or to compare
+    /// the algorithms' buffers). Without it the z-buffer tests depths in per-thread band buffers
+    /// that stay in the cache and leaves `vis.depth` empty, which is faster (the picture and the
+    /// ids are the same bits); the other algorithms fill the depths either way.
+    pub keep_depth: bool,
 }
 
 impl Default for FrameConfig {
@@ -265,6 +270,7 @@ impl Default for FrameConfig {
             cull_before_geometry: true,
             linear: false,
             keep_awake: true,
+            keep_depth: false,
         }
     }
 }
@@ -462,7 +468,13 @@ pub fn visibility(
     let screen = &frame.screen;
     let vis = &mut frame.vis;
     match config.hsr {
-        HsrAlgorithm::ZBuffer => zbuffer::render_into(screen, rows, vis).json(),
+        HsrAlgorithm::ZBuffer => {
+            let zc = zbuffer::ZBufferConfig {
+                keep_depth: config.keep_depth,
+                ..zbuffer::ZBufferConfig::default()
+            };
+            zbuffer::render_with(screen, rows, vis, &zc).json()
+        }
         HsrAlgorithm::Painter => {
             let stats = painter::render_ordered_into(
                 screen,
@@ -667,6 +679,7 @@ mod tests {
         for hsr in HsrAlgorithm::ALL {
             let config = FrameConfig {
                 keep_awake: false,
+                keep_depth: true,
                 ..FrameConfig::with_hsr(hsr)
             };
             let mut reference = Frame::new(camera);
@@ -679,7 +692,56 @@ mod tests {
                 let mut frame = Frame::new(camera);
                 pool(threads).install(|| render(&scene, camera, &config, &mut frame));
                 assert_eq!(frame.rgb8, reference.rgb8, "{hsr:?}, {threads} threads");
-                assert_eq!(frame.vis.id, reference.vis.id, "{hsr:?}, {threads} threads");
+                assert_eq!(frame.vis, reference.vis, "{hsr:?}, {threads} threads");
+            }
+        }
+    }
+
+    /// Keeping no depth ([`FrameConfig::keep_depth`] off, the default) changes only the depth
+    /// column: the picture and the ids are the same bits as with it, on 1, 2 and 3 threads (the
+    /// z-buffer's one-thread and banded passes), frame after frame in one [`Frame`], switching
+    /// back and forth; the depths are the z-buffer's and the reference scan's when kept and
+    /// empty when not, for the z-buffer, while the other algorithms fill them either way.
+    #[test]
+    fn keeping_no_depth_changes_no_pixel() {
+        let scene = scene();
+        let size = FrameSize::new(173, 111).unwrap();
+        for camera in &cameras(&scene, size) {
+            for hsr in HsrAlgorithm::ALL {
+                let keep = FrameConfig {
+                    keep_depth: true,
+                    ..FrameConfig::with_hsr(hsr)
+                };
+                let mut reference = Frame::new(camera);
+                pool(1).install(|| render(&scene, camera, &keep, &mut reference));
+                assert!(reference.vis.has_depth());
+                if hsr == HsrAlgorithm::ZBuffer {
+                    let mut scan = VisibilityBuffer::new(size);
+                    zbuffer::render_reference(
+                        &reference.screen,
+                        &reference.selection.rows,
+                        &mut scan,
+                    );
+                    assert_eq!(reference.vis, scan);
+                }
+                let drop = FrameConfig {
+                    keep_depth: false,
+                    ..keep
+                };
+                for threads in [1, 2, 3] {
+                    let mut frame = Frame::new(camera);
+                    for (round, config) in [drop, keep, drop, drop].iter().enumerate() {
+                        pool(threads).install(|| render(&scene, camera, config, &mut frame));
+                        let what = format!("{hsr:?}, {threads} threads, frame {round}");
+                        assert_eq!(frame.rgb8, reference.rgb8, "{what}");
+                        assert_eq!(frame.vis.id, reference.vis.id, "{what}");
+                        if config.keep_depth || hsr != HsrAlgorithm::ZBuffer {
+                            assert_eq!(frame.vis.depth, reference.vis.depth, "{what}");
+                        } else {
+                            assert!(frame.vis.depth.is_empty(), "{what}");
+                        }
+                    }
+                }
             }
         }
     }
@@ -717,6 +779,7 @@ mod tests {
             for (hsr, pool) in HsrAlgorithm::ALL.into_iter().zip(pools.iter().cycle()) {
                 let mut config = FrameConfig::with_hsr(hsr);
                 config.cull_before_geometry = false;
+                config.keep_depth = true;
                 let mut late = Frame::new(camera);
                 let ls = render(&scene, camera, &config, &mut late);
                 config.cull_before_geometry = true;

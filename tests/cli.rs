@@ -98,6 +98,38 @@ fn ids_file_has_one_u32_per_pixel() {
     );
 }
 
+/// `--depth` keeps the depths (a frame keeps none by default): the depth image is grey where
+/// the ids file names a triangle and black where it names none.
+#[test]
+fn depth_image_follows_the_ids() {
+    let (out, ids, depth) = (tmp("d.png"), tmp("d-ids.bin"), tmp("d-depth.png"));
+    let o = prism(&[
+        "render",
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64x40",
+        "--ids",
+        ids.to_str().unwrap(),
+        "--depth",
+        depth.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ids = std::fs::read(&ids).unwrap();
+    let (w, h, grey) = prism::io::png::read_rgb8(&depth).unwrap();
+    assert_eq!((w, h, grey.len()), (64, 40, 64 * 40 * 3));
+    let mut levels = std::collections::BTreeSet::new();
+    for (id, px) in ids.chunks_exact(4).zip(grey.chunks_exact(3)) {
+        if id == [0xff; 4] {
+            assert_eq!(px, [0, 0, 0]);
+        } else {
+            assert!(px[0] >= prism::io::png::DEPTH_FAR_GREY, "{px:?}");
+            levels.insert(px[0]);
+        }
+    }
+    assert!(levels.len() > 10, "a flat depth image: {levels:?}");
+}
+
 #[test]
 fn sizes_that_are_empty_or_absurd_are_refused() {
     let out = tmp("size.png");

@@ -163,4 +163,18 @@ fn depth_is_white_near_grey_far_black_background() {
         png::write_depth(&path, &bad),
         Err(IoError::ImageData { .. })
     ));
+    // A buffer that keeps only ids has no depth image, but its ids are written as ever.
+    let mut ids_only = vis_3x2();
+    ids_only.depth.clear();
+    assert!(!ids_only.has_depth() && vis_3x2().has_depth());
+    let e = png::write_depth(&path, &ids_only).unwrap_err();
+    assert!(e.to_string().contains("keeps no depth"), "{e}");
+    let source = [TriangleId(7), TriangleId(8)];
+    png::write_ids(&tmp("ids-only.png"), &ids_only, &source).unwrap();
+    let with_depth = tmp("ids-with-depth.png");
+    png::write_ids(&with_depth, &vis_3x2(), &source).unwrap();
+    assert_eq!(
+        png::read_rgb8(&tmp("ids-only.png")).unwrap(),
+        png::read_rgb8(&with_depth).unwrap()
+    );
 }

@@ -53,15 +53,20 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         BlockWidth::Sixteen,
         BlockWidth::EightByTwo,
     ] {
-        for parallel in [false, true] {
+        for (parallel, keep_depth) in [(false, true), (true, true), (false, false), (true, false)] {
             let mut v = VisibilityBuffer::new(tris.size);
             // Reuse a dirty buffer of the right size: every pixel must be rewritten.
             v.id.fill(7);
             v.depth.fill(-3.0);
-            let config = ZBufferConfig { parallel, blocks };
+            let config = ZBufferConfig {
+                parallel,
+                blocks,
+                keep_depth,
+            };
             // Two threads, so `parallel` runs the banded pass.
             let s = pools[1].install(|| zbuffer::render_with(tris, selection, &mut v, &config));
-            outs.push((format!("{blocks:?} blocks, parallel {parallel}"), v, s));
+            let what = format!("{blocks:?} blocks, parallel {parallel}, keep depth {keep_depth}");
+            outs.push((what, v, s));
         }
     }
     for (what, v, s) in &outs {
@@ -70,11 +75,15 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
             v.id, reference.id,
             "{name} {what}: ids differ from the reference"
         );
-        assert_eq!(
-            depth_bits(v),
-            depth_bits(&reference),
-            "{name} {what}: depth bits differ"
-        );
+        if what.ends_with("keep depth false") {
+            assert!(v.depth.is_empty(), "{name} {what}: depths kept");
+        } else {
+            assert_eq!(
+                depth_bits(v),
+                depth_bits(&reference),
+                "{name} {what}: depth bits differ"
+            );
+        }
         assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
         assert_eq!(
             *s, outs[0].2,

@@ -91,7 +91,8 @@ pub struct VisibilityBuffer {
     size: FrameSize,
     /// Visible row per pixel.
     pub id: Vec<u32>,
-    /// Depth of the visible surface per pixel.
+    /// Depth of the visible surface per pixel; empty when the pass that filled the buffer was
+    /// asked to keep only the ids (the z-buffer's `keep_depth` option, for deferred shading).
     pub depth: Vec<f32>,
 }
 
@@ -126,6 +127,12 @@ impl VisibilityBuffer {
             depth.copy_within(..m, done);
             done += m;
         }
+    }
+
+    /// Whether the buffer holds a depth per pixel (see [`VisibilityBuffer::depth`]).
+    #[must_use]
+    pub fn has_depth(&self) -> bool {
+        self.depth.len() == self.size.pixels()
     }
 
     /// Resets every pixel to background at depth 1.0, resizing if needed.

@@ -117,9 +117,16 @@ pub fn write_image(path: &Path, image: &Image) -> Result<(), IoError> {
     write_rgb8(path, image.width(), image.height(), &out)
 }
 
-fn check_vis(path: &Path, vis: &VisibilityBuffer) -> Result<usize, IoError> {
+fn check_vis(path: &Path, vis: &VisibilityBuffer, depth: bool) -> Result<usize, IoError> {
     let n = vis.size().pixels();
-    if vis.id.len() != n || vis.depth.len() != n {
+    if depth && vis.depth.is_empty() && vis.id.len() == n {
+        return Err(data_err(
+            path,
+            "the visibility buffer keeps no depth (it was rendered keeping only the ids)"
+                .to_string(),
+        ));
+    }
+    if vis.id.len() != n || (depth && vis.depth.len() != n) {
         return Err(data_err(
             path,
             format!(
@@ -143,7 +150,7 @@ fn check_vis(path: &Path, vis: &VisibilityBuffer) -> Result<usize, IoError> {
 /// [`IoError::ImageData`] when the buffer's columns do not match its size; otherwise as
 /// [`write_rgb8`].
 pub fn write_depth(path: &Path, vis: &VisibilityBuffer) -> Result<(), IoError> {
-    let n = check_vis(path, vis)?;
+    let n = check_vis(path, vis, true)?;
     let covered = |i: usize| vis.id[i] != VisibilityBuffer::NONE && vis.depth[i].is_finite();
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     for i in (0..n).filter(|&i| covered(i)) {
@@ -173,7 +180,7 @@ fn scene_ids(
     vis: &VisibilityBuffer,
     source: &[TriangleId],
 ) -> Result<Vec<u32>, IoError> {
-    check_vis(path, vis)?;
+    check_vis(path, vis, false)?;
     vis.id
         .iter()
         .map(|&row| {
