@@ -90,6 +90,8 @@ fn frame_benches(c: &mut Criterion) {
                 .measurement_time(Duration::from_secs(1));
             group.throughput(Throughput::Elements(u64::from(res.0) * u64::from(res.1)));
             let mut frame = Frame::new(&camera);
+            // Each algorithm's frame as `prism render` makes it: the z-buffer keeps no depths
+            // (`FrameConfig::keep_depth` off), the others fill them as part of their work.
             for algorithm in HsrAlgorithm::ALL {
                 let config = FrameConfig {
                     hsr: algorithm,

@@ -254,9 +254,10 @@ pub struct FrameConfig {
     /// steps. The output is the same either way.
     pub keep_awake: bool,
     /// Also keep the depth of every pixel in [`Frame::vis`] (for a depth image, or to compare
-    /// the algorithms' buffers). Without it the z-buffer tests depths in per-thread band buffers
-    /// that stay in the cache and leaves `vis.depth` empty, which is faster (the picture and the
-    /// ids are the same bits); the other algorithms fill the depths either way.
+    /// the algorithms' buffers). Without it (the default) the z-buffer tests depths in
+    /// per-thread band buffers that stay in the cache (on one thread, in one frame-sized buffer
+    /// it keeps) and leaves `vis.depth` empty, which is faster (the picture and the ids are the
+    /// same bits); the other algorithms fill the depths either way.
     pub keep_depth: bool,
 }
 
@@ -353,7 +354,8 @@ pub struct Frame {
     pub screen: ScreenTriangles,
     /// Rows of `screen` that hidden-surface removal sees.
     pub selection: Selection,
-    /// The visibility buffer.
+    /// The visibility buffer; its depths only where [`FrameConfig::keep_depth`] asked for them
+    /// or the algorithm is not the z-buffer ([`VisibilityBuffer::has_depth`]).
     pub vis: VisibilityBuffer,
     /// The shaded image in linear RGB, written only by frames rendered with
     /// [`FrameConfig::linear`] (otherwise it keeps what an earlier frame left, 1 × 1 at first).
@@ -742,6 +744,36 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// A frame reused across algorithms, a z-buffer frame without depths between the others:
+    /// each algorithm's picture, ids and depths are those of a fresh frame (the others rebuild
+    /// the depths the z-buffer dropped), on 1 and 2 threads.
+    #[test]
+    fn algorithms_after_a_frame_without_depth() {
+        let scene = scene();
+        let size = FrameSize::new(131, 97).unwrap();
+        let camera = &cameras(&scene, size)[0];
+        for threads in [1, 2] {
+            let pool = pool(threads);
+            let mut shared = Frame::new(camera);
+            for hsr in HsrAlgorithm::ALL {
+                let config = FrameConfig::with_hsr(hsr);
+                let zbuffer = FrameConfig::new();
+                pool.install(|| render(&scene, camera, &zbuffer, &mut shared));
+                assert!(shared.vis.depth.is_empty());
+                pool.install(|| render(&scene, camera, &config, &mut shared));
+                let mut fresh = Frame::new(camera);
+                pool.install(|| render(&scene, camera, &config, &mut fresh));
+                assert_eq!(shared.rgb8, fresh.rgb8, "{hsr:?}, {threads} threads");
+                assert_eq!(shared.vis, fresh.vis, "{hsr:?}, {threads} threads");
+                assert_eq!(
+                    shared.vis.has_depth(),
+                    hsr != HsrAlgorithm::ZBuffer,
+                    "{hsr:?}"
+                );
             }
         }
     }

@@ -82,7 +82,8 @@ impl Default for FrameSize {
     }
 }
 
-/// Per pixel: the visible `ScreenTriangles` row (or [`VisibilityBuffer::NONE`]) and its depth.
+/// Per pixel: the visible `ScreenTriangles` row (or [`VisibilityBuffer::NONE`]) and its depth
+/// (unless the pass that filled it kept only the ids: see [`VisibilityBuffer::depth`]).
 ///
 /// Depth starts at 1.0 (the far plane); smaller is nearer; at equal depth the lower row id wins
 /// ([`VisibilityBuffer::closer`]), in every algorithm. Pixels are row-major from the top-left.
@@ -171,6 +172,9 @@ impl VisibilityBuffer {
     }
 
     /// Writes the fragment at pixel index `i` if it is [`closer`](Self::closer); returns whether it was.
+    ///
+    /// # Panics
+    /// If `i` is out of range, or the buffer keeps no depth ([`VisibilityBuffer::has_depth`]).
     #[inline]
     pub fn test_and_set(&mut self, i: usize, id: u32, depth: f32) -> bool {
         if Self::closer(depth, id, self.depth[i], self.id[i]) {

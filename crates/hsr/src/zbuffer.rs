@@ -20,8 +20,9 @@
 //!    selection order whatever the thread count. The chunk buffers are kept between calls (one
 //!    set, behind a mutex; a concurrent call uses fresh ones), so a stream of frames neither
 //!    allocates nor page-faults.
-//! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers,
-//!    cleared with one `fill`), the bands with the most bin entries first, so the pass ends on
+//! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers —
+//!    or, when the caller keeps no depth ([`ZBufferConfig::keep_depth`]), of the ids and a
+//!    depth buffer of the task's thread that stays in its cache — cleared first), the bands with the most bin entries first, so the pass ends on
 //!    light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
 //!    the workers slept a quarter less often per pass). A triangle whose box is at most
 //!    [`bin::SPAN_MIN_WIDTH`] pixels wide is stepped row by row in lane blocks aligned to
@@ -374,7 +375,9 @@ fn render_direct(
 type BandJob<'a> = (usize, (Option<&'a mut [f32]>, &'a mut [u32]));
 
 /// The whole frame's depths for the one-thread pass when the caller keeps none
-/// ([`ZBufferConfig::keep_depth`]), kept between frames.
+/// ([`ZBufferConfig::keep_depth`]), kept between frames (like the chunk buffers: for the life of
+/// the process, the largest frame's), so that pass costs what it costs keeping depths; growing a
+/// fresh buffer each frame would fill it twice.
 static FRAME_DEPTH: Mutex<Vec<f32>> = Mutex::new(Vec::new());
 
 thread_local! {

@@ -20,7 +20,8 @@
 //!    arrays): the weights (three plane evaluations along the scanline and a reciprocal, in
 //!    `f64`) and the three blends of position, normal and colour, written as columns of a
 //!    [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows). A block at a run's end
-//!    writes lanes past it, which the next run overwrites. Runs are short (3.8 pixels on average
+//!    writes lanes past it, which the next run overwrites (or, at the batch's end, the
+//!    columns' padding takes). Runs are short (3.8 pixels on average
 //!    for FlightHelmet at 1080p), so blocks of 4 beat blocks of 8, and the band's work is
 //!    compiled for AVX2 as well ([`shade_band`]): 57 M instructions a Phong pass against 64.5 M
 //!    for the scalar gather compiled for the baseline, and the pass 6 % faster (minimum of 300
@@ -410,7 +411,8 @@ pub(crate) struct Pass<'a> {
     lights: Vec<Prepared>,
     /// Per material: `Ka · Ia`, `Ks` and the classified exponent, computed once per frame.
     materials: Vec<(Vec3, Vec3, Exponent)>,
-    /// Tests: light with the baseline copy of [`light_batch`] whatever the CPU has.
+    /// Tests: shade with the baseline copies of [`shade_band`] and [`light_batch`] whatever the
+    /// CPU has.
     #[cfg(test)]
     baseline: bool,
 }
@@ -871,7 +873,7 @@ mod tests {
         assert!(widest > Some(BATCH), "{widest:?}");
         let mut pass = Pass::new(scene, &screen, Viewer::new(&camera));
         let bg = Vec3::new(0.25, 0.5, 0.75);
-        // The lighting copy the CPU picks (AVX2 here), then the baseline one.
+        // The band and lighting copies the CPU picks (AVX2 here), then the baseline ones.
         for (blinn, baseline) in [(false, false), (true, false), (false, true), (true, true)] {
             pass.baseline = baseline;
             // Stale colours where the frame is background, the background elsewhere: every
