@@ -859,10 +859,16 @@ mod tests {
     /// The batched pass against [`Pass::pixel`], bit for bit, at every pixel of a frame wide
     /// enough for a scanline to fill more than one batch.
     fn check(scene: &Scene, projection: Projection) {
+        check_edited(scene, projection, |_| {});
+    }
+
+    /// [`check`] with the screen table edited by `edit` after the geometry stage.
+    fn check_edited(scene: &Scene, projection: Projection, edit: impl Fn(&mut ScreenTriangles)) {
         let (w, h) = (900, 400);
         let size = FrameSize::new(w, h).unwrap();
         let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
-        let screen = geometry::transform(scene, &camera);
+        let mut screen = geometry::transform(scene, &camera);
+        edit(&mut screen);
         let rows: Vec<u32> = (0..screen.len() as u32).collect();
         let vis = prism_hsr::zbuffer::render(&screen, &rows);
         let widest = vis
@@ -930,6 +936,46 @@ mod tests {
             *d |= i % 5 == 0;
         }
         check(&scene, Projection::perspective_default());
+    }
+
+    /// Rows whose perspective denominators vanish everywhere (`1/w` zero at all three
+    /// vertices) send whole gather blocks to the shared weights: still the reference's bits.
+    #[test]
+    fn vanishing_denominators_take_the_shared_weights() {
+        let scene = cloud();
+        let size = FrameSize::new(900, 400).unwrap();
+        let camera = Camera::fit(
+            &scene.bounds().unwrap(),
+            Projection::perspective_default(),
+            size,
+        );
+        let zeroed = |screen: &mut ScreenTriangles| {
+            for r in (0..screen.len()).step_by(5) {
+                screen.inv_w[r] = [0.0; 3];
+            }
+        };
+        // Those rows are visible, and their weights fail along every scanline.
+        let mut screen = geometry::transform(&scene, &camera);
+        zeroed(&mut screen);
+        let rows: Vec<u32> = (0..screen.len() as u32).collect();
+        let vis = prism_hsr::zbuffer::render(&screen, &rows);
+        let failing = vis
+            .id
+            .iter()
+            .enumerate()
+            .filter(|&(i, &id)| {
+                id != VisibilityBuffer::NONE && id % 5 == 0 && {
+                    let (x, y) = ((i % 900) as i32, (i / 900) as i32);
+                    let w = RowWeights::new(&screen, id as usize).unwrap();
+                    w.line(y).at(x).is_none()
+                }
+            })
+            .count();
+        assert!(
+            failing > 1000,
+            "{failing} pixels with vanishing denominators"
+        );
+        check_edited(&scene, Projection::perspective_default(), zeroed);
     }
 
     #[test]
