@@ -69,11 +69,11 @@ fn render_builtin_with_stats() {
     assert!(std::fs::metadata(&out).unwrap().len() > 100);
 }
 
-#[test]
-fn ids_file_has_one_u32_per_pixel() {
-    let out = tmp("ids.png");
-    let ids = tmp("ids.bin");
-    let o = prism(&[
+/// Renders the built-in scene at 64 × 40 to `NAME.png` with `--ids NAME-ids.bin` and the `extra`
+/// flags, which must succeed; returns the ids file's values, checking it holds one per pixel.
+fn render_ids(name: &str, extra: &[&str]) -> Vec<u32> {
+    let (out, ids) = (tmp(&format!("{name}.png")), tmp(&format!("{name}-ids.bin")));
+    let mut args = vec![
         "render",
         "-o",
         out.to_str().unwrap(),
@@ -81,14 +81,21 @@ fn ids_file_has_one_u32_per_pixel() {
         "64x40",
         "--ids",
         ids.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = prism(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let bytes = std::fs::read(&ids).unwrap();
     assert_eq!(bytes.len(), 64 * 40 * 4);
-    let values: Vec<u32> = bytes
+    bytes
         .chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
+        .collect()
+}
+
+#[test]
+fn ids_file_has_one_u32_per_pixel() {
+    let values = render_ids("ids", &[]);
     assert!(values.contains(&u32::MAX), "the sky is background");
     let scene = prism::builtin::scene();
     assert!(
@@ -102,25 +109,13 @@ fn ids_file_has_one_u32_per_pixel() {
 /// the ids file names a triangle and black where it names none.
 #[test]
 fn depth_image_follows_the_ids() {
-    let (out, ids, depth) = (tmp("d.png"), tmp("d-ids.bin"), tmp("d-depth.png"));
-    let o = prism(&[
-        "render",
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        "64x40",
-        "--ids",
-        ids.to_str().unwrap(),
-        "--depth",
-        depth.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let ids = std::fs::read(&ids).unwrap();
+    let depth = tmp("d-depth.png");
+    let ids = render_ids("d", &["--depth", depth.to_str().unwrap()]);
     let (w, h, grey) = prism::io::png::read_rgb8(&depth).unwrap();
     assert_eq!((w, h, grey.len()), (64, 40, 64 * 40 * 3));
     let mut levels = std::collections::BTreeSet::new();
-    for (id, px) in ids.chunks_exact(4).zip(grey.chunks_exact(3)) {
-        if id == [0xff; 4] {
+    for (&id, px) in ids.iter().zip(grey.chunks_exact(3)) {
+        if id == u32::MAX {
             assert_eq!(px, [0, 0, 0]);
         } else {
             assert!(px[0] >= prism::io::png::DEPTH_FAR_GREY, "{px:?}");

@@ -22,8 +22,8 @@
 //!    allocates nor page-faults.
 //! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers —
 //!    or, when the caller keeps no depth ([`ZBufferConfig::keep_depth`]), of the ids and a
-//!    depth buffer of the task's thread that stays in its cache — cleared first), the bands with the most bin entries first, so the pass ends on
-//!    light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
+//!    depth buffer of the task's thread that stays in its cache — cleared first), the bands
+//!    with the most bin entries first, so the pass ends on light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
 //!    the workers slept a quarter less often per pass). A triangle whose box is at most
 //!    [`bin::SPAN_MIN_WIDTH`] pixels wide is stepped row by row in lane blocks aligned to
 //!    multiples of their width (neighbours' blocks then overlap exactly or not at all, which
@@ -217,11 +217,7 @@ pub fn render_with(
     }
     let bands = bin::Bands::new(size);
     // Reuse the chunk buffers of the previous frame (a fresh set if another call holds them).
-    let mut pool = match SCRATCH.try_lock() {
-        Ok(mut g) => std::mem::take(&mut *g),
-        Err(TryLockError::Poisoned(p)) => std::mem::take(&mut *p.into_inner()),
-        Err(TryLockError::WouldBlock) => Vec::new(),
-    };
+    let mut pool = take_kept(&SCRATCH);
     let width = size.width() as usize;
     if !config.parallel || rayon::current_num_threads() == 1 {
         let stats = if config.keep_depth {
@@ -230,22 +226,14 @@ pub fn render_with(
         } else {
             // The whole frame's depths in a buffer kept between calls (a fresh one if another
             // call holds it), put back after.
-            let mut depth = match FRAME_DEPTH.try_lock() {
-                Ok(mut g) => std::mem::take(&mut *g),
-                Err(TryLockError::Poisoned(p)) => std::mem::take(&mut *p.into_inner()),
-                Err(TryLockError::WouldBlock) => Vec::new(),
-            };
+            let mut depth = take_kept(&FRAME_DEPTH);
             depth.resize(n, 1.0);
             let frame = (&mut depth[..], &mut vis.id[..]);
             let stats = render_direct(tris, selection, frame, &bands, &mut pool, config.blocks);
-            if let Ok(mut g) = FRAME_DEPTH.try_lock() {
-                *g = depth;
-            }
+            put_back(&FRAME_DEPTH, depth);
             stats
         };
-        if let Ok(mut g) = SCRATCH.try_lock() {
-            *g = pool;
-        }
+        put_back(&SCRATCH, pool);
         return stats;
     }
     let n = bin::bin(tris, selection, &bands, config.parallel, &mut pool);
@@ -297,25 +285,20 @@ pub fn render_with(
             .enumerate()
             .collect()
     };
-    let parts: Vec<ZBufferStats> = if config.parallel {
-        // Heaviest bands first (by bin entries), dealt alternately to the two halves rayon
-        // splits the list into, so each half runs in decreasing cost and the pass ends on light
-        // bands: a shorter tail with one thread idle. Any order gives the same buffers.
-        let cost: Vec<usize> = (0..jobs.len())
-            .map(|b| chunks.iter().map(|c| c.band(b).len()).sum())
-            .collect();
-        let slot = deal_by_cost(&cost);
-        jobs.sort_unstable_by_key(|job| slot[job.0]);
-        jobs.into_par_iter().with_max_len(1).map(work).collect()
-    } else {
-        jobs.into_iter().map(work).collect()
-    };
+    // (The pass is parallel here: a sequential call took the one-thread pass above.) Heaviest
+    // bands first (by bin entries), dealt alternately to the two halves rayon splits the list
+    // into, so each half runs in decreasing cost and the pass ends on light bands: a shorter
+    // tail with one thread idle. Any order gives the same buffers.
+    let cost: Vec<usize> = (0..jobs.len())
+        .map(|b| chunks.iter().map(|c| c.band(b).len()).sum())
+        .collect();
+    let slot = deal_by_cost(&cost);
+    jobs.sort_unstable_by_key(|job| slot[job.0]);
+    let parts: Vec<ZBufferStats> = jobs.into_par_iter().with_max_len(1).map(work).collect();
     for p in &parts {
         stats.add(p);
     }
-    if let Ok(mut g) = SCRATCH.try_lock() {
-        *g = pool;
-    }
+    put_back(&SCRATCH, pool);
     stats
 }
 
@@ -368,6 +351,23 @@ fn render_direct(
         raster::draw_direct(bands, chunk, &mut frame, &mut stats);
     }
     stats
+}
+
+/// The buffers kept in `kept` between calls, taken out (a fresh default while another call
+/// holds them; a poisoned lock still yields them: they hold no invariant a panic could break).
+fn take_kept<T: Default>(kept: &Mutex<T>) -> T {
+    match kept.try_lock() {
+        Ok(mut g) => std::mem::take(&mut *g),
+        Err(TryLockError::Poisoned(p)) => std::mem::take(&mut *p.into_inner()),
+        Err(TryLockError::WouldBlock) => T::default(),
+    }
+}
+
+/// Puts buffers taken with [`take_kept`] back (dropped if another call holds the lock).
+fn put_back<T>(kept: &Mutex<T>, value: T) {
+    if let Ok(mut g) = kept.try_lock() {
+        *g = value;
+    }
 }
 
 /// A band of the banded pass: its index, its depths (`None`: the drawing thread's scratch,

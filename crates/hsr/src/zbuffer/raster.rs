@@ -237,6 +237,21 @@ fn draw_lanes_avx2<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
     lanes_rows::<LANES>(tri, band, total);
 }
 
+/// Each edge's change from a block's first pixel to its lane `k`, for blocks `w` columns wide
+/// (lane `k` is column `k % w` of row `k / w`; one row when `w` is `L`).
+#[inline(always)]
+fn edge_steps<const L: usize>(tri: &Tri, w: usize) -> [[i32; L]; 3] {
+    let mut step = [[0i32; L]; 3];
+    for (i, s) in step.iter_mut().enumerate() {
+        for (k, v) in s.iter_mut().enumerate() {
+            *v = tri.a[i]
+                .wrapping_mul((k % w) as i32)
+                .wrapping_add(tri.b[i].wrapping_mul((k / w) as i32));
+        }
+    }
+    step
+}
+
 /// [`draw_lanes`] with blocks of `L` lanes.
 #[inline(always)]
 fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
@@ -247,12 +262,7 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
     let b = tri.bbox();
     let (width, bx) = (band.width, band.x0);
     let last_start = bx + (width - L) as i32;
-    let mut step = [[0i32; L]; 3];
-    for (i, s) in step.iter_mut().enumerate() {
-        for (k, v) in s.iter_mut().enumerate() {
-            *v = tri.a[i].wrapping_mul(k as i32);
-        }
-    }
+    let step = edge_steps::<L>(tri, L);
     for y in ya..yb {
         let dy = y - b.y0;
         let erow = [0, 1, 2].map(|i| tri.c[i].wrapping_add(tri.b[i].wrapping_mul(dy)));
@@ -312,14 +322,7 @@ fn lanes_pairs(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let b = tri.bbox();
     let (width, bx) = (band.width, band.x0);
     let last_start = bx + (width - W) as i32;
-    let mut step = [[0i32; L]; 3];
-    for (i, s) in step.iter_mut().enumerate() {
-        for (k, v) in s.iter_mut().enumerate() {
-            *v = tri.a[i]
-                .wrapping_mul((k % W) as i32)
-                .wrapping_add(tri.b[i].wrapping_mul((k / W) as i32));
-        }
-    }
+    let step = edge_steps::<L>(tri, W);
     let lane_x: [f32; L] = std::array::from_fn(|k| (k % W) as f32);
     let lane_y: [f32; L] = std::array::from_fn(|k| (k / W) as f32);
     let lane_r: [i32; L] = std::array::from_fn(|k| (k / W) as i32);
