@@ -527,6 +527,9 @@ impl BandOut<'_> {
 
     /// Pixels `o + xs[j]` set to `(r[j], g[j], b[j])`; `codes` is scratch of at least
     /// `3 · xs.len()` bytes for the 8-bit encoding (done for all of them in one bulk call).
+    /// `xs` must be increasing. Its stretches of consecutive columns (a scanline's covered runs
+    /// usually touch) are copied whole, and a batch that is one stretch is encoded straight
+    /// into its pixels.
     #[inline]
     pub(crate) fn scatter(
         &mut self,
@@ -536,24 +539,32 @@ impl BandOut<'_> {
         codes: &mut [u8],
     ) {
         let m = xs.len();
+        let Some((&first, &last)) = xs.first().zip(xs.last()) else {
+            return;
+        };
+        let (r, g, b) = (&r[..m], &g[..m], &b[..m]);
+        let one_stretch = (last - first) as usize == m - 1;
         match self {
             BandOut::Linear([pr, pg, pb]) => {
                 let (pr, pg, pb) = (&mut pr[o..], &mut pg[o..], &mut pb[o..]);
-                for (j, &x) in xs.iter().enumerate() {
-                    let x = x as usize;
-                    pr[x] = r[j];
-                    pg[x] = g[j];
-                    pb[x] = b[j];
-                }
+                for_stretches(xs, one_stretch, |x, j, k| {
+                    pr[x..x + k - j].copy_from_slice(&r[j..k]);
+                    pg[x..x + k - j].copy_from_slice(&g[j..k]);
+                    pb[x..x + k - j].copy_from_slice(&b[j..k]);
+                });
             }
             BandOut::Srgb8(out) => {
-                let codes = &mut codes[..3 * m];
-                prism_color::rgb::linear_planes_to_srgb8_seq([&r[..m], &g[..m], &b[..m]], codes);
                 let out = &mut out[3 * o..];
-                for (&x, px) in xs.iter().zip(codes.chunks_exact(3)) {
-                    let x = 3 * x as usize;
-                    out[x..x + 3].copy_from_slice(px);
+                if one_stretch {
+                    let x = 3 * first as usize;
+                    prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], &mut out[x..x + 3 * m]);
+                    return;
                 }
+                let codes = &mut codes[..3 * m];
+                prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], codes);
+                for_stretches(xs, false, |x, j, k| {
+                    out[3 * x..3 * (x + k - j)].copy_from_slice(&codes[3 * j..3 * k]);
+                });
             }
         }
     }
@@ -565,6 +576,26 @@ impl BandOut<'_> {
             BandOut::Linear([r, g, b]) => r[i].to_bits() ^ g[i].to_bits() ^ b[i].to_bits(),
             BandOut::Srgb8(out) => u32::from(out[3 * i]),
         }
+    }
+}
+
+/// Calls `f(x, j, k)` for each maximal stretch `xs[j..k]` of consecutive columns starting at
+/// column `x` (`xs` increasing; `whole` says it is one stretch).
+#[inline(always)]
+fn for_stretches(xs: &[u32], whole: bool, mut f: impl FnMut(usize, usize, usize)) {
+    if whole {
+        f(xs[0] as usize, 0, xs.len());
+        return;
+    }
+    let mut j = 0;
+    while j < xs.len() {
+        let x = xs[j];
+        let mut k = j + 1;
+        while k < xs.len() && xs[k] == x + (k - j) as u32 {
+            k += 1;
+        }
+        f(x as usize, j, k);
+        j = k;
     }
 }
 
