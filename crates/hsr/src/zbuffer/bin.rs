@@ -8,7 +8,7 @@
 //! triangles chunk after chunk, each chunk's list in order: selection order.
 
 use super::LANES_AVX512;
-use prism_core::raster::{PixelRect, SUBPIXEL_ONE, orient2d};
+use prism_core::raster::{PixelRect, SUBPIXEL_BITS, SUBPIXEL_ONE, orient2d};
 use prism_core::{FrameSize, ScreenTriangles};
 use rayon::prelude::*;
 
@@ -295,9 +295,8 @@ pub fn setup_tri<const TINY: i32>(
 /// folded in, `(c − bias) / SUBPIXEL_ONE` rounded down.
 #[inline(always)]
 fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], WideEdges) {
-    let s1 = i64::from(SUBPIXEL_ONE);
-    let mut fa = [0i64; 3];
-    let mut fb = [0i64; 3];
+    let mut sa = [0i64; 3];
+    let mut sb = [0i64; 3];
     let mut fc = [0i64; 3];
     let mut sc = [0i64; 3];
     for i in 0..3 {
@@ -305,21 +304,29 @@ fn edges(xy: [glam::IVec2; 3], sign: i64) -> ([i64; 3], [i64; 3], [i64; 3], Wide
         let pk = xy[(i + 2) % 3];
         let dx = i64::from(pk.x) - i64::from(pj.x);
         let dy = i64::from(pk.y) - i64::from(pj.y);
-        let a = -dy * s1 * sign;
-        let b = dx * s1 * sign;
+        // The full-scale gradients are these times SUBPIXEL_ONE (same signs): the scaled ones
+        // are computed first, so no division is needed to get them back.
+        let a = -dy * sign;
+        let b = dx * sign;
         let c = (dx * (HALF - i64::from(pj.y)) - dy * (HALF - i64::from(pj.x))) * sign;
         let top_left = a > 0 || (a == 0 && b > 0);
-        fa[i] = a;
-        fb[i] = b;
+        sa[i] = a;
+        sb[i] = b;
         fc[i] = c;
-        sc[i] = (c - i64::from(!top_left)).div_euclid(s1);
+        // `div_euclid` by the (positive, power-of-two) scale: an arithmetic shift.
+        sc[i] = (c - i64::from(!top_left)) >> SUBPIXEL_BITS;
     }
     let scaled = WideEdges {
-        a: fa.map(|a| a / s1),
-        b: fb.map(|b| b / s1),
+        a: sa,
+        b: sb,
         c: sc,
     };
-    (fa, fb, fc, scaled)
+    (
+        sa.map(|a| a << SUBPIXEL_BITS),
+        sb.map(|b| b << SUBPIXEL_BITS),
+        fc,
+        scaled,
+    )
 }
 
 /// Whether the exact scaled edges `w` (frame coordinates) cover the centre of a pixel of `b`:
