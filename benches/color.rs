@@ -15,7 +15,10 @@
 
 use std::hint::black_box;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{
+    BenchmarkGroup, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main,
+};
 use palette::{FromColor, Hsv, LinSrgb, Srgb, Xyz};
 use prism_color::hsv;
 use prism_color::rgb::{self, RgbPlanes};
@@ -37,6 +40,46 @@ fn image() -> Vec<u8> {
             (s >> 24) as u8
         })
         .collect()
+}
+
+/// A group's two prism rows: `convert(false)` runs the `_seq` conversion, `convert(true)` the
+/// default (parallel) one.
+fn prism_rows(g: &mut BenchmarkGroup<'_, WallTime>, n: usize, mut convert: impl FnMut(bool)) {
+    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
+        b.iter(|| convert(false))
+    });
+    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
+        b.iter(|| convert(true))
+    });
+}
+
+/// A group's two palette rows: `f` over `input` into `out` in a plain loop, and over chunks of
+/// [`CHUNK`] pixels with rayon.
+fn palette_rows<I: Copy + Sync, O: Send>(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    n: usize,
+    input: &[I],
+    out: &mut [O],
+    f: impl Fn(I) -> O + Sync,
+) {
+    g.bench_function(BenchmarkId::new("palette", n), |b| {
+        b.iter(|| {
+            for (o, &p) in out.iter_mut().zip(black_box(input)) {
+                *o = f(p);
+            }
+        });
+    });
+    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
+        b.iter(|| {
+            out.par_chunks_mut(CHUNK)
+                .zip(black_box(input).par_chunks(CHUNK))
+                .for_each(|(o, i)| {
+                    for (o, &p) in o.iter_mut().zip(i) {
+                        *o = f(p);
+                    }
+                });
+        });
+    });
 }
 
 fn benches(c: &mut Criterion) {
@@ -62,208 +105,94 @@ fn benches(c: &mut Criterion) {
     let mut out_planes = RgbPlanes::new(W, H);
     let mut tmp_planes = RgbPlanes::new(W, H);
     let mut out_bytes = vec![0u8; n * 3];
+    let mut pal_lin_out = vec![LinSrgb::new(0.0f32, 0.0, 0.0); n];
+    let mut pal_xyz_out = vec![Xyz::new(0.0f32, 0.0, 0.0); n];
+    let mut pal_hsv_out = vec![Hsv::new(0.0f32, 0.0, 0.0); n];
+    let mut pal_srgb_out = vec![Srgb::new(0u8, 0, 0); n];
 
     let mut g = c.benchmark_group("srgb8_to_linear");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| rgb::srgb8_to_linear_planes_seq(black_box(&bytes), out_planes.planes_mut()));
+    prism_rows(&mut g, n, |par| {
+        if par {
+            rgb::srgb8_to_linear_planes(black_box(&bytes), out_planes.planes_mut());
+        } else {
+            rgb::srgb8_to_linear_planes_seq(black_box(&bytes), out_planes.planes_mut());
+        }
     });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| rgb::srgb8_to_linear_planes(black_box(&bytes), out_planes.planes_mut()));
-    });
-    let mut pal_out = vec![LinSrgb::new(0.0f32, 0.0, 0.0); n];
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
-                *o = p.into_linear();
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(pal_in).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, p) in o.iter_mut().zip(i) {
-                        *o = p.into_linear();
-                    }
-                });
-        });
-    });
+    palette_rows(&mut g, n, pal_in, &mut pal_lin_out, |p| p.into_linear());
     g.finish();
 
     let mut g = c.benchmark_group("linear_to_xyz");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| {
-            rgb::linear_srgb_to_xyz_planes_seq(black_box(&lin).planes(), out_planes.planes_mut())
-        });
+    prism_rows(&mut g, n, |par| {
+        if par {
+            rgb::linear_srgb_to_xyz_planes(black_box(&lin).planes(), out_planes.planes_mut());
+        } else {
+            rgb::linear_srgb_to_xyz_planes_seq(black_box(&lin).planes(), out_planes.planes_mut());
+        }
     });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| {
-            rgb::linear_srgb_to_xyz_planes(black_box(&lin).planes(), out_planes.planes_mut())
-        });
-    });
-    let mut pal_out = vec![Xyz::new(0.0f32, 0.0, 0.0); n];
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, &l) in pal_out.iter_mut().zip(black_box(&pal_lin)) {
-                *o = Xyz::from_color(l);
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(&pal_lin).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, &l) in o.iter_mut().zip(i) {
-                        *o = Xyz::from_color(l);
-                    }
-                });
-        });
-    });
+    palette_rows(&mut g, n, &pal_lin, &mut pal_xyz_out, Xyz::from_color);
     g.finish();
 
     let mut g = c.benchmark_group("srgb8_to_xyz");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| {
-            rgb::srgb8_to_linear_planes_seq(black_box(&bytes), tmp_planes.planes_mut());
-            rgb::linear_srgb_to_xyz_planes_seq(tmp_planes.planes(), out_planes.planes_mut());
-        });
-    });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| {
+    prism_rows(&mut g, n, |par| {
+        if par {
             rgb::srgb8_to_linear_planes(black_box(&bytes), tmp_planes.planes_mut());
             rgb::linear_srgb_to_xyz_planes(tmp_planes.planes(), out_planes.planes_mut());
-        });
+        } else {
+            rgb::srgb8_to_linear_planes_seq(black_box(&bytes), tmp_planes.planes_mut());
+            rgb::linear_srgb_to_xyz_planes_seq(tmp_planes.planes(), out_planes.planes_mut());
+        }
     });
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
-                *o = Xyz::from_color(p.into_linear::<f32>());
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(pal_in).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, p) in o.iter_mut().zip(i) {
-                        *o = Xyz::from_color(p.into_linear::<f32>());
-                    }
-                });
-        });
+    palette_rows(&mut g, n, pal_in, &mut pal_xyz_out, |p| {
+        Xyz::from_color(p.into_linear::<f32>())
     });
     g.finish();
 
     let mut g = c.benchmark_group("srgb8_to_hsv");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| {
-            hsv::srgb8_to_hsv_planes_seq(black_box(&bytes), out_planes.planes_mut());
-        });
-    });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| {
+    prism_rows(&mut g, n, |par| {
+        if par {
             hsv::srgb8_to_hsv_planes(black_box(&bytes), out_planes.planes_mut());
-        });
+        } else {
+            hsv::srgb8_to_hsv_planes_seq(black_box(&bytes), out_planes.planes_mut());
+        }
     });
-    let mut pal_out = vec![Hsv::new(0.0f32, 0.0, 0.0); n];
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, p) in pal_out.iter_mut().zip(black_box(pal_in)) {
-                *o = Hsv::from_color(p.into_format::<f32>());
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(pal_in).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, p) in o.iter_mut().zip(i) {
-                        *o = Hsv::from_color(p.into_format::<f32>());
-                    }
-                });
-        });
+    palette_rows(&mut g, n, pal_in, &mut pal_hsv_out, |p| {
+        Hsv::from_color(p.into_format::<f32>())
     });
     g.finish();
 
     let mut g = c.benchmark_group("xyz_to_srgb8");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| {
-            rgb::xyz_to_linear_srgb_planes_seq(black_box(&xyz).planes(), tmp_planes.planes_mut());
-            rgb::linear_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
-        });
-    });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| {
+    prism_rows(&mut g, n, |par| {
+        if par {
             rgb::xyz_to_linear_srgb_planes(black_box(&xyz).planes(), tmp_planes.planes_mut());
             rgb::linear_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
-        });
+        } else {
+            rgb::xyz_to_linear_srgb_planes_seq(black_box(&xyz).planes(), tmp_planes.planes_mut());
+            rgb::linear_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
+        }
     });
-    let mut pal_out = vec![Srgb::new(0u8, 0, 0); n];
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, &x) in pal_out.iter_mut().zip(black_box(&pal_xyz)) {
-                *o = Srgb::from_linear(LinSrgb::<f32>::from_color(x));
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(&pal_xyz).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, &x) in o.iter_mut().zip(i) {
-                        *o = Srgb::from_linear(LinSrgb::<f32>::from_color(x));
-                    }
-                });
-        });
+    palette_rows(&mut g, n, &pal_xyz, &mut pal_srgb_out, |x| {
+        Srgb::from_linear(LinSrgb::<f32>::from_color(x))
     });
     g.finish();
 
     let mut g = c.benchmark_group("hsv_to_srgb8");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function(BenchmarkId::new("prism-seq", n), |b| {
-        b.iter(|| {
-            hsv::hsv_to_rgb_planes_seq(black_box(&hsvp).planes(), tmp_planes.planes_mut());
-            rgb::unit_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
-        });
-    });
-    g.bench_function(BenchmarkId::new("prism-par", n), |b| {
-        b.iter(|| {
+    prism_rows(&mut g, n, |par| {
+        if par {
             hsv::hsv_to_rgb_planes(black_box(&hsvp).planes(), tmp_planes.planes_mut());
             rgb::unit_planes_to_srgb8(tmp_planes.planes(), &mut out_bytes);
-        });
+        } else {
+            hsv::hsv_to_rgb_planes_seq(black_box(&hsvp).planes(), tmp_planes.planes_mut());
+            rgb::unit_planes_to_srgb8_seq(tmp_planes.planes(), &mut out_bytes);
+        }
     });
-    g.bench_function(BenchmarkId::new("palette", n), |b| {
-        b.iter(|| {
-            for (o, &h) in pal_out.iter_mut().zip(black_box(&pal_hsv)) {
-                *o = Srgb::<f32>::from_color(h).into_format::<u8>();
-            }
-        });
-    });
-    g.bench_function(BenchmarkId::new("palette-par", n), |b| {
-        b.iter(|| {
-            pal_out
-                .par_chunks_mut(CHUNK)
-                .zip(black_box(&pal_hsv).par_chunks(CHUNK))
-                .for_each(|(o, i)| {
-                    for (o, &h) in o.iter_mut().zip(i) {
-                        *o = Srgb::<f32>::from_color(h).into_format::<u8>();
-                    }
-                });
-        });
+    palette_rows(&mut g, n, &pal_hsv, &mut pal_srgb_out, |h| {
+        Srgb::<f32>::from_color(h).into_format::<u8>()
     });
     g.finish();
 }
