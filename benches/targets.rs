@@ -60,9 +60,11 @@ fn targets(c: &mut Criterion) {
             if w != 1920 {
                 continue;
             }
-            // The frame bench left the frame prepared: the visibility benches time the pass alone,
-            // filling the whole visibility buffer (depths included, which the frame, like
-            // `prism render`, does not keep).
+            // The visibility benches time the pass alone on the prepared frame (prepared here,
+            // not left by the frame bench, which a filter may skip), filling the whole
+            // visibility buffer (depths included, which the frame, like `prism render`, does
+            // not keep).
+            pool.install(|| pipeline::prepare(&scene, &camera, &config, &mut frame));
             for hsr in [HsrAlgorithm::ZBuffer, HsrAlgorithm::Warnock] {
                 let config = FrameConfig {
                     hsr,
