@@ -133,14 +133,17 @@ fn frame_benches(c: &mut Criterion) {
                     );
                 });
             });
-            // A sanity line: both renderers should cover about the same pixels.
+            // A sanity line: both renderers should cover about the same pixels (printed when
+            // both ran: a filter may have skipped either, leaving its buffer empty).
             let euc_covered = depth.as_ref().iter().filter(|&&d| d < 1.0).count();
-            eprintln!(
-                "{}: covered pixels prism {} euc {}",
-                case.name,
-                frame.vis.covered(),
-                euc_covered
-            );
+            if frame.vis.covered() > 0 && euc_covered > 0 {
+                eprintln!(
+                    "{}: covered pixels prism {} euc {}",
+                    case.name,
+                    frame.vis.covered(),
+                    euc_covered
+                );
+            }
             group.finish();
         }
     }
