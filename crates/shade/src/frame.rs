@@ -299,14 +299,20 @@ impl<T: Clone> RowCache<T> {
         new
     }
 
-    /// Stores the value of a claimed `id` unless another id has claimed its slot since (which
-    /// then computes its own; a later look-up of `id` recomputes it).
+    /// The slot of a claimed `id`, unless another id has claimed it since (which then computes
+    /// its own; a later look-up of `id` recomputes it): where [`RowCache::put`] stores `id`'s
+    /// value. (Not a closure like [`RowCache::slot`]'s: the caller computes the value inline,
+    /// compiled with its own target features.)
     #[inline(always)]
-    pub(crate) fn fill(&mut self, id: u32, f: impl FnOnce() -> Option<T>) {
+    pub(crate) fn claimed(&self, id: u32) -> Option<usize> {
         let slot = id as usize & (CACHE - 1);
-        if self.tag[slot] == id {
-            self.value[slot] = f();
-        }
+        (self.tag[slot] == id).then_some(slot)
+    }
+
+    /// Stores `value` in `slot` (from [`RowCache::claimed`]).
+    #[inline(always)]
+    pub(crate) fn put(&mut self, slot: usize, value: Option<T>) {
+        self.value[slot] = value;
     }
 
     /// The value in `slot`.

@@ -684,7 +684,9 @@ fn band_body<const BLINN: bool>(
     std::hint::black_box(warm);
     pass.touch(&st.pending);
     for &id in &st.pending {
-        st.cache.fill(id, || pass.row_setup(id as usize));
+        if let Some(slot) = st.cache.claimed(id) {
+            st.cache.put(slot, pass.row_setup(id as usize));
+        }
     }
     let Scratch {
         cache, batch, runs, ..
