@@ -101,6 +101,7 @@ pub(crate) struct RowWeights {
 impl RowWeights {
     /// The weight planes of screen row `row`; `None` for a zero-area row (the rows
     /// [`TriangleSetup::new`] rejects).
+    #[inline(always)]
     pub(crate) fn new(screen: &ScreenTriangles, row: usize) -> Option<Self> {
         let xy = screen.xy[row];
         let raw = prism_core::raster::orient2d(xy[0], xy[1], xy[2]);
