@@ -290,7 +290,7 @@ impl<T: Clone> RowCache<T> {
         slot
     }
 
-    /// Marks `id` as cached ahead of computing its value (see [`RowCache::fill`]); `true` when
+    /// Marks `id` as cached ahead of computing its value (see [`RowCache::claimed`]); `true` when
     /// it was not, so the caller must compute it.
     #[inline]
     pub(crate) fn claim(&mut self, id: u32) -> bool {

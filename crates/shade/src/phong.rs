@@ -487,7 +487,8 @@ impl<'a> Pass<'a> {
     /// before their setups are computed; then, per scanline, the covered pixels are
     /// interpolated run by run into a [`Batch`], which is normalised and lit column by column
     /// (vectorised loops). Returns the number of covered pixels. Every pixel gets exactly the
-    /// operations of [`Pass::pixel`], in the same order, so the image is the same bits.
+    /// operations of `Pass::pixel` (the tests' reference), in the same order, so the image is
+    /// the same bits.
     pub(crate) fn shade<const BLINN: bool>(
         &self,
         vis: &VisibilityBuffer,
