@@ -825,10 +825,11 @@ thread_local! {
 }
 
 /// A row's screen-space box for the obvhs build: x and y span its pixel bbox (whole pixels, the
-/// same rounding as [`TriangleSetup`](prism_core::raster::TriangleSetup), unclamped), z its depth range. Every extent is made
-/// positive (obvhs normalises each axis by the scene's extent, which must not be zero) and
-/// non-finite values are replaced, so the build never sees NaN. The box only shapes the tree:
-/// the flat nodes are refitted from the set-up triangles ([`flatten`], [`refit`]).
+/// same rounding as [`TriangleSetup`](prism_core::raster::TriangleSetup), unclamped), z its
+/// depth range. Every extent is made positive (obvhs normalises each axis by the scene's
+/// extent, which must not be zero) and non-finite values are replaced, so the build never sees
+/// NaN. The box only shapes the tree: the flat nodes are refitted from the set-up triangles
+/// ([`flatten`], [`refit`]).
 fn screen_aabb(tris: &ScreenTriangles, row: u32) -> Aabb {
     let xy = &tris.xy[row as usize];
     let (mut lo, mut hi) = (xy[0], xy[0]);

@@ -546,15 +546,14 @@ impl BandOut<'_> {
         codes: &mut [u8],
     ) {
         let m = xs.len();
-        let Some((&first, &last)) = xs.first().zip(xs.last()) else {
+        if m == 0 {
             return;
-        };
+        }
         let (r, g, b) = (&r[..m], &g[..m], &b[..m]);
-        let one_stretch = (last - first) as usize == m - 1;
         match self {
             BandOut::Linear([pr, pg, pb]) => {
                 let (pr, pg, pb) = (&mut pr[o..], &mut pg[o..], &mut pb[o..]);
-                for_stretches(xs, one_stretch, |x, j, k| {
+                for_stretches(xs, |x, j, k| {
                     pr[x..x + k - j].copy_from_slice(&r[j..k]);
                     pg[x..x + k - j].copy_from_slice(&g[j..k]);
                     pb[x..x + k - j].copy_from_slice(&b[j..k]);
@@ -562,14 +561,14 @@ impl BandOut<'_> {
             }
             BandOut::Srgb8(out) => {
                 let out = &mut out[3 * o..];
-                if one_stretch {
-                    let x = 3 * first as usize;
+                if one_stretch(xs) {
+                    let x = 3 * xs[0] as usize;
                     prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], &mut out[x..x + 3 * m]);
                     return;
                 }
                 let codes = &mut codes[..3 * m];
                 prism_color::rgb::linear_planes_to_srgb8_seq([r, g, b], codes);
-                for_stretches(xs, false, |x, j, k| {
+                for_stretches(xs, |x, j, k| {
                     out[3 * x..3 * (x + k - j)].copy_from_slice(&codes[3 * j..3 * k]);
                 });
             }
@@ -586,11 +585,17 @@ impl BandOut<'_> {
     }
 }
 
-/// Calls `f(x, j, k)` for each maximal stretch `xs[j..k]` of consecutive columns starting at
-/// column `x` (`xs` increasing; `whole` says it is one stretch).
+/// Whether the increasing, non-empty columns `xs` are consecutive (one stretch).
 #[inline(always)]
-fn for_stretches(xs: &[u32], whole: bool, mut f: impl FnMut(usize, usize, usize)) {
-    if whole {
+fn one_stretch(xs: &[u32]) -> bool {
+    (xs[xs.len() - 1] - xs[0]) as usize == xs.len() - 1
+}
+
+/// Calls `f(x, j, k)` for each maximal stretch `xs[j..k]` of consecutive columns starting at
+/// column `x` (`xs` increasing, not empty; a batch that is one stretch is one call at once).
+#[inline(always)]
+fn for_stretches(xs: &[u32], mut f: impl FnMut(usize, usize, usize)) {
+    if one_stretch(xs) {
         f(xs[0] as usize, 0, xs.len());
         return;
     }
