@@ -1,7 +1,8 @@
 //! The speed targets of the project, as one criterion group: FlightHelmet at 1920×1080 with the
 //! camera `prism render` fits to it (perspective, 45°, looking from `(0.45, 0.35, 1)`), back faces
 //! culled, one directional light (`--light dir:-0.3,-1,-0.5`), per-pixel Blinn-Phong and the sRGB
-//! encode — the whole frame, the visibility pass alone (z-buffer and Warnock) and the shading pass
+//! encode — the whole frame, the visibility pass alone (z-buffer and Warnock, depths kept; and
+//! the z-buffer as the frame runs it, ids only: `visibility-zbuffer-ids`) and the shading pass
 //! alone, on 2 threads and on 1 (the scaling target), and the frame at 3840×2160.
 //!
 //! `cargo bench --bench targets` (needs `../shared`; skips with a message without it). The same
@@ -63,16 +64,21 @@ fn targets(c: &mut Criterion) {
             // The visibility benches time the pass alone on the prepared frame (prepared here,
             // not left by the frame bench, which a filter may skip), filling the whole
             // visibility buffer (depths included, which the frame, like `prism render`, does
-            // not keep).
+            // not keep) — and the z-buffer once more as the frame runs it, ids only (`-ids`).
             pool.install(|| pipeline::prepare(&scene, &camera, &config, &mut frame));
-            for hsr in [HsrAlgorithm::ZBuffer, HsrAlgorithm::Warnock] {
+            let runs = [
+                (HsrAlgorithm::ZBuffer, true, ""),
+                (HsrAlgorithm::ZBuffer, false, "-ids"),
+                (HsrAlgorithm::Warnock, true, ""),
+            ];
+            for (hsr, keep_depth, suffix) in runs {
                 let config = FrameConfig {
                     hsr,
-                    keep_depth: true,
+                    keep_depth,
                     ..config
                 };
                 group.bench_function(
-                    format!("visibility-{}/{threads}-threads", hsr.name()),
+                    format!("visibility-{}{suffix}/{threads}-threads", hsr.name()),
                     |b| {
                         pool.install(|| {
                             b.iter(|| {
