@@ -87,6 +87,12 @@ pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mu
     for chunk in chunks {
         let list = chunk.band(index);
         stats.bin_entries += list.len();
+        if band.blocks == BlockWidth::Auto {
+            let (w, accepts) = draw_auto(&chunk.tris, Some(list), &chunk.wide, band, &mut total);
+            warm ^= w;
+            stats.tile_accepts += accepts;
+            continue;
+        }
         for (k, &i) in list.iter().enumerate() {
             // Load the record of a triangle a few entries ahead now: the records of a band are
             // scattered over the chunk (and were written by the setup, often on another core),
@@ -118,7 +124,12 @@ pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &m
         if tri.wide != Tri::NONE {
             stats.tile_accepts += b1 - b0;
         }
-        draw(tri, &chunk.wide, frame, &mut total);
+        if frame.blocks != BlockWidth::Auto {
+            draw(tri, &chunk.wide, frame, &mut total);
+        }
+    }
+    if frame.blocks == BlockWidth::Auto {
+        draw_auto(&chunk.tris, None, &chunk.wide, frame, &mut total);
     }
     stats.fragments += total.fragments;
     stats.writes += total.writes;
@@ -132,13 +143,16 @@ pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> us
     total.fragments
 }
 
-/// Draws the rows of one triangle inside `band` with the path that fits it.
+/// Draws the rows of one triangle inside `band` with the path that fits it: [`draw_auto`]'s for
+/// [`BlockWidth::Auto`], otherwise the forced block width, compiled for the baseline target.
 #[inline]
 fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) {
-    if tri.wide != Tri::NONE {
+    if band.blocks == BlockWidth::Auto {
+        draw_auto(std::slice::from_ref(tri), None, wide, band, total);
+    } else if tri.wide != Tri::NONE {
         let w = &wide[tri.wide as usize];
         match band.blocks {
-            BlockWidth::Auto => draw_spans(tri, w, band, total),
+            BlockWidth::Auto => {} // (drawn above)
             BlockWidth::Four => spans_fixed::<4>(tri, w, band, total),
             BlockWidth::Eight => spans_fixed::<8>(tri, w, band, total),
             BlockWidth::Sixteen | BlockWidth::EightByTwo if band.width >= LANES_AVX512 => {
@@ -155,7 +169,7 @@ fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) 
         draw_scalar(tri, band, total);
     } else {
         match band.blocks {
-            BlockWidth::Auto => draw_lanes(tri, band, total),
+            BlockWidth::Auto => {} // (drawn above)
             BlockWidth::Four => lanes_fixed::<4>(tri, band, total),
             BlockWidth::Eight => lanes_fixed::<8>(tri, band, total),
             BlockWidth::EightByTwo if pairs_fit(tri, band) => pairs_fixed(tri, band, total),
@@ -212,29 +226,108 @@ fn columns(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
     )
 }
 
-/// A small triangle: every row of its box, in lane blocks with the three edge tests.
+/// Draws triangles `tris` (those listed in `order`, in its order, or all of them) into `band`
+/// with the kernels of the CPU ([`BlockWidth::Auto`]): the whole loop over the triangles is
+/// compiled per target, so the kernels inline into it and its lane constants stay in registers
+/// (a per-target kernel called once a triangle from a baseline loop made the visibility pass
+/// 6–8 % slower on 2 threads and 7–10 % on one, the frame 4–5 %: FlightHelmet at 1080p, AMD
+/// EPYC Zen 3, two binaries alternating). Blocks of [`LANES_AVX512`] with AVX-512 (and 8 × 2
+/// for small triangles of two rows or more, [`lanes_pairs`]), of [`LANES`] with AVX2, of 4 on
+/// the baseline target. With a list, each triangle's record is loaded a few entries
+/// ahead. Returns the loads' xor (to keep them) and the number of wide triangles drawn.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
-fn draw_lanes<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
+fn draw_auto<'a>(
+    tris: &[Tri],
+    order: Option<&[u32]>,
+    wide: &[WideEdges],
+    band: &mut Band<'a>,
+    total: &mut Totals,
+) -> (u32, usize) {
     multiversion::target::match_target! {
         "x86_64+avx512f+avx512bw+avx512vl+avx512dq" => {
-            if pairs_fit(tri, band) {
-                lanes_pairs(tri, band, total);
-            } else if band.width >= LANES_AVX512 {
-                lanes_rows::<LANES_AVX512>(tri, band, total);
+            if band.width >= LANES_AVX512 {
+                draw_all::<LANES_AVX512, true>(tris, order, wide, band, total)
             } else {
-                draw_lanes_avx2(tri, band, total);
+                draw_auto_avx2(tris, order, wide, band, total)
             }
         }
-        "x86_64+avx2" => lanes_rows::<LANES>(tri, band, total),
-        _ => lanes_rows::<4>(tri, band, total),
+        "x86_64+avx2" => draw_all::<LANES, false>(tris, order, wide, band, total),
+        _ => draw_all::<4, false>(tris, order, wide, band, total),
     }
 }
 
-/// [`lanes_rows`] in blocks of [`LANES`] compiled for AVX2 (the AVX-512 copy of
-/// [`draw_lanes`] calls it for bands narrower than [`LANES_AVX512`]).
+/// [`draw_auto`] in blocks of [`LANES`] compiled for AVX2: the AVX-512 copy calls it for bands
+/// narrower than [`LANES_AVX512`] (8-lane blocks compiled for AVX-512 were slower).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn draw_lanes_avx2<'a>(tri: &Tri, band: &mut Band<'a>, total: &mut Totals) {
-    lanes_rows::<LANES>(tri, band, total);
+fn draw_auto_avx2<'a>(
+    tris: &[Tri],
+    order: Option<&[u32]>,
+    wide: &[WideEdges],
+    band: &mut Band<'a>,
+    total: &mut Totals,
+) -> (u32, usize) {
+    draw_all::<LANES, false>(tris, order, wide, band, total)
+}
+
+/// The loop of [`draw_auto`] with blocks of `L` lanes (and 8 × 2 pair blocks when `PAIRS`).
+/// Plain loops, no closures: a closure would be compiled without the caller's target features.
+#[inline(always)]
+fn draw_all<const L: usize, const PAIRS: bool>(
+    tris: &[Tri],
+    order: Option<&[u32]>,
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+    total: &mut Totals,
+) -> (u32, usize) {
+    let (mut warm, mut accepts) = (0u32, 0usize);
+    match order {
+        Some(list) => {
+            for k in 0..list.len() {
+                // The records of a band are scattered over the chunk (and were written by the
+                // setup, often on another core), so each is a cache miss: loading one a few
+                // entries ahead overlaps it with the drawing of this one.
+                if let Some(&ahead) = list.get(k + PREFETCH_AHEAD) {
+                    warm ^= tris[ahead as usize].row;
+                }
+                accepts += usize::from(draw_one::<L, PAIRS>(
+                    &tris[list[k] as usize],
+                    wide,
+                    band,
+                    total,
+                ));
+            }
+        }
+        None => {
+            for tri in tris {
+                accepts += usize::from(draw_one::<L, PAIRS>(tri, wide, band, total));
+            }
+        }
+    }
+    (warm, accepts)
+}
+
+/// One triangle with the path that fits it (as [`draw`] picks for a fixed width); `true` for a
+/// wide one (drawn span by span).
+#[inline(always)]
+fn draw_one<const L: usize, const PAIRS: bool>(
+    tri: &Tri,
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+    total: &mut Totals,
+) -> bool {
+    if tri.wide != Tri::NONE {
+        spans_rows::<L>(tri, &wide[tri.wide as usize], band, total);
+        true
+    } else {
+        if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
+            draw_scalar(tri, band, total);
+        } else if PAIRS && pairs_fit(tri, band) {
+            lanes_pairs(tri, band, total);
+        } else {
+            lanes_rows::<L>(tri, band, total);
+        }
+        false
+    }
 }
 
 /// Each edge's change from a block's first pixel to its lane `k`, for blocks `w` columns wide
@@ -252,7 +345,7 @@ fn edge_steps<const L: usize>(tri: &Tri, w: usize) -> [[i32; L]; 3] {
     step
 }
 
-/// [`draw_lanes`] with blocks of `L` lanes.
+/// A small triangle: every row of its box, in lane blocks of `L` with the three edge tests.
 #[inline(always)]
 fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let mut local = Counts::<L>::default();
@@ -299,11 +392,11 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
     local.add_to(total);
 }
 
-/// [`draw_lanes`] with blocks of 8 columns × 2 rows (16 lanes: lane `k` is column `k % 8` of
+/// [`lanes_rows`] with blocks of 8 columns × 2 rows (16 lanes: lane `k` is column `k % 8` of
 /// row `k / 8`), for bands of at least 2 rows and boxes of at least 2 ([`pairs_fit`]). Small
 /// triangles are about as tall as wide, so square-ish blocks waste fewer lanes than one row of
 /// 16: FlightHelmet at 1080p needs 222 000 of these blocks against 309 000 of 16 × 1, and the
-/// AVX-512 copy of [`draw_lanes`], which uses them, made the visibility pass 8–10 % faster on
+/// AVX-512 copy of [`draw_auto`], which uses them, made the visibility pass 8–10 % faster on
 /// 2 threads and 3–10 % on one (and 18 % at 3840 × 2160). Each pixel gets the same coverage and
 /// depth expressions as in [`lanes_rows`] (the lane's row in the edge steps and the depth's
 /// `y` term), so the output is identical.
@@ -482,30 +575,7 @@ fn span(w: &WideEdges, y: i32, x0: i32, x1: i32) -> (i32, i32) {
     }
 }
 
-/// A wide triangle: per row the exact covered span, drawn in blocks with no edge test.
-#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
-fn draw_spans<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, total: &mut Totals) {
-    multiversion::target::match_target! {
-        "x86_64+avx512f+avx512bw+avx512vl+avx512dq" => {
-            if band.width >= LANES_AVX512 {
-                spans_rows::<LANES_AVX512>(tri, w, band, total);
-            } else {
-                draw_spans_avx2(tri, w, band, total);
-            }
-        }
-        "x86_64+avx2" => spans_rows::<LANES>(tri, w, band, total),
-        _ => spans_rows::<4>(tri, w, band, total),
-    }
-}
-
-/// [`spans_rows`] in blocks of [`LANES`] compiled for AVX2 (the AVX-512 copy of
-/// [`draw_spans`] calls it for bands narrower than [`LANES_AVX512`]).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
-fn draw_spans_avx2<'a>(tri: &Tri, w: &WideEdges, band: &mut Band<'a>, total: &mut Totals) {
-    spans_rows::<LANES>(tri, w, band, total);
-}
-
-/// [`draw_spans`] with blocks of `L` lanes.
+/// A wide triangle: per row the exact covered span, in blocks of `L` with no edge test.
 #[inline(always)]
 fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Totals) {
     let mut local = Counts::<L>::default();
