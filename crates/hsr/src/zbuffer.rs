@@ -32,10 +32,10 @@
 //!    LLVM turns into SIMD; boolean selects were scalarised into branches). The block loops are
 //!    compiled three times, 16 lanes for AVX-512, 8 for AVX2 and 4 for the baseline target,
 //!    picked at run time ([`BlockWidth::Auto`]) once per band and chunk: each copy is the whole
-//!    loop over the band's triangles, so the kernels inline into it. A wider triangle, or one whose edge values do
-//!    not fit `i32`, is drawn span by span: per row the exact covered column range is solved
-//!    from the `i64` edge functions (integer division, exact), and the span is drawn in blocks
-//!    with no edge test at all.
+//!    loop over the band's triangles, so the kernels inline into it. A wider triangle, or one
+//!    whose edge values do not fit `i32`, is drawn span by span: per row the exact covered
+//!    column range is solved from the `i64` edge functions (integer division, exact), and the
+//!    span is drawn in blocks with no edge test at all.
 //!
 //! Depth is evaluated per pixel with exactly the expression of [`TriangleSetup::depth_at`]
 //! (never stepped incrementally, which would change bits), coverage is the exact integer edge test

@@ -87,23 +87,9 @@ pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mu
     for chunk in chunks {
         let list = chunk.band(index);
         stats.bin_entries += list.len();
-        if band.blocks == BlockWidth::Auto {
-            let (w, accepts) = draw_auto(&chunk.tris, Some(list), &chunk.wide, band, &mut total);
-            warm ^= w;
-            stats.tile_accepts += accepts;
-            continue;
-        }
-        for (k, &i) in list.iter().enumerate() {
-            // Load the record of a triangle a few entries ahead now: the records of a band are
-            // scattered over the chunk (and were written by the setup, often on another core),
-            // so each is a cache miss, which then overlaps the drawing of this one.
-            if let Some(&ahead) = list.get(k + PREFETCH_AHEAD) {
-                warm ^= chunk.tris[ahead as usize].row;
-            }
-            let tri = &chunk.tris[i as usize];
-            stats.tile_accepts += usize::from(tri.wide != Tri::NONE);
-            draw(tri, &chunk.wide, band, &mut total);
-        }
+        let (w, accepts) = draw_list(&chunk.tris, Some(list), &chunk.wide, band, &mut total);
+        warm ^= w;
+        stats.tile_accepts += accepts;
     }
     std::hint::black_box(warm);
     stats.fragments += total.fragments;
@@ -124,13 +110,8 @@ pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &m
         if tri.wide != Tri::NONE {
             stats.tile_accepts += b1 - b0;
         }
-        if frame.blocks != BlockWidth::Auto {
-            draw(tri, &chunk.wide, frame, &mut total);
-        }
     }
-    if frame.blocks == BlockWidth::Auto {
-        draw_auto(&chunk.tris, None, &chunk.wide, frame, &mut total);
-    }
+    draw_list(&chunk.tris, None, &chunk.wide, frame, &mut total);
     stats.fragments += total.fragments;
     stats.writes += total.writes;
 }
@@ -139,60 +120,52 @@ pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &m
 /// fragments (covered pixel centres inside the band) it tested.
 pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> usize {
     let mut total = Totals::default();
-    draw(tri, wide, band, &mut total);
+    draw_list(std::slice::from_ref(tri), None, wide, band, &mut total);
     total.fragments
 }
 
-/// Draws the rows of one triangle inside `band` with the path that fits it: [`draw_auto`]'s for
-/// [`BlockWidth::Auto`], otherwise the forced block width, compiled for the baseline target.
+/// Draws triangles `tris` (those listed in `order`, in its order, or all of them) into `band`
+/// with its block width: [`draw_auto`] for [`BlockWidth::Auto`], else [`draw_fixed`]. Returns
+/// what [`draw_all`] returns.
 #[inline]
-fn draw(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>, total: &mut Totals) {
-    if band.blocks == BlockWidth::Auto {
-        draw_auto(std::slice::from_ref(tri), None, wide, band, total);
-    } else if tri.wide != Tri::NONE {
-        let w = &wide[tri.wide as usize];
-        match band.blocks {
-            BlockWidth::Auto => {} // (drawn above)
-            BlockWidth::Four => spans_fixed::<4>(tri, w, band, total),
-            BlockWidth::Eight => spans_fixed::<8>(tri, w, band, total),
-            BlockWidth::Sixteen | BlockWidth::EightByTwo if band.width >= LANES_AVX512 => {
-                spans_fixed::<LANES_AVX512>(tri, w, band, total);
-            }
-            BlockWidth::Sixteen | BlockWidth::EightByTwo => {
-                spans_fixed::<LANES>(tri, w, band, total);
-            }
-        }
-    } else if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
-        // (Frames — and tiles — narrower than [`LANES`] are drawn pixel by pixel whatever the
-        // block width, so they take one path on every CPU; so do wide triangles, in
-        // `spans_rows`.)
-        draw_scalar(tri, band, total);
-    } else {
-        match band.blocks {
-            BlockWidth::Auto => {} // (drawn above)
-            BlockWidth::Four => lanes_fixed::<4>(tri, band, total),
-            BlockWidth::Eight => lanes_fixed::<8>(tri, band, total),
-            BlockWidth::EightByTwo if pairs_fit(tri, band) => pairs_fixed(tri, band, total),
-            BlockWidth::Sixteen | BlockWidth::EightByTwo if band.width >= LANES_AVX512 => {
-                lanes_fixed::<LANES_AVX512>(tri, band, total);
-            }
-            BlockWidth::Sixteen | BlockWidth::EightByTwo => {
-                lanes_fixed::<LANES>(tri, band, total);
-            }
-        }
+fn draw_list(
+    tris: &[Tri],
+    order: Option<&[u32]>,
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+    total: &mut Totals,
+) -> (u32, usize) {
+    match band.blocks {
+        BlockWidth::Auto => draw_auto(tris, order, wide, band, total),
+        _ => draw_fixed(tris, order, wide, band, total),
     }
 }
 
-/// [`lanes_rows`] with a forced block width, compiled for the baseline target.
+/// [`draw_all`] with the forced block width of `band` ([`BlockWidth`] other than `Auto`),
+/// compiled for the baseline target: blocks of 16 (of 8 in bands narrower than 16), and for
+/// [`BlockWidth::EightByTwo`] the 8 × 2 pair blocks of small triangles, as the AVX-512 copy.
 #[inline(never)]
-fn lanes_fixed<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
-    lanes_rows::<L>(tri, band, total);
-}
-
-/// [`lanes_pairs`], compiled for the baseline target.
-#[inline(never)]
-fn pairs_fixed(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
-    lanes_pairs(tri, band, total);
+fn draw_fixed(
+    tris: &[Tri],
+    order: Option<&[u32]>,
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+    total: &mut Totals,
+) -> (u32, usize) {
+    let sixteen = band.width >= LANES_AVX512;
+    match band.blocks {
+        // (`Auto` is drawn by `draw_auto`; here it would get the baseline copy's width.)
+        BlockWidth::Auto | BlockWidth::Four => draw_all::<4, false>(tris, order, wide, band, total),
+        BlockWidth::Eight => draw_all::<8, false>(tris, order, wide, band, total),
+        BlockWidth::Sixteen if sixteen => {
+            draw_all::<LANES_AVX512, false>(tris, order, wide, band, total)
+        }
+        BlockWidth::Sixteen => draw_all::<LANES, false>(tris, order, wide, band, total),
+        BlockWidth::EightByTwo if sixteen => {
+            draw_all::<LANES_AVX512, true>(tris, order, wide, band, total)
+        }
+        BlockWidth::EightByTwo => draw_all::<LANES, true>(tris, order, wide, band, total),
+    }
 }
 
 /// Whether [`lanes_pairs`] can draw `tri` into `band`: a band at least a block wide and two
@@ -200,12 +173,6 @@ fn pairs_fixed(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
 #[inline]
 fn pairs_fit(tri: &Tri, band: &Band<'_>) -> bool {
     band.width >= LANES && band.y1 - band.y0 >= 2 && tri.rect[3] - tri.rect[1] >= 2
-}
-
-/// [`spans_rows`] with a forced block width, compiled for the baseline target.
-#[inline(never)]
-fn spans_fixed<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, total: &mut Totals) {
-    spans_rows::<L>(tri, w, band, total);
 }
 
 /// Rows of the box inside the band.
@@ -306,8 +273,8 @@ fn draw_all<const L: usize, const PAIRS: bool>(
     (warm, accepts)
 }
 
-/// One triangle with the path that fits it (as [`draw`] picks for a fixed width); `true` for a
-/// wide one (drawn span by span).
+/// One triangle with the path that fits it, in blocks of `L`; `true` for a wide one (drawn span
+/// by span).
 #[inline(always)]
 fn draw_one<const L: usize, const PAIRS: bool>(
     tri: &Tri,
@@ -319,6 +286,9 @@ fn draw_one<const L: usize, const PAIRS: bool>(
         spans_rows::<L>(tri, &wide[tri.wide as usize], band, total);
         true
     } else {
+        // Frames — and tiles — narrower than [`LANES`] are drawn pixel by pixel whatever the
+        // block width, so they take one path on every CPU (so do wide triangles, in
+        // `spans_rows`).
         if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
             draw_scalar(tri, band, total);
         } else if PAIRS && pairs_fit(tri, band) {
