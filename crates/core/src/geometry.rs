@@ -47,7 +47,8 @@ pub struct ScreenTriangles {
     pub size: FrameSize,
     /// The scene triangle each row came from.
     pub source: Vec<TriangleId>,
-    /// Snapped screen positions of the three vertices.
+    /// Snapped screen positions of the three vertices, each coordinate within
+    /// `±`[`COORD_LIMIT`](crate::raster::COORD_LIMIT).
     pub xy: Vec<[IVec2; 3]>,
     /// Screen-space depth of each vertex, 0 at near, 1 at far.
     pub z: Vec<[f32; 3]>,

@@ -24,6 +24,13 @@ pub const SUBPIXEL_BITS: u32 = 8;
 pub const SUBPIXEL_ONE: i32 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = (SUBPIXEL_ONE / 2) as i64;
 
+/// The bound on snapped coordinates ([`ScreenTriangles::xy`]) within which every raster setup's
+/// integer arithmetic is exact: `orient2d` and the edge functions' offsets stay below 2^61 in
+/// `i64`, the box bounds below `i32::MAX`. The geometry stage snaps within
+/// `±(GUARD_BAND + 1) · MAX_SIDE · SUBPIXEL_ONE`, below 2^24; hand-made tables must stay within
+/// this bound too.
+pub const COORD_LIMIT: i32 = 1 << 29;
+
 /// Twice the signed area of triangle `a b c` (positive when `c` is left of `a→b` in a y-up frame,
 /// i.e. clockwise on a y-down screen).
 #[inline]

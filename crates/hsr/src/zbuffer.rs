@@ -12,8 +12,11 @@
 //!
 //! 1. **Setup and binning** ([`bin`]): the selection is cut into fixed chunks of rows; each chunk
 //!    (one rayon task) sets its triangles up once ([`bin::setup`]: the exact arithmetic of
-//!    [`TriangleSetup::from_vertices`], skipping the floating-point part for triangles off the
-//!    frame and for tiny ones that cover no pixel centre), keeps a compact 64-byte copy (edge
+//!    [`TriangleSetup::from_vertices`], dropping triangles off the frame and tiny ones that
+//!    cover no pixel centre; [`bin::setup_chunk`] runs it on 64 triangles at a time as
+//!    vectorised lane loops, its integers as exact `f64`, which took 0.59× the time of one at a
+//!    time on FlightHelmet's triangles and made the visibility pass about 10 % faster, 1 or 2
+//!    threads, AMD EPYC Zen 3), keeps a compact 64-byte copy (edge
 //!    functions divided by the sub-pixel scale and moved to the box origin so they fit `i32`
 //!    lanes, the depth plane, the box, the row), and sorts them into per-band lists with a
 //!    counting sort. Lists are read back in chunk order, so every band sees its triangles in

@@ -3,9 +3,11 @@
 //! The selection is cut into chunks of [`CHUNK`] rows (a fixed size, so the chunking does not
 //! depend on the thread count). Each chunk sets its triangles up once ([`setup`], the exact
 //! arithmetic of [`TriangleSetup::from_vertices`](prism_core::raster::TriangleSetup::from_vertices)
-//! without what the z-buffer does not need) and sorts them into per-band lists with a counting
-//! sort into one flat array (`offsets` per band, compressed-row style). A band reads its
-//! triangles chunk after chunk, each chunk's list in order: selection order.
+//! without what the z-buffer does not need; [`setup_chunk`] does it for [`SETUP_LANES`]
+//! triangles at once in vectorised lane loops, with the same results) and sorts them into
+//! per-band lists with a counting sort into one flat array (`offsets` per band, compressed-row
+//! style). A band reads its triangles chunk after chunk, each chunk's list in order: selection
+//! order.
 
 use super::LANES_AVX512;
 use prism_core::raster::{PixelRect, SUBPIXEL_BITS, SUBPIXEL_ONE, orient2d};
@@ -355,8 +357,18 @@ pub fn wide_edges(xy: [glam::IVec2; 3]) -> WideEdges {
     edges(xy, sign).3
 }
 
-/// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists).
+/// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists): in
+/// blocks of [`SETUP_LANES`] triangles at once, each record exactly the one [`setup`] makes
+/// (as [`setup_chunk_scalar`] does one triangle at a time).
 pub fn setup_chunk(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
+    chunk.tris.clear();
+    chunk.wide.clear();
+    chunk.tris.reserve(rows.len());
+    chunk.set_up = setup_rows(tris, rows, chunk);
+}
+
+/// [`setup_chunk`] one triangle at a time with [`setup`]: the reference the blocks must match.
+pub fn setup_chunk_scalar(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
     chunk.tris.clear();
     chunk.wide.clear();
     chunk.tris.reserve(rows.len());
@@ -367,6 +379,244 @@ pub fn setup_chunk(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
         set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
     }
     chunk.set_up = set_up;
+}
+
+/// Triangles set up at once by [`setup_chunk`]: each step of the setup is a loop over this many
+/// lanes, which the compiler vectorises as a whole loop. Blocks of 4 (one AVX2 register of
+/// `f64`) were left mostly scalar by LLVM; 64 set FlightHelmet's 56 882 screen triangles (1080p)
+/// up in 0.59× the time of one at a time, 32 and 128 measured no better (AMD EPYC Zen 3, AVX2).
+pub const SETUP_LANES: usize = 64;
+
+/// Blocks whose snapped coordinates all lie within `±LANE_COORD_MAX` are set up in `f64` lanes,
+/// where every integer of the setup is then exact: coordinate differences stay below 2^25,
+/// the doubled area and the full-scale edge offsets below 2^51, the edge values at the box
+/// origin below 2^52, all under the 2^53 that `f64` holds exactly. The geometry stage snaps
+/// within `(GUARD_BAND + 1) · MAX_SIDE · SUBPIXEL_ONE < 2^24`; a block with anything beyond (only a
+/// hand-made table, within [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT)) is set up one
+/// triangle at a time with the `i64` arithmetic of [`setup`].
+const LANE_COORD_MAX: i32 = 1 << 24;
+
+/// The loop of [`setup_chunk`], compiled twice with `multiversion` and picked at run time (for
+/// the baseline target and for AVX2, where a block's `f64` lanes are one register): blocks of
+/// [`SETUP_LANES`] rows with [`setup_block`], the remainder with [`setup`]. Returns the number
+/// of triangles with area.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize {
+    let size = tris.size;
+    let mut set_up = 0;
+    let mut blocks = rows.chunks_exact(SETUP_LANES);
+    for block in &mut blocks {
+        let block: &[u32; SETUP_LANES] = block.try_into().expect("SETUP_LANES rows");
+        set_up += setup_block(tris, block, size, chunk);
+    }
+    for &row in blocks.remainder() {
+        let r = row as usize;
+        set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
+    }
+    set_up
+}
+
+/// Sets up the triangles of `rows` at once and appends those that may cover a pixel centre to
+/// `chunk`, in order: exactly what [`setup`] appends for each, with the same arithmetic done in
+/// lane arrays the compiler vectorises — the integers of [`setup_tri`] as exact `f64` (see
+/// [`LANE_COORD_MAX`]) or `i32`, the depth plane's `f64` expressions in the same order (no fused
+/// multiply-add), so the same bits. Wide triangles (edge values beyond `i32`, or boxes wider
+/// than [`SPAN_MIN_WIDTH`]) and blocks beyond [`LANE_COORD_MAX`] are passed to [`setup`].
+/// Returns the number of triangles with area.
+#[inline(always)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
+fn setup_block<const L: usize>(
+    tris: &ScreenTriangles,
+    rows: &[u32; L],
+    size: FrameSize,
+    chunk: &mut Chunk,
+) -> usize {
+    let mut x = [[0i32; L]; 3];
+    let mut y = [[0i32; L]; 3];
+    let mut z = [[0f64; L]; 3];
+    for k in 0..L {
+        let r = rows[k] as usize;
+        let (p, d) = (tris.xy[r], tris.z[r]);
+        for v in 0..3 {
+            x[v][k] = p[v].x;
+            y[v][k] = p[v].y;
+            z[v][k] = f64::from(d[v]);
+        }
+    }
+    let mut far = false;
+    for v in 0..3 {
+        for k in 0..L {
+            far |= x[v][k].unsigned_abs() > LANE_COORD_MAX as u32;
+            far |= y[v][k].unsigned_abs() > LANE_COORD_MAX as u32;
+        }
+    }
+    if far {
+        let mut set_up = 0;
+        for &row in rows {
+            let r = row as usize;
+            set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
+        }
+        return set_up;
+    }
+    let f = f64::from;
+    // orient2d, exactly, and its sign as ±1 in both forms.
+    let mut raw = [0f64; L];
+    let mut sign = [0i32; L];
+    let mut signf = [0f64; L];
+    for k in 0..L {
+        let (ax, ay) = (x[0][k], y[0][k]);
+        raw[k] = f(x[1][k] - ax) * f(y[2][k] - ay) - f(y[1][k] - ay) * f(x[2][k] - ax);
+    }
+    for k in 0..L {
+        sign[k] = if raw[k] > 0.0 { 1 } else { -1 };
+    }
+    for k in 0..L {
+        signf[k] = f(sign[k]);
+    }
+    // The box: `first` and `last` of setup_tri (`div_euclid` by 256 is an arithmetic shift).
+    let (fw, fh) = (size.width() as i32, size.height() as i32);
+    let half = SUBPIXEL_ONE / 2;
+    let mut bx = [[0i32; L]; 4];
+    for k in 0..L {
+        let min_x = x[0][k].min(x[1][k]).min(x[2][k]);
+        let min_y = y[0][k].min(y[1][k]).min(y[2][k]);
+        bx[0][k] = ((min_x + half - 1) >> SUBPIXEL_BITS).max(0);
+        bx[1][k] = ((min_y + half - 1) >> SUBPIXEL_BITS).max(0);
+    }
+    for k in 0..L {
+        let max_x = x[0][k].max(x[1][k]).max(x[2][k]);
+        let max_y = y[0][k].max(y[1][k]).max(y[2][k]);
+        bx[2][k] = (((max_x - half) >> SUBPIXEL_BITS) + 1).min(fw);
+        bx[3][k] = (((max_y - half) >> SUBPIXEL_BITS) + 1).min(fh);
+    }
+    // The edges (see `edges`): scaled gradients in i32, full-scale offsets and the scaled ones
+    // (fill rule folded in, rounded down) in f64.
+    let mut sa = [[0i32; L]; 3];
+    let mut sb = [[0i32; L]; 3];
+    let mut fc = [[0f64; L]; 3];
+    let mut sc = [[0f64; L]; 3];
+    let halff = f64::from(half);
+    let scale = 1.0 / f64::from(SUBPIXEL_ONE);
+    for i in 0..3 {
+        let (j, l) = ((i + 1) % 3, (i + 2) % 3);
+        for k in 0..L {
+            let dx = x[l][k] - x[j][k];
+            let dy = y[l][k] - y[j][k];
+            sa[i][k] = -dy * sign[k];
+            sb[i][k] = dx * sign[k];
+            fc[i][k] = (f(dx) * (halff - f(y[j][k])) - f(dy) * (halff - f(x[j][k]))) * signf[k];
+        }
+        for k in 0..L {
+            let (a, b) = (sa[i][k], sb[i][k]);
+            let bias = i32::from(!(a > 0 || (a == 0 && b > 0)));
+            sc[i][k] = ((fc[i][k] - f(bias)) * scale).floor();
+        }
+    }
+    // The depth plane, in the order of setup_tri.
+    let mut depth = [[0f32; L]; 3];
+    let one = f64::from(SUBPIXEL_ONE);
+    for k in 0..L {
+        let af = raw[k].abs();
+        let (x0, y0) = (f(bx[0][k]), f(bx[1][k]));
+        let fa = [0, 1, 2].map(|i| f(sa[i][k]) * one);
+        let fb = [0, 1, 2].map(|i| f(sb[i][k]) * one);
+        let e = [0, 1, 2].map(|i| (fa[i] * x0 + fb[i] * y0 + fc[i][k]) / af);
+        let (z0, z1, z2) = (z[0][k], z[1][k], z[2][k]);
+        let depth0 = e[0] * z0 + e[1] * z1 + e[2] * z2;
+        let dzdx = (fa[0] * z0 + fa[1] * z1 + fa[2] * z2) / af;
+        let dzdy = (fb[0] * z0 + fb[1] * z1 + fb[2] * z2) / af;
+        depth[0][k] = depth0 as f32;
+        depth[1][k] = dzdx as f32;
+        depth[2][k] = dzdy as f32;
+    }
+    // The edges at the box origin, and whether every lane value fits i32 (see setup_tri).
+    // An integer-valued `f64` below 2^51 in magnitude plus 1.5 · 2^52 holds it, modulo 2^32 in
+    // two's complement, in the low bits of its mantissa: the exact `i32` when it fits.
+    const TO_INT: f64 = 6_755_399_441_055_744.0;
+    let mut c0 = [[0i32; L]; 3];
+    let mut narrow = [false; L];
+    let (lo_bound, hi_bound) = (f64::from(i32::MIN), f64::from(i32::MAX));
+    let margin = LANES_AVX512 as f64;
+    for k in 0..L {
+        narrow[k] = bx[2][k] - bx[0][k] <= SPAN_MIN_WIDTH;
+    }
+    for i in 0..3 {
+        for k in 0..L {
+            let (x0, y0) = (bx[0][k], bx[1][k]);
+            let (w, h) = (f(bx[2][k] - x0 - 1), f(bx[3][k] - y0 - 1));
+            let (a, b) = (f(sa[i][k]), f(sb[i][k]));
+            let c = a * f(x0) + b * f(y0) + sc[i][k];
+            let (dx, dy) = (a * w, b * h);
+            let lo = c + dx.min(0.0) + dy.min(0.0);
+            let hi = c + dx.max(0.0) + dy.max(0.0);
+            let m = margin * a.abs();
+            narrow[k] &= (lo - m >= lo_bound) & (hi + m <= hi_bound);
+            c0[i][k] = (c + TO_INT).to_bits() as i32;
+        }
+    }
+    // Tiny boxes: is any pixel centre covered? Pixel `t` of the box is column `t % width`, row
+    // `t / width`; its edge values are exact in i32 where the triangle is narrow (the others
+    // are set up by `setup`).
+    let mut tiny_empty = [false; L];
+    let mut any = [false; L];
+    for t in 0..TINY_BOX {
+        for k in 0..L {
+            // (An empty box may have negative sides: they count as 0.)
+            let (w, h) = ((bx[2][k] - bx[0][k]).max(0), (bx[3][k] - bx[1][k]).max(0));
+            let mut row = 0;
+            for m in 1..TINY_BOX {
+                row += i32::from(t >= m * w);
+            }
+            let col = t - row * w;
+            let mut inside = t < w * h;
+            for i in 0..3 {
+                let e = c0[i][k]
+                    .wrapping_add(sa[i][k].wrapping_mul(col))
+                    .wrapping_add(sb[i][k].wrapping_mul(row));
+                inside &= e >= 0;
+            }
+            any[k] |= inside;
+        }
+    }
+    for k in 0..L {
+        let (w, h) = ((bx[2][k] - bx[0][k]).max(0), (bx[3][k] - bx[1][k]).max(0));
+        tiny_empty[k] = w * h <= TINY_BOX && !any[k];
+    }
+    let mut set_up = 0;
+    for k in 0..L {
+        if raw[k] == 0.0 {
+            continue;
+        }
+        set_up += 1;
+        let rect = [bx[0][k], bx[1][k], bx[2][k], bx[3][k]];
+        if rect[2] <= rect[0] || rect[3] <= rect[1] {
+            continue;
+        }
+        let row = rows[k];
+        if !narrow[k] {
+            let r = row as usize;
+            setup(tris.xy[r], tris.z[r], size, row, chunk);
+            continue;
+        }
+        if tiny_empty[k] {
+            continue;
+        }
+        chunk.tris.push(Tri {
+            a: [sa[0][k], sa[1][k], sa[2][k]],
+            b: [sb[0][k], sb[1][k], sb[2][k]],
+            c: [c0[0][k], c0[1][k], c0[2][k]],
+            rect: rect.map(|v| v as u16),
+            z0: depth[0][k],
+            dzdx: depth[1][k],
+            dzdy: depth[2][k],
+            row,
+            wide: Tri::NONE,
+        });
+    }
+    set_up
 }
 
 fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], bands: &Bands, chunk: &mut Chunk) {
@@ -431,4 +681,119 @@ pub fn bin(
         }
     }
     n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::IVec2;
+    use prism_core::TriangleId;
+    use prism_core::procedural::Rng;
+
+    /// A table of `n` random triangles in a 301 × 203 frame: tiny, small, wide and huge ones,
+    /// slivers, zero-area ones, coordinates at and past [`LANE_COORD_MAX`] (the `i64` fallback,
+    /// up to [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT))
+    /// and non-finite depths.
+    fn table(n: usize, seed: u64) -> ScreenTriangles {
+        let size = FrameSize::new(301, 203).unwrap();
+        let mut t = ScreenTriangles {
+            size,
+            ..ScreenTriangles::default()
+        };
+        let mut rng = Rng::new(seed);
+        let one = SUBPIXEL_ONE as f32;
+        for i in 0..n {
+            let reach = [0.7, 2.0, 6.0, 30.0, 300.0, 3.0e4][i % 6] * one;
+            let centre = rng.vec2(glam::Vec2::splat(-20.0), glam::Vec2::new(321.0, 223.0)) * one;
+            let mut xy = [0; 3].map(|_| {
+                let p = centre + rng.vec2(glam::Vec2::splat(-reach), glam::Vec2::splat(reach));
+                IVec2::new(p.x as i32, p.y as i32)
+            });
+            match i % 97 {
+                // Zero area: collinear, and a repeated vertex.
+                0 => xy[2] = xy[0] + (xy[1] - xy[0]) * 2,
+                1 => xy[1] = xy[0],
+                // A vertex exactly at the lane limit, and one just past it.
+                2 => xy[0] = IVec2::new(-LANE_COORD_MAX, LANE_COORD_MAX),
+                3 => xy[1].x = LANE_COORD_MAX + 1,
+                4 => xy[2].y = -prism_core::raster::COORD_LIMIT,
+                // Far below and right of the frame, inside the lane limit.
+                5 => xy = xy.map(|p| p + IVec2::splat(LANE_COORD_MAX - 40_000)),
+                _ => {}
+            }
+            let mut z = [0; 3].map(|_| rng.range(-0.2, 1.2));
+            match i % 89 {
+                0 => z[1] = f32::NAN,
+                1 => z[0] = f32::INFINITY,
+                _ => {}
+            }
+            t.source.push(TriangleId(i as u32));
+            t.xy.push(xy);
+            t.z.push(z);
+            t.inv_w.push([1.0; 3]);
+            t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+        }
+        t
+    }
+
+    fn same(a: &Chunk, b: &Chunk) {
+        assert_eq!(a.set_up, b.set_up);
+        assert_eq!(a.tris.len(), b.tris.len());
+        for (x, y) in a.tris.iter().zip(&b.tris) {
+            // Bit for bit, NaN depths included.
+            let bits = |t: &Tri| [t.z0, t.dzdx, t.dzdy].map(f32::to_bits);
+            assert_eq!(bits(x), bits(y), "row {}", x.row);
+            let plain = |t: &Tri| (t.a, t.b, t.c, t.rect, t.row, t.wide);
+            assert_eq!(plain(x), plain(y), "row {}", x.row);
+        }
+        assert_eq!(a.wide, b.wide);
+    }
+
+    /// Everything the geometry stage snaps is set up in lanes.
+    #[test]
+    fn snapped_coordinates_fit_the_lanes() {
+        let snapped = (prism_core::geometry::GUARD_BAND + 1.0)
+            * FrameSize::MAX_SIDE as f32
+            * SUBPIXEL_ONE as f32;
+        assert!(snapped < LANE_COORD_MAX as f32);
+        const { assert!(LANE_COORD_MAX < prism_core::raster::COORD_LIMIT) };
+    }
+
+    /// The blocks of [`setup_chunk`] make exactly the records [`setup`] makes one at a time,
+    /// for every kind of triangle and for selections that are not a whole number of blocks.
+    #[test]
+    fn lane_blocks_are_the_one_triangle_setup() {
+        let t = table(5000, 7);
+        let all: Vec<u32> = (0..t.len() as u32).collect();
+        let (mut a, mut b) = (Chunk::default(), Chunk::default());
+        let mut kinds = [0usize; 3];
+        for len in [
+            0,
+            1,
+            SETUP_LANES - 1,
+            SETUP_LANES,
+            3 * SETUP_LANES + 5,
+            CHUNK,
+        ] {
+            for start in [0, 13, 2900] {
+                let rows = &all[start..(start + len).min(all.len())];
+                setup_chunk(&t, rows, &mut a);
+                setup_chunk_scalar(&t, rows, &mut b);
+                same(&a, &b);
+                kinds[0] += a.tris.len();
+                kinds[1] += a.wide.len();
+                kinds[2] += a.set_up - a.tris.len();
+            }
+        }
+        // A shuffled selection (rows out of order, repeated).
+        let mut rng = Rng::new(3);
+        let shuffled: Vec<u32> = (0..3000)
+            .map(|_| (rng.next_u64() % t.len() as u64) as u32)
+            .collect();
+        setup_chunk(&t, &shuffled, &mut a);
+        setup_chunk_scalar(&t, &shuffled, &mut b);
+        same(&a, &b);
+        // Every outcome is exercised: drawn, drawn span by span, and set up but dropped.
+        assert!(kinds.iter().all(|&k| k > 50), "{kinds:?}");
+    }
 }
