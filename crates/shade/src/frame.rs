@@ -429,14 +429,20 @@ impl Columns {
     }
 }
 
-/// The end of the run of `id` that starts at `ids[x]`: whole blocks of 16 are compared without
-/// early exit (vectorised), the rest one by one.
+/// The end of the run of `id` that starts at `ids[x]`: per block of 16 ids, a bit mask of the
+/// ids that differ (vector compares, no early exit) and its first set bit, so a run's end costs
+/// no data-dependent branch per pixel (runs are short: about 4 pixels on FlightHelmet at
+/// 1080p); the frame's last ids one by one.
 #[inline]
 pub(crate) fn run_end(ids: &[u32], mut x: usize, id: u32) -> usize {
     const RUN_BLOCK: usize = 16;
     while let Some(block) = ids.get(x..x + RUN_BLOCK) {
-        if !block.iter().fold(true, |all, &i| all & (i == id)) {
-            break;
+        let mut differ = 0u32;
+        for (k, &i) in block.iter().enumerate() {
+            differ |= u32::from(i != id) << k;
+        }
+        if differ != 0 {
+            return x + differ.trailing_zeros() as usize;
         }
         x += RUN_BLOCK;
     }
