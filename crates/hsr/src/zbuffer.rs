@@ -46,9 +46,8 @@
 //! scan ([`render_reference`]), so the result — depth bits, ids and statistics — is identical to it
 //! for any thread count.
 //!
-//! Boxes of at most [`raster::SCALAR_MAX_BOX`] pixels are drawn pixel by pixel instead (a few
-//! exact tests cost less than setting up lane blocks), and boxes of at most [`bin::TINY_BOX`]
-//! pixels that cover no pixel centre are dropped before their depth plane is computed.
+//! Boxes of at most [`bin::TINY_BOX`] pixels that cover no pixel centre are dropped before
+//! their depth plane is computed.
 //!
 //! # Which variant
 //! With more than one rayon thread, [`render_into`] runs the banded pass above. With one thread

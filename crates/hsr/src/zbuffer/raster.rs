@@ -41,10 +41,6 @@ pub struct Band<'a> {
     pub blocks: BlockWidth,
 }
 
-/// Boxes of at most this many pixels are drawn pixel by pixel (a few exact tests cost less than
-/// setting up lane blocks).
-pub const SCALAR_MAX_BOX: i32 = 8;
-
 /// Per-lane fragment and write counters of one triangle (a lane sees at most a frame's pixels
 /// over `L`, which fits `u32`), summed into the `usize` totals when the triangle is done.
 #[derive(Clone, Copy, Debug)]
@@ -289,7 +285,10 @@ fn draw_one<const L: usize, const PAIRS: bool>(
         // Frames — and tiles — narrower than [`LANES`] are drawn pixel by pixel whatever the
         // block width, so they take one path on every CPU (so do wide triangles, in
         // `spans_rows`).
-        if band.width < LANES || tri.area() <= SCALAR_MAX_BOX {
+        // Tiny boxes take the lane blocks too: drawing boxes of up to 8 pixels pixel by pixel
+        // instead (as before the kernels were inlined per target) made the visibility pass 2–3 %
+        // slower at 1080p, level at 4K (FlightHelmet, AVX2 on AMD EPYC Zen 3).
+        if band.width < LANES {
             draw_scalar(tri, band, total);
         } else if PAIRS && pairs_fit(tri, band) {
             lanes_pairs(tri, band, total);
@@ -602,7 +601,7 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
     local.add_to(total);
 }
 
-/// Tiny boxes and bands narrower than [`LANES`]: pixel by pixel.
+/// Bands narrower than [`LANES`]: pixel by pixel.
 fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
     let (ya, yb) = rows(tri, band);
     let (xa, xb) = columns(tri, band);
