@@ -658,9 +658,15 @@ impl Prim {
                 ..tri
             },
         };
+        Some(Prim::from_tri(tri))
+    }
+
+    /// The entry of a set-up triangle: `tri` and its depth bound.
+    #[inline(always)]
+    fn from_tri(tri: Tri) -> Prim {
         let b = tri.bbox();
         let zlo = corner_depths(&tri, &b).map_or(f32::NEG_INFINITY, min4);
-        Some(Prim { tri, zlo })
+        Prim { tri, zlo }
     }
 
     /// An entry for a row that covers no pixel centre: empty box, outside every window.
@@ -1115,8 +1121,6 @@ struct Tables {
     boxes: Vec<PixelRect>,
     /// `prims[i].zlo`, packed (for [`refit`]).
     zlo: Vec<f32>,
-    /// Scratch: the boxes and `zlo` side by side.
-    packed: Vec<(PixelRect, f32)>,
 }
 
 impl Tables {
@@ -1132,34 +1136,104 @@ impl Tables {
 
     /// Sets up `rows` of `tris`, in order (in parallel when allowed). A row that covers no pixel
     /// centre becomes a dead entry with an empty bbox — outside every window, in no list and in
-    /// no BVH box — so the tables are written in place, without filtering.
+    /// no BVH box — so the tables are written in place, without filtering: resized to the rows
+    /// (which, frame after frame of one scene, writes nothing) and filled chunk by chunk with
+    /// [`fill_rows`], one pass writing all three tables (the prims are too large to read again
+    /// from cache).
     fn fill(&mut self, tris: &ScreenTriangles, rows: &[u32], parallel: bool) {
-        // One pass over the rows writes all three tables (the prims are too large to read again
-        // from cache).
-        let make = |&row: &u32| {
-            let p = Prim::new(tris, row).unwrap_or_else(|| Prim::dead(row));
-            (p, (p.bbox(), p.zlo))
-        };
+        let n = rows.len();
+        let dead = Prim::dead(VisibilityBuffer::NONE);
+        self.prims.resize(n, dead);
+        self.boxes.resize(n, dead.bbox());
+        self.zlo.resize(n, dead.zlo);
         if parallel {
-            rows.par_iter()
-                .with_min_len(1024)
-                .map(make)
-                .unzip_into_vecs(&mut self.prims, &mut self.packed);
-            self.packed
-                .par_iter()
-                .with_min_len(4096)
-                .copied()
-                .unzip_into_vecs(&mut self.boxes, &mut self.zlo);
+            self.prims
+                .par_chunks_mut(FILL_CHUNK)
+                .zip(self.boxes.par_chunks_mut(FILL_CHUNK))
+                .zip(self.zlo.par_chunks_mut(FILL_CHUNK))
+                .zip(rows.par_chunks(FILL_CHUNK))
+                .for_each(|(((p, b), z), r)| fill_rows(tris, r, p, b, z));
         } else {
-            self.prims.clear();
-            self.boxes.clear();
-            self.zlo.clear();
-            for (p, (b, z)) in rows.iter().map(make) {
-                self.prims.push(p);
-                self.boxes.push(b);
-                self.zlo.push(z);
-            }
+            fill_rows(tris, rows, &mut self.prims, &mut self.boxes, &mut self.zlo);
         }
+    }
+}
+
+/// Rows per task of [`Tables::fill`] (a multiple of [`bin::SETUP_LANES`]).
+const FILL_CHUNK: usize = 16 * bin::SETUP_LANES;
+
+/// Sets up `rows` into the same entries of `prims`, `boxes` and `zlo` (each as long as
+/// `rows`): blocks of [`bin::SETUP_LANES`] with the z-buffer's lane setup
+/// ([`bin::setup_block`], each record the one [`Prim::new`] makes), the rest one by one.
+/// Compiled twice with `multiversion`, for the baseline target and for AVX2, like the
+/// z-buffer's [`bin::setup_chunk`].
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn fill_rows(
+    tris: &ScreenTriangles,
+    rows: &[u32],
+    prims: &mut [Prim],
+    boxes: &mut [PixelRect],
+    zlo: &mut [f32],
+) {
+    const L: usize = bin::SETUP_LANES;
+    let blocks = rows.len() / L;
+    for b in 0..blocks {
+        let o = b * L;
+        let block: &[u32; L] = rows[o..o + L].try_into().expect("SETUP_LANES rows");
+        let mut sink = PrimSink {
+            tris,
+            prims: &mut prims[o..o + L],
+            boxes: &mut boxes[o..o + L],
+            zlo: &mut zlo[o..o + L],
+        };
+        bin::setup_block::<L, TINY_BOX, _>(tris, block, tris.size, &mut sink);
+    }
+    for i in blocks * L..rows.len() {
+        let row = rows[i];
+        let p = Prim::new(tris, row).unwrap_or_else(|| Prim::dead(row));
+        (prims[i], boxes[i], zlo[i]) = (p, p.bbox(), p.zlo);
+    }
+}
+
+/// [`fill_rows`]' sink for a block's lanes: entry `k` of each table gets what
+/// [`Prim::new`] (or, for a row without area, [`Prim::dead`]) makes of the lane's row.
+struct PrimSink<'a> {
+    tris: &'a ScreenTriangles,
+    prims: &'a mut [Prim],
+    boxes: &'a mut [PixelRect],
+    zlo: &'a mut [f32],
+}
+
+impl PrimSink<'_> {
+    #[inline(always)]
+    fn put(&mut self, k: usize, p: Prim) {
+        self.prims[k] = p;
+        self.boxes[k] = p.bbox();
+        self.zlo[k] = p.zlo;
+    }
+}
+
+impl bin::SetupSink for PrimSink<'_> {
+    #[inline(always)]
+    fn zero_area(&mut self, k: usize, row: u32) {
+        self.put(k, Prim::dead(row));
+    }
+
+    #[inline(always)]
+    fn empty(&mut self, k: usize, row: u32) {
+        self.put(k, Prim::dead(row));
+    }
+
+    #[inline(always)]
+    fn tri(&mut self, k: usize, tri: Tri) {
+        self.put(k, Prim::from_tri(tri));
+    }
+
+    #[inline(always)]
+    fn alone(&mut self, k: usize, row: u32) -> bool {
+        let p = Prim::new(self.tris, row);
+        self.put(k, p.unwrap_or_else(|| Prim::dead(row)));
+        p.is_some()
     }
 }
 
@@ -1842,6 +1916,47 @@ mod tests {
     use obvhs::bvh2::builder::build_bvh2;
     use prism_core::{FrameSize, TriangleId};
     use std::time::Duration;
+
+    /// The tables [`Tables::fill`] writes (with the lane setup, sequentially and in parallel)
+    /// are exactly those of [`Prim::new`] row by row, for every kind of triangle (the z-buffer's
+    /// lane test table: tiny, wide, huge, zero-area, far-off, NaN depths) and selections that
+    /// are not whole blocks.
+    #[test]
+    fn lane_fill_is_the_one_row_setup() {
+        let t = crate::zbuffer::bin::tests::table(6000, 11);
+        let all: Vec<u32> = (0..t.len() as u32).collect();
+        let bits = |p: &Prim| {
+            let r = &p.tri;
+            (
+                r.a,
+                r.b,
+                r.c,
+                r.rect,
+                r.row,
+                r.wide,
+                [r.z0, r.dzdx, r.dzdy, p.zlo].map(f32::to_bits),
+            )
+        };
+        let mut live = 0;
+        for rows in [&all[..], &all[7..5000 + 7 + 13], &all[100..100]] {
+            for parallel in [false, true] {
+                let mut tables = Tables::default();
+                // Dirty, longer tables first: every entry must be rewritten.
+                tables.fill(&t, &all[..], parallel);
+                tables.fill(&t, rows, parallel);
+                assert_eq!(tables.prims.len(), rows.len());
+                for (i, &row) in rows.iter().enumerate() {
+                    let want = Prim::new(&t, row).unwrap_or_else(|| Prim::dead(row));
+                    let got = &tables.prims[i];
+                    assert_eq!(bits(got), bits(&want), "row {row}");
+                    assert_eq!(tables.boxes[i], want.bbox());
+                    assert_eq!(tables.zlo[i].to_bits(), want.zlo.to_bits());
+                    live += usize::from(!want.bbox().is_empty());
+                }
+            }
+        }
+        assert!(live > 1000, "{live}");
+    }
 
     /// A grid of small triangles over a `w × h` frame, row by row (spatially coherent), each
     /// followed by a twin with the same box (so two rows share every cell), starting at pixel

@@ -407,7 +407,11 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
     let mut blocks = rows.chunks_exact(SETUP_LANES);
     for block in &mut blocks {
         let block: &[u32; SETUP_LANES] = block.try_into().expect("SETUP_LANES rows");
-        set_up += setup_block(tris, block, size, chunk);
+        let mut sink = ChunkSink {
+            tris,
+            chunk: &mut *chunk,
+        };
+        set_up += setup_block::<SETUP_LANES, TINY_BOX, _>(tris, block, size, &mut sink);
     }
     for &row in blocks.remainder() {
         let r = row as usize;
@@ -416,23 +420,26 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
     set_up
 }
 
-/// Sets up the triangles of `rows` at once and appends those that may cover a pixel centre to
-/// `chunk`, in order: exactly what [`setup`] appends for each, with the same arithmetic done in
-/// lane arrays the compiler vectorises — the integers of [`setup_tri`] as exact `f64` (see
-/// [`LANE_COORD_MAX`]) or `i32`, the depth plane's `f64` expressions in the same order (no fused
-/// multiply-add), so the same bits. Wide triangles (edge values beyond `i32`, or boxes wider
-/// than [`SPAN_MIN_WIDTH`]) and blocks beyond [`LANE_COORD_MAX`] are passed to [`setup`].
-/// Returns the number of triangles with area.
+/// [`setup_tri::<TINY>`](setup_tri) for the triangles of `rows` (of a table of `size`) at once,
+/// each delivered to `sink` in lane order: what [`setup_tri`] makes of it, with the same
+/// arithmetic done in lane arrays the compiler vectorises — the integers as exact `f64` (for
+/// snapped coordinates within ±2^24, as the geometry stage's are) or `i32`, the depth plane's
+/// `f64` expressions in the same order (no fused multiply-add), so a record has the same bits.
+/// Wide triangles (edge values beyond `i32`, or boxes wider than [`SPAN_MIN_WIDTH`]) and blocks
+/// with coordinates beyond ±2^24 go to [`SetupSink::alone`]. Returns the number of triangles
+/// with area. Inlined into its callers, which compile it per target with `multiversion` (the
+/// z-buffer's [`setup_chunk`], Warnock's table fill); a `TINY` of at most 16 keeps its coverage
+/// test short.
 #[inline(always)]
 #[allow(
     clippy::needless_range_loop,
     reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
 )]
-fn setup_block<const L: usize>(
+pub fn setup_block<const L: usize, const TINY: i32, S: SetupSink>(
     tris: &ScreenTriangles,
     rows: &[u32; L],
     size: FrameSize,
-    chunk: &mut Chunk,
+    sink: &mut S,
 ) -> usize {
     let mut x = [[0i32; L]; 3];
     let mut y = [[0i32; L]; 3];
@@ -455,9 +462,8 @@ fn setup_block<const L: usize>(
     }
     if far {
         let mut set_up = 0;
-        for &row in rows {
-            let r = row as usize;
-            set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
+        for (k, &row) in rows.iter().enumerate() {
+            set_up += usize::from(sink.alone(k, row));
         }
         return set_up;
     }
@@ -562,12 +568,12 @@ fn setup_block<const L: usize>(
     // are set up by `setup`).
     let mut tiny_empty = [false; L];
     let mut any = [false; L];
-    for t in 0..TINY_BOX {
+    for t in 0..TINY {
         for k in 0..L {
             // (An empty box may have negative sides: they count as 0.)
             let (w, h) = ((bx[2][k] - bx[0][k]).max(0), (bx[3][k] - bx[1][k]).max(0));
             let mut row = 0;
-            for m in 1..TINY_BOX {
+            for m in 1..TINY {
                 row += i32::from(t >= m * w);
             }
             let col = t - row * w;
@@ -583,40 +589,84 @@ fn setup_block<const L: usize>(
     }
     for k in 0..L {
         let (w, h) = ((bx[2][k] - bx[0][k]).max(0), (bx[3][k] - bx[1][k]).max(0));
-        tiny_empty[k] = w * h <= TINY_BOX && !any[k];
+        tiny_empty[k] = w * h <= TINY && !any[k];
     }
     let mut set_up = 0;
     for k in 0..L {
+        let row = rows[k];
         if raw[k] == 0.0 {
+            sink.zero_area(k, row);
             continue;
         }
         set_up += 1;
         let rect = [bx[0][k], bx[1][k], bx[2][k], bx[3][k]];
         if rect[2] <= rect[0] || rect[3] <= rect[1] {
+            sink.empty(k, row);
             continue;
         }
-        let row = rows[k];
         if !narrow[k] {
-            let r = row as usize;
-            setup(tris.xy[r], tris.z[r], size, row, chunk);
+            sink.alone(k, row);
             continue;
         }
         if tiny_empty[k] {
+            sink.empty(k, row);
             continue;
         }
-        chunk.tris.push(Tri {
-            a: [sa[0][k], sa[1][k], sa[2][k]],
-            b: [sb[0][k], sb[1][k], sb[2][k]],
-            c: [c0[0][k], c0[1][k], c0[2][k]],
-            rect: rect.map(|v| v as u16),
-            z0: depth[0][k],
-            dzdx: depth[1][k],
-            dzdy: depth[2][k],
-            row,
-            wide: Tri::NONE,
-        });
+        sink.tri(
+            k,
+            Tri {
+                a: [sa[0][k], sa[1][k], sa[2][k]],
+                b: [sb[0][k], sb[1][k], sb[2][k]],
+                c: [c0[0][k], c0[1][k], c0[2][k]],
+                rect: rect.map(|v| v as u16),
+                z0: depth[0][k],
+                dzdx: depth[1][k],
+                dzdy: depth[2][k],
+                row,
+                wide: Tri::NONE,
+            },
+        );
     }
     set_up
+}
+
+/// Where [`setup_block`] delivers each lane's triangle, in lane order (methods inlined into the
+/// block's loop).
+pub trait SetupSink {
+    /// Lane `k` (row `row`) has zero area ([`Setup::ZeroArea`]).
+    fn zero_area(&mut self, k: usize, row: u32);
+    /// Lane `k` covers no pixel centre ([`Setup::Empty`]).
+    fn empty(&mut self, k: usize, row: u32);
+    /// Lane `k` is set up as `tri` ([`Setup::Tri`] with no wide edges).
+    fn tri(&mut self, k: usize, tri: Tri);
+    /// Lane `k` is left to [`setup_tri`] (a wide triangle, or a block with coordinates beyond
+    /// the lanes' exact range); returns whether it has area.
+    fn alone(&mut self, k: usize, row: u32) -> bool;
+}
+
+/// [`setup_rows`]' sink: a chunk takes what [`setup`] appends.
+struct ChunkSink<'a> {
+    tris: &'a ScreenTriangles,
+    chunk: &'a mut Chunk,
+}
+
+impl SetupSink for ChunkSink<'_> {
+    #[inline(always)]
+    fn zero_area(&mut self, _: usize, _: u32) {}
+
+    #[inline(always)]
+    fn empty(&mut self, _: usize, _: u32) {}
+
+    #[inline(always)]
+    fn tri(&mut self, _: usize, tri: Tri) {
+        self.chunk.tris.push(tri);
+    }
+
+    #[inline(always)]
+    fn alone(&mut self, _: usize, row: u32) -> bool {
+        let (r, t) = (row as usize, self.tris);
+        setup(t.xy[r], t.z[r], t.size, row, self.chunk)
+    }
 }
 
 fn bin_chunk(tris: &ScreenTriangles, rows: &[u32], bands: &Bands, chunk: &mut Chunk) {
@@ -684,7 +734,7 @@ pub fn bin(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use glam::IVec2;
     use prism_core::TriangleId;
@@ -694,7 +744,7 @@ mod tests {
     /// slivers, zero-area ones, coordinates at and past [`LANE_COORD_MAX`] (the `i64` fallback,
     /// up to [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT))
     /// and non-finite depths.
-    fn table(n: usize, seed: u64) -> ScreenTriangles {
+    pub(crate) fn table(n: usize, seed: u64) -> ScreenTriangles {
         let size = FrameSize::new(301, 203).unwrap();
         let mut t = ScreenTriangles {
             size,
