@@ -640,11 +640,17 @@ fn snap(p: Vec4, size: FrameSize) -> IVec2 {
     )
 }
 
-/// The bound of snapped coordinates: inside the guard band |sx| < (2·GUARD_BAND + 1) · MAX_SIDE,
-/// so the cast cannot saturate; clamping keeps the bound explicit for NaN-free rounding noise.
+/// The bound of snapped coordinates (as this stage writes [`ScreenTriangles::xy`], well within
+/// [`COORD_LIMIT`](crate::raster::COORD_LIMIT)): inside the guard band |sx| < (2·GUARD_BAND + 1)
+/// · MAX_SIDE, so the cast cannot saturate; clamping keeps the bound explicit for NaN-free
+/// rounding noise.
+pub const SNAP_LIMIT: i32 =
+    ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * SUBPIXEL_ONE as f32) as i32;
+const _: () = assert!(SNAP_LIMIT < crate::raster::COORD_LIMIT);
+
 #[inline]
 fn snap_limit() -> i32 {
-    ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * SUBPIXEL_ONE as f32) as i32
+    SNAP_LIMIT
 }
 
 /// Exactly `(v.round() as i32).clamp(-limit, limit)` for `0 < limit < 2^24`, without the libm

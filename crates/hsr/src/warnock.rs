@@ -1159,8 +1159,10 @@ impl Tables {
     }
 }
 
-/// Rows per task of [`Tables::fill`] (a multiple of [`bin::SETUP_LANES`]).
+/// Rows per task of [`Tables::fill`] (a multiple of [`bin::SETUP_LANES`], so only the last task
+/// has rows set up one by one).
 const FILL_CHUNK: usize = 16 * bin::SETUP_LANES;
+const _: () = assert!(FILL_CHUNK.is_multiple_of(bin::SETUP_LANES));
 
 /// Sets up `rows` into the same entries of `prims`, `boxes` and `zlo` (each as long as
 /// `rows`): blocks of [`bin::SETUP_LANES`] with the z-buffer's lane setup
@@ -1186,7 +1188,7 @@ fn fill_rows(
             boxes: &mut boxes[o..o + L],
             zlo: &mut zlo[o..o + L],
         };
-        bin::setup_block::<L, TINY_BOX, _>(tris, block, tris.size, &mut sink);
+        bin::setup_block::<L, TINY_BOX, _>(tris, block, &mut sink);
     }
     for i in blocks * L..rows.len() {
         let row = rows[i];
@@ -1939,10 +1941,13 @@ mod tests {
         };
         let mut live = 0;
         for rows in [&all[..], &all[7..5000 + 7 + 13], &all[100..100]] {
-            for parallel in [false, true] {
+            for (parallel, before) in [false, true]
+                .into_iter()
+                .flat_map(|p| [(p, 6000), (p, 100)])
+            {
                 let mut tables = Tables::default();
-                // Dirty, longer tables first: every entry must be rewritten.
-                tables.fill(&t, &all[..], parallel);
+                // Dirty tables first, longer or shorter: every entry must be rewritten.
+                tables.fill(&t, &all[..before], parallel);
                 tables.fill(&t, rows, parallel);
                 assert_eq!(tables.prims.len(), rows.len());
                 for (i, &row) in rows.iter().enumerate() {

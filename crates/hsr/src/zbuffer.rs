@@ -46,8 +46,8 @@
 //! scan ([`render_reference`]), so the result — depth bits, ids and statistics — is identical to it
 //! for any thread count.
 //!
-//! Boxes of at most [`bin::TINY_BOX`] pixels that cover no pixel centre are dropped before
-//! their depth plane is computed.
+//! Boxes of at most [`bin::TINY_BOX`] pixels that cover no pixel centre are dropped at setup (in
+//! the lane blocks after their depth plane is computed with the others', one at a time before).
 //!
 //! # Which variant
 //! With more than one rayon thread, [`render_into`] runs the banded pass above. With one thread

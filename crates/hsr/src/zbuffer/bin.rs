@@ -21,7 +21,8 @@ pub const CHUNK: usize = 2048;
 /// ranges, no per-pixel edge test) rather than with lane edge tests.
 pub const SPAN_MIN_WIDTH: i32 = 24;
 
-/// Boxes of at most this many pixels are tested for coverage before their depth plane is set up.
+/// Boxes of at most this many pixels are tested for coverage pixel by pixel, and dropped when they
+/// cover no pixel centre (before their depth plane is set up, in [`setup_tri`]).
 pub const TINY_BOX: i32 = 4;
 
 const HALF: i64 = (SUBPIXEL_ONE / 2) as i64;
@@ -388,13 +389,17 @@ pub fn setup_chunk_scalar(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chun
 pub const SETUP_LANES: usize = 64;
 
 /// Blocks whose snapped coordinates all lie within `±LANE_COORD_MAX` are set up in `f64` lanes,
-/// where every integer of the setup is then exact: coordinate differences stay below 2^25,
+/// where every integer of the setup is then exact: coordinate differences stay within 2^25,
 /// the doubled area and the full-scale edge offsets below 2^51, the edge values at the box
 /// origin below 2^52, all under the 2^53 that `f64` holds exactly. The geometry stage snaps
 /// within `(GUARD_BAND + 1) · MAX_SIDE · SUBPIXEL_ONE < 2^24`; a block with anything beyond (only a
 /// hand-made table, within [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT)) is set up one
 /// triangle at a time with the `i64` arithmetic of [`setup`].
 const LANE_COORD_MAX: i32 = 1 << 24;
+const _: () = assert!(
+    prism_core::geometry::SNAP_LIMIT <= LANE_COORD_MAX
+        && LANE_COORD_MAX < prism_core::raster::COORD_LIMIT
+);
 
 /// The loop of [`setup_chunk`], compiled twice with `multiversion` and picked at run time (for
 /// the baseline target and for AVX2, where a block's `f64` lanes are one register): blocks of
@@ -411,7 +416,7 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
             tris,
             chunk: &mut *chunk,
         };
-        set_up += setup_block::<SETUP_LANES, TINY_BOX, _>(tris, block, size, &mut sink);
+        set_up += setup_block::<SETUP_LANES, TINY_BOX, _>(tris, block, &mut sink);
     }
     for &row in blocks.remainder() {
         let r = row as usize;
@@ -420,7 +425,7 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
     set_up
 }
 
-/// [`setup_tri::<TINY>`](setup_tri) for the triangles of `rows` (of a table of `size`) at once,
+/// [`setup_tri::<TINY>`](setup_tri) for the triangles of `rows` of `tris` at once,
 /// each delivered to `sink` in lane order: what [`setup_tri`] makes of it, with the same
 /// arithmetic done in lane arrays the compiler vectorises — the integers as exact `f64` (for
 /// snapped coordinates within ±2^24, as the geometry stage's are) or `i32`, the depth plane's
@@ -438,9 +443,9 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
 pub fn setup_block<const L: usize, const TINY: i32, S: SetupSink>(
     tris: &ScreenTriangles,
     rows: &[u32; L],
-    size: FrameSize,
     sink: &mut S,
 ) -> usize {
+    let size = tris.size;
     let mut x = [[0i32; L]; 3];
     let mut y = [[0i32; L]; 3];
     let mut z = [[0f64; L]; 3];
@@ -529,7 +534,11 @@ pub fn setup_block<const L: usize, const TINY: i32, S: SetupSink>(
         let (x0, y0) = (f(bx[0][k]), f(bx[1][k]));
         let fa = [0, 1, 2].map(|i| f(sa[i][k]) * one);
         let fb = [0, 1, 2].map(|i| f(sb[i][k]) * one);
-        let e = [0, 1, 2].map(|i| (fa[i] * x0 + fb[i] * y0 + fc[i][k]) / af);
+        // `+ 0.0`: the numerator is an exact integer, which setup_tri converts from `i64`, so
+        // it is never −0.0; here `fa·0 + fb·0 + fc` is −0.0 when all three are (negative
+        // gradients, an edge through the origin pixel's centre, and a flipped sign), which would
+        // flip the sign of a zero depth.
+        let e = [0, 1, 2].map(|i| (fa[i] * x0 + fb[i] * y0 + fc[i][k] + 0.0) / af);
         let (z0, z1, z2) = (z[0][k], z[1][k], z[2][k]);
         let depth0 = e[0] * z0 + e[1] * z1 + e[2] * z2;
         let dzdx = (fa[0] * z0 + fa[1] * z1 + fa[2] * z2) / af;
@@ -741,9 +750,11 @@ pub(crate) mod tests {
     use prism_core::procedural::Rng;
 
     /// A table of `n` random triangles in a 301 × 203 frame: tiny, small, wide and huge ones,
-    /// slivers, zero-area ones, coordinates at and past [`LANE_COORD_MAX`] (the `i64` fallback,
-    /// up to [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT))
-    /// and non-finite depths.
+    /// zero-area ones, thin slivers along rows and columns (tiny boxes of every shape up to 8
+    /// pixels, most covering no pixel centre), an edge through the origin pixel's centre with
+    /// zero depths of either sign, and non-finite depths. Coordinates beyond [`LANE_COORD_MAX`]
+    /// (the `i64` fallback, up to [`COORD_LIMIT`](prism_core::raster::COORD_LIMIT)) only in
+    /// every seventh block of [`SETUP_LANES`] rows, so the other blocks are set up in lanes.
     pub(crate) fn table(n: usize, seed: u64) -> ScreenTriangles {
         let size = FrameSize::new(301, 203).unwrap();
         let mut t = ScreenTriangles {
@@ -759,22 +770,46 @@ pub(crate) mod tests {
                 let p = centre + rng.vec2(glam::Vec2::splat(-reach), glam::Vec2::splat(reach));
                 IVec2::new(p.x as i32, p.y as i32)
             });
+            let far_block = (i / SETUP_LANES) % 7 == 3;
             match i % 97 {
                 // Zero area: collinear, and a repeated vertex.
-                0 => xy[2] = xy[0] + (xy[1] - xy[0]) * 2,
+                0 => {
+                    let d = (xy[1] - xy[0]) / 4;
+                    (xy[1], xy[2]) = (xy[0] + d, xy[0] + d * 2);
+                }
                 1 => xy[1] = xy[0],
                 // A vertex exactly at the lane limit, and one just past it.
+                2 if far_block => xy[0] = IVec2::new(-LANE_COORD_MAX, LANE_COORD_MAX),
+                3 if far_block => xy[1].x = LANE_COORD_MAX + 1,
+                4 if far_block => xy[2].y = -prism_core::raster::COORD_LIMIT,
+                // At the lane limit, and far below and right of the frame inside it.
                 2 => xy[0] = IVec2::new(-LANE_COORD_MAX, LANE_COORD_MAX),
-                3 => xy[1].x = LANE_COORD_MAX + 1,
-                4 => xy[2].y = -prism_core::raster::COORD_LIMIT,
-                // Far below and right of the frame, inside the lane limit.
-                5 => xy = xy.map(|p| p + IVec2::splat(LANE_COORD_MAX - 40_000)),
+                5 if i % 6 < 4 => xy = xy.map(|p| p + IVec2::splat(LANE_COORD_MAX - 100_000)),
+                // Edge 1 through the centre of pixel (0, 0), both gradients negative.
+                6 | 7 => xy = [(-896, -896), (-896, 1152), (1152, -896)].map(IVec2::from),
                 _ => {}
+            }
+            if i % 5 == 4 {
+                // A sliver 1 to 8 pixels long along a row or a column, a sub-pixel thick.
+                let len = (1 + i / 5 % 8) as i32 * SUBPIXEL_ONE;
+                let a = IVec2::new(centre.x as i32, centre.y as i32);
+                let (along, across) = if i % 2 == 0 {
+                    (IVec2::new(len, rng.range(-40.0, 40.0) as i32), IVec2::Y)
+                } else {
+                    (IVec2::new(rng.range(-40.0, 40.0) as i32, len), IVec2::X)
+                };
+                let thick = 1 + (rng.next_u64() % 24) as i32;
+                xy = [a, a + along, a + along + across * thick];
             }
             let mut z = [0; 3].map(|_| rng.range(-0.2, 1.2));
             match i % 89 {
                 0 => z[1] = f32::NAN,
                 1 => z[0] = f32::INFINITY,
+                _ => {}
+            }
+            match i % 97 {
+                6 => z = [0.0, -0.0, -0.0],
+                7 => z = [-0.0; 3],
                 _ => {}
             }
             t.source.push(TriangleId(i as u32));
@@ -784,6 +819,93 @@ pub(crate) mod tests {
             t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
         }
         t
+    }
+
+    /// What [`setup_block`] delivered, lane by lane.
+    #[derive(Default)]
+    struct Record {
+        got: Vec<(usize, u32, Option<Tri>, &'static str)>,
+    }
+
+    impl SetupSink for Record {
+        fn zero_area(&mut self, k: usize, row: u32) {
+            self.got.push((k, row, None, "zero"));
+        }
+        fn empty(&mut self, k: usize, row: u32) {
+            self.got.push((k, row, None, "empty"));
+        }
+        fn tri(&mut self, k: usize, tri: Tri) {
+            self.got.push((k, tri.row, Some(tri), "tri"));
+        }
+        fn alone(&mut self, k: usize, row: u32) -> bool {
+            self.got.push((k, row, None, "alone"));
+            true
+        }
+    }
+
+    fn tri_bits(t: &Tri) -> impl PartialEq + std::fmt::Debug {
+        (
+            t.a,
+            t.b,
+            t.c,
+            t.rect,
+            t.row,
+            t.wide,
+            [t.z0, t.dzdx, t.dzdy].map(f32::to_bits),
+        )
+    }
+
+    /// [`setup_block`] called directly (the copy compiled for the baseline target), for the
+    /// z-buffer's and Warnock's tiny boxes: every lane gets what [`setup_tri`] gives its row —
+    /// the same kind, and a record with the same bits — except that wide triangles and blocks
+    /// with far coordinates are handed on (`alone`). Most lanes are set up in lanes.
+    fn block_matches_setup_tri<const TINY: i32>(t: &ScreenTriangles) -> [usize; 4] {
+        let mut counts = [0usize; 4];
+        for (b, block) in (0..t.len() as u32)
+            .collect::<Vec<_>>()
+            .chunks_exact(SETUP_LANES)
+            .enumerate()
+        {
+            let block: &[u32; SETUP_LANES] = block.try_into().unwrap();
+            let mut rec = Record::default();
+            setup_block::<SETUP_LANES, TINY, _>(t, block, &mut rec);
+            assert_eq!(rec.got.len(), SETUP_LANES, "one delivery a lane");
+            for (k, &(lane, row, tri, kind)) in rec.got.iter().enumerate() {
+                assert_eq!((lane, row), (k, block[k]));
+                let r = row as usize;
+                let want = setup_tri::<TINY>(t.xy[r], t.z[r], t.size, row);
+                match (kind, want) {
+                    ("zero", Setup::ZeroArea) => counts[0] += 1,
+                    ("empty", Setup::Empty) => counts[1] += 1,
+                    ("tri", Setup::Tri(w, None)) => {
+                        assert_eq!(tri_bits(&tri.unwrap()), tri_bits(&w), "row {row}");
+                        counts[2] += 1;
+                    }
+                    // Handed on: a wide triangle, or a block with far coordinates.
+                    ("alone", Setup::Tri(_, Some(_))) => counts[3] += 1,
+                    ("alone", _) => {
+                        assert_eq!(b % 7, 3, "row {row}: only far blocks go whole");
+                        counts[3] += 1;
+                    }
+                    (kind, want) => panic!("row {row}: lanes {kind}, setup_tri {want:?}"),
+                }
+            }
+        }
+        counts
+    }
+
+    #[test]
+    fn lanes_match_setup_tri_lane_by_lane() {
+        let t = table(64 * 80, 5);
+        for counts in [
+            block_matches_setup_tri::<TINY_BOX>(&t),
+            block_matches_setup_tri::<8>(&t),
+        ] {
+            // zero area, empty (off the frame or a tiny box that covers no centre), set up in
+            // lanes, handed on.
+            assert!(counts[0] > 50 && counts[1] > 800, "{counts:?}");
+            assert!(counts[2] > 1000 && counts[3] < 2000, "{counts:?}");
+        }
     }
 
     fn same(a: &Chunk, b: &Chunk) {
@@ -797,16 +919,6 @@ pub(crate) mod tests {
             assert_eq!(plain(x), plain(y), "row {}", x.row);
         }
         assert_eq!(a.wide, b.wide);
-    }
-
-    /// Everything the geometry stage snaps is set up in lanes.
-    #[test]
-    fn snapped_coordinates_fit_the_lanes() {
-        let snapped = (prism_core::geometry::GUARD_BAND + 1.0)
-            * FrameSize::MAX_SIDE as f32
-            * SUBPIXEL_ONE as f32;
-        assert!(snapped < LANE_COORD_MAX as f32);
-        const { assert!(LANE_COORD_MAX < prism_core::raster::COORD_LIMIT) };
     }
 
     /// The blocks of [`setup_chunk`] make exactly the records [`setup`] makes one at a time,
