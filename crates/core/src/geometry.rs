@@ -268,7 +268,7 @@ fn project_block(
     }
     let (w, h) = (size.width() as f32, size.height() as f32);
     let one = SUBPIXEL_ONE as f32;
-    let limit = snap_limit();
+    let limit = SNAP_LIMIT;
     let mut sx = [0i32; L];
     let mut sy = [0i32; L];
     let mut z = [0f32; L];
@@ -633,7 +633,7 @@ fn snap(p: Vec4, size: FrameSize) -> IVec2 {
     let sx = (p.x * inv_w * 0.5 + 0.5) * size.width() as f32;
     let sy = (0.5 - p.y * inv_w * 0.5) * size.height() as f32;
     let one = SUBPIXEL_ONE as f32;
-    let limit = snap_limit();
+    let limit = SNAP_LIMIT;
     IVec2::new(
         round_clamped(sx * one, limit),
         round_clamped(sy * one, limit),
@@ -647,11 +647,6 @@ fn snap(p: Vec4, size: FrameSize) -> IVec2 {
 pub const SNAP_LIMIT: i32 =
     ((GUARD_BAND + 1.0) * FrameSize::MAX_SIDE as f32 * SUBPIXEL_ONE as f32) as i32;
 const _: () = assert!(SNAP_LIMIT < crate::raster::COORD_LIMIT);
-
-#[inline]
-fn snap_limit() -> i32 {
-    SNAP_LIMIT
-}
 
 /// Exactly `(v.round() as i32).clamp(-limit, limit)` for `0 < limit < 2^24`, without the libm
 /// call `round` becomes on baseline x86-64 (no SSE4.1): clamping to `±(limit + 1)` first does not

@@ -139,7 +139,7 @@ use prism_core::raster::{PixelRect, SUBPIXEL_BITS};
 use prism_core::{ScreenTriangles, VisibilityBuffer};
 
 use crate::zbuffer::BlockWidth;
-use crate::zbuffer::bin::{self, Setup, Tri};
+use crate::zbuffer::bin::{self, Setup, SetupSink, Tri};
 use crate::zbuffer::raster::{self, Band};
 
 /// The most quadtree levels the statistics distinguish (a 16384-pixel side needs 15).
@@ -1178,44 +1178,45 @@ fn fill_rows(
     zlo: &mut [f32],
 ) {
     const L: usize = bin::SETUP_LANES;
-    let blocks = rows.len() / L;
-    for b in 0..blocks {
-        let o = b * L;
-        let block: &[u32; L] = rows[o..o + L].try_into().expect("SETUP_LANES rows");
-        let mut sink = PrimSink {
-            tris,
-            prims: &mut prims[o..o + L],
-            boxes: &mut boxes[o..o + L],
-            zlo: &mut zlo[o..o + L],
-        };
+    let mut sink = PrimSink {
+        tris,
+        prims,
+        boxes,
+        zlo,
+        base: 0,
+    };
+    let mut blocks = rows.chunks_exact(L);
+    for block in &mut blocks {
+        let block: &[u32; L] = block.try_into().expect("SETUP_LANES rows");
         bin::setup_block::<L, TINY_BOX, _>(tris, block, &mut sink);
+        sink.base += L;
     }
-    for i in blocks * L..rows.len() {
-        let row = rows[i];
-        let p = Prim::new(tris, row).unwrap_or_else(|| Prim::dead(row));
-        (prims[i], boxes[i], zlo[i]) = (p, p.bbox(), p.zlo);
+    for (k, &row) in blocks.remainder().iter().enumerate() {
+        sink.alone(k, row);
     }
 }
 
-/// [`fill_rows`]' sink for a block's lanes: entry `k` of each table gets what
-/// [`Prim::new`] (or, for a row without area, [`Prim::dead`]) makes of the lane's row.
+/// [`fill_rows`]' sink: lane `k` of the block at `base` goes to entry `base + k` of each table,
+/// as what [`Prim::new`] (or, for a row without area, [`Prim::dead`]) makes of its row.
 struct PrimSink<'a> {
     tris: &'a ScreenTriangles,
     prims: &'a mut [Prim],
     boxes: &'a mut [PixelRect],
     zlo: &'a mut [f32],
+    base: usize,
 }
 
 impl PrimSink<'_> {
     #[inline(always)]
     fn put(&mut self, k: usize, p: Prim) {
-        self.prims[k] = p;
-        self.boxes[k] = p.bbox();
-        self.zlo[k] = p.zlo;
+        let i = self.base + k;
+        self.prims[i] = p;
+        self.boxes[i] = p.bbox();
+        self.zlo[i] = p.zlo;
     }
 }
 
-impl bin::SetupSink for PrimSink<'_> {
+impl SetupSink for PrimSink<'_> {
     #[inline(always)]
     fn zero_area(&mut self, k: usize, row: u32) {
         self.put(k, Prim::dead(row));

@@ -359,8 +359,7 @@ pub fn wide_edges(xy: [glam::IVec2; 3]) -> WideEdges {
 }
 
 /// Sets up `rows` into `chunk` (its triangles and wide edges replaced; no band lists): in
-/// blocks of [`SETUP_LANES`] triangles at once, each record exactly the one [`setup`] makes
-/// (as [`setup_chunk_scalar`] does one triangle at a time).
+/// blocks of [`SETUP_LANES`] triangles at once, each record exactly the one [`setup`] makes.
 pub fn setup_chunk(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
     chunk.tris.clear();
     chunk.wide.clear();
@@ -368,18 +367,11 @@ pub fn setup_chunk(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
     chunk.set_up = setup_rows(tris, rows, chunk);
 }
 
-/// [`setup_chunk`] one triangle at a time with [`setup`]: the reference the blocks must match.
-pub fn setup_chunk_scalar(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
-    chunk.tris.clear();
-    chunk.wide.clear();
-    chunk.tris.reserve(rows.len());
-    let size = tris.size;
-    let mut set_up = 0;
-    for &row in rows {
-        let r = row as usize;
-        set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
-    }
-    chunk.set_up = set_up;
+/// [`setup`] of row `row` of `tris` into `chunk`.
+#[inline(always)]
+fn setup_row(tris: &ScreenTriangles, row: u32, chunk: &mut Chunk) -> bool {
+    let r = row as usize;
+    setup(tris.xy[r], tris.z[r], tris.size, row, chunk)
 }
 
 /// Triangles set up at once by [`setup_chunk`]: each step of the setup is a loop over this many
@@ -407,7 +399,6 @@ const _: () = assert!(
 /// of triangles with area.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize {
-    let size = tris.size;
     let mut set_up = 0;
     let mut blocks = rows.chunks_exact(SETUP_LANES);
     for block in &mut blocks {
@@ -419,8 +410,7 @@ fn setup_rows(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) -> usize 
         set_up += setup_block::<SETUP_LANES, TINY_BOX, _>(tris, block, &mut sink);
     }
     for &row in blocks.remainder() {
-        let r = row as usize;
-        set_up += usize::from(setup(tris.xy[r], tris.z[r], size, row, chunk));
+        set_up += usize::from(setup_row(tris, row, chunk));
     }
     set_up
 }
@@ -673,8 +663,7 @@ impl SetupSink for ChunkSink<'_> {
 
     #[inline(always)]
     fn alone(&mut self, _: usize, row: u32) -> bool {
-        let (r, t) = (row as usize, self.tris);
-        setup(t.xy[r], t.z[r], t.size, row, self.chunk)
+        setup_row(self.tris, row, self.chunk)
     }
 }
 
@@ -906,6 +895,17 @@ pub(crate) mod tests {
             assert!(counts[0] > 50 && counts[1] > 800, "{counts:?}");
             assert!(counts[2] > 1000 && counts[3] < 2000, "{counts:?}");
         }
+    }
+
+    /// [`setup_chunk`] one triangle at a time with [`setup`]: the reference the blocks must
+    /// match.
+    fn setup_chunk_scalar(tris: &ScreenTriangles, rows: &[u32], chunk: &mut Chunk) {
+        chunk.tris.clear();
+        chunk.wide.clear();
+        chunk.set_up = rows
+            .iter()
+            .map(|&row| usize::from(setup_row(tris, row, chunk)))
+            .sum();
     }
 
     fn same(a: &Chunk, b: &Chunk) {

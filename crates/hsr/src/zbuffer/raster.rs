@@ -83,7 +83,12 @@ pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mu
     for chunk in chunks {
         let list = chunk.band(index);
         stats.bin_entries += list.len();
-        let (w, accepts) = draw_list(&chunk.tris, Some(list), &chunk.wide, band, &mut total);
+        let work = Work {
+            tris: &chunk.tris,
+            order: Some(list),
+            wide: &chunk.wide,
+        };
+        let (w, accepts) = draw_list(work, band, &mut total);
         warm ^= w;
         stats.tile_accepts += accepts;
     }
@@ -107,33 +112,45 @@ pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &m
             stats.tile_accepts += b1 - b0;
         }
     }
-    draw_list(&chunk.tris, None, &chunk.wide, frame, &mut total);
+    let work = Work {
+        tris: &chunk.tris,
+        order: None,
+        wide: &chunk.wide,
+    };
+    draw_list(work, frame, &mut total);
     stats.fragments += total.fragments;
     stats.writes += total.writes;
+}
+
+/// Triangles to draw: those of `tris` listed in `order` (in its order), or all of them; `wide`
+/// holds the exact edges of the ones drawn span by span ([`Tri::wide`]).
+#[derive(Clone, Copy)]
+struct Work<'t> {
+    tris: &'t [Tri],
+    order: Option<&'t [u32]>,
+    wide: &'t [WideEdges],
 }
 
 /// Draws one triangle into `band` (clipped to it) with the kernels of the z-buffer; returns the
 /// fragments (covered pixel centres inside the band) it tested.
 pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> usize {
     let mut total = Totals::default();
-    draw_list(std::slice::from_ref(tri), None, wide, band, &mut total);
+    let work = Work {
+        tris: std::slice::from_ref(tri),
+        order: None,
+        wide,
+    };
+    draw_list(work, band, &mut total);
     total.fragments
 }
 
-/// Draws triangles `tris` (those listed in `order`, in its order, or all of them) into `band`
-/// with its block width: [`draw_auto`] for [`BlockWidth::Auto`], else [`draw_fixed`]. Returns
-/// what [`draw_all`] returns.
+/// Draws `work` into `band` with its block width: [`draw_auto`] for [`BlockWidth::Auto`], else
+/// [`draw_fixed`]. Returns what [`draw_all`] returns.
 #[inline]
-fn draw_list(
-    tris: &[Tri],
-    order: Option<&[u32]>,
-    wide: &[WideEdges],
-    band: &mut Band<'_>,
-    total: &mut Totals,
-) -> (u32, usize) {
+fn draw_list(work: Work<'_>, band: &mut Band<'_>, total: &mut Totals) -> (u32, usize) {
     match band.blocks {
-        BlockWidth::Auto => draw_auto(tris, order, wide, band, total),
-        _ => draw_fixed(tris, order, wide, band, total),
+        BlockWidth::Auto => draw_auto(work, band, total),
+        _ => draw_fixed(work, band, total),
     }
 }
 
@@ -141,26 +158,16 @@ fn draw_list(
 /// compiled for the baseline target: blocks of 16 (of 8 in bands narrower than 16), and for
 /// [`BlockWidth::EightByTwo`] the 8 × 2 pair blocks of small triangles, as the AVX-512 copy.
 #[inline(never)]
-fn draw_fixed(
-    tris: &[Tri],
-    order: Option<&[u32]>,
-    wide: &[WideEdges],
-    band: &mut Band<'_>,
-    total: &mut Totals,
-) -> (u32, usize) {
+fn draw_fixed(work: Work<'_>, band: &mut Band<'_>, total: &mut Totals) -> (u32, usize) {
     let sixteen = band.width >= LANES_AVX512;
     match band.blocks {
         // (`Auto` is drawn by `draw_auto`; here it would get the baseline copy's width.)
-        BlockWidth::Auto | BlockWidth::Four => draw_all::<4, false>(tris, order, wide, band, total),
-        BlockWidth::Eight => draw_all::<8, false>(tris, order, wide, band, total),
-        BlockWidth::Sixteen if sixteen => {
-            draw_all::<LANES_AVX512, false>(tris, order, wide, band, total)
-        }
-        BlockWidth::Sixteen => draw_all::<LANES, false>(tris, order, wide, band, total),
-        BlockWidth::EightByTwo if sixteen => {
-            draw_all::<LANES_AVX512, true>(tris, order, wide, band, total)
-        }
-        BlockWidth::EightByTwo => draw_all::<LANES, true>(tris, order, wide, band, total),
+        BlockWidth::Auto | BlockWidth::Four => draw_all::<4, false>(work, band, total),
+        BlockWidth::Eight => draw_all::<8, false>(work, band, total),
+        BlockWidth::Sixteen if sixteen => draw_all::<LANES_AVX512, false>(work, band, total),
+        BlockWidth::Sixteen => draw_all::<LANES, false>(work, band, total),
+        BlockWidth::EightByTwo if sixteen => draw_all::<LANES_AVX512, true>(work, band, total),
+        BlockWidth::EightByTwo => draw_all::<LANES, true>(work, band, total),
     }
 }
 
@@ -189,8 +196,7 @@ fn columns(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
     )
 }
 
-/// Draws triangles `tris` (those listed in `order`, in its order, or all of them) into `band`
-/// with the kernels of the CPU ([`BlockWidth::Auto`]): the whole loop over the triangles is
+/// Draws `work` into `band` with the kernels of the CPU ([`BlockWidth::Auto`]): the whole loop over the triangles is
 /// compiled per target, so the kernels inline into it and its lane constants stay in registers
 /// (a per-target kernel called once a triangle from a baseline loop made the visibility pass
 /// 6–8 % slower on 2 threads and 7–10 % on one, the frame 4–5 %: FlightHelmet at 1080p, AMD
@@ -199,49 +205,36 @@ fn columns(tri: &Tri, band: &Band<'_>) -> (i32, i32) {
 /// the baseline target. With a list, each triangle's record is loaded a few entries
 /// ahead. Returns the loads' xor (to keep them) and the number of wide triangles drawn.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
-fn draw_auto<'a>(
-    tris: &[Tri],
-    order: Option<&[u32]>,
-    wide: &[WideEdges],
-    band: &mut Band<'a>,
-    total: &mut Totals,
-) -> (u32, usize) {
+fn draw_auto<'a, 't>(work: Work<'t>, band: &mut Band<'a>, total: &mut Totals) -> (u32, usize) {
     multiversion::target::match_target! {
         "x86_64+avx512f+avx512bw+avx512vl+avx512dq" => {
             if band.width >= LANES_AVX512 {
-                draw_all::<LANES_AVX512, true>(tris, order, wide, band, total)
+                draw_all::<LANES_AVX512, true>(work, band, total)
             } else {
-                draw_auto_avx2(tris, order, wide, band, total)
+                draw_auto_avx2(work, band, total)
             }
         }
-        "x86_64+avx2" => draw_all::<LANES, false>(tris, order, wide, band, total),
-        _ => draw_all::<4, false>(tris, order, wide, band, total),
+        "x86_64+avx2" => draw_all::<LANES, false>(work, band, total),
+        _ => draw_all::<4, false>(work, band, total),
     }
 }
 
 /// [`draw_auto`] in blocks of [`LANES`] compiled for AVX2: the AVX-512 copy calls it for bands
 /// narrower than [`LANES_AVX512`] (8-lane blocks compiled for AVX-512 were slower).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn draw_auto_avx2<'a>(
-    tris: &[Tri],
-    order: Option<&[u32]>,
-    wide: &[WideEdges],
-    band: &mut Band<'a>,
-    total: &mut Totals,
-) -> (u32, usize) {
-    draw_all::<LANES, false>(tris, order, wide, band, total)
+fn draw_auto_avx2<'a, 't>(work: Work<'t>, band: &mut Band<'a>, total: &mut Totals) -> (u32, usize) {
+    draw_all::<LANES, false>(work, band, total)
 }
 
 /// The loop of [`draw_auto`] with blocks of `L` lanes (and 8 × 2 pair blocks when `PAIRS`).
 /// Plain loops, no closures: a closure would be compiled without the caller's target features.
 #[inline(always)]
 fn draw_all<const L: usize, const PAIRS: bool>(
-    tris: &[Tri],
-    order: Option<&[u32]>,
-    wide: &[WideEdges],
+    work: Work<'_>,
     band: &mut Band<'_>,
     total: &mut Totals,
 ) -> (u32, usize) {
+    let Work { tris, order, wide } = work;
     let (mut warm, mut accepts) = (0u32, 0usize);
     match order {
         Some(list) => {
@@ -284,10 +277,9 @@ fn draw_one<const L: usize, const PAIRS: bool>(
     } else {
         // Frames — and tiles — narrower than [`LANES`] are drawn pixel by pixel whatever the
         // block width, so they take one path on every CPU (so do wide triangles, in
-        // `spans_rows`).
-        // Tiny boxes take the lane blocks too: drawing boxes of up to 8 pixels pixel by pixel
-        // instead (as before the kernels were inlined per target) made the visibility pass 2–3 %
-        // slower at 1080p, level at 4K (FlightHelmet, AVX2 on AMD EPYC Zen 3).
+        // `spans_rows`). Tiny boxes take the lane blocks: drawing boxes of up to 8 pixels
+        // pixel by pixel instead (as before the kernels were inlined per target) made the
+        // visibility pass 2–3 % slower at 1080p, level at 4K (FlightHelmet, AVX2, AMD EPYC Zen 3).
         if band.width < LANES {
             draw_scalar(tri, band, total);
         } else if PAIRS && pairs_fit(tri, band) {
