@@ -153,15 +153,10 @@ impl RowWeights {
         normalized(w0, w1, w2)
     }
 
-    /// The weights along scanline `y`: the `y` terms of the planes summed once.
+    /// The three planes `W_j` as `[a, b, c]`: `W_j(x, y) = a·x + (b·y + c)`.
     #[inline(always)]
-    pub(crate) fn line(&self, y: i32) -> LineWeights {
-        let y = f64::from(y);
-        let [p, q, r] = self.w;
-        LineWeights {
-            a: [p.a, q.a, r.a],
-            c: [p.b * y + p.c, q.b * y + q.c, r.b * y + r.c],
-        }
+    pub(crate) fn planes(&self) -> [[f64; 3]; 3] {
+        self.w.map(|p| [p.a, p.b, p.c])
     }
 
     /// [`RowWeights::at`], falling back to the shared [`source_barycentrics`] where it fails.
@@ -194,55 +189,6 @@ fn normalized(w0: f64, w1: f64, w2: f64) -> Option<Vec3> {
         (w1 * inv) as f32,
         (w2 * inv) as f32,
     ))
-}
-
-/// [`RowWeights`] along one scanline `y`: `w_j(x) = a_j·x + (b_j·y + c_j)` with the bracket
-/// summed once per scanline — the same sums as [`RowWeights::at`] in the same order (so the
-/// same bits).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct LineWeights {
-    a: [f64; 3],
-    c: [f64; 3],
-}
-
-impl LineWeights {
-    /// As [`RowWeights::at`] at `(x, y)`.
-    #[inline(always)]
-    pub(crate) fn at(&self, x: i32) -> Option<Vec3> {
-        let x = f64::from(x);
-        let w0 = self.a[0] * x + self.c[0];
-        let w1 = self.a[1] * x + self.c[1];
-        let w2 = self.a[2] * x + self.c[2];
-        normalized(w0, w1, w2)
-    }
-
-    /// [`LineWeights::at`] at columns `x + k` for `k < L` at once, per lane the same operations
-    /// (so the same bits) in fixed-size arrays the compiler vectorises: the weights `w[j][k]`,
-    /// and whether any lane is one where `at` gives `None` (whose weights are then garbage).
-    #[inline(always)]
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
-    )]
-    pub(crate) fn block<const L: usize>(&self, x: i32) -> ([[f32; L]; 3], bool) {
-        let mut w = [[0f32; L]; 3];
-        let mut bad = false;
-        for k in 0..L {
-            let x = f64::from(x + k as i32);
-            let w0 = self.a[0] * x + self.c[0];
-            let w1 = self.a[1] * x + self.c[1];
-            let w2 = self.a[2] * x + self.c[2];
-            let d = w0 + w1 + w2;
-            // `d == 0 || !d.is_finite()` as two vector compares (`0 · d` is 0 exactly when `d`
-            // is finite) and an or-reduction.
-            bad |= (d == 0.0) | (d * 0.0 != 0.0);
-            let inv = 1.0 / d;
-            w[0][k] = (w0 * inv) as f32;
-            w[1][k] = (w1 * inv) as f32;
-            w[2][k] = (w2 * inv) as f32;
-        }
-        (w, bad)
-    }
 }
 
 /// The shared weights of the core crate, for the rare pixels [`RowWeights::at`] cannot do.
@@ -432,7 +378,9 @@ impl Columns {
 /// The end of the run of `id` that starts at `ids[x]`: per block of 16 ids, a bit mask of the
 /// ids that differ (vector compares, no early exit) and its first set bit, so a run's end costs
 /// no data-dependent branch per pixel (runs are short: about 4 pixels on FlightHelmet at
-/// 1080p); the frame's last ids one by one.
+/// 1080p); the frame's last ids one by one. (A scan that compares each id once with its left
+/// neighbour, whose mask bits are the run starts, measured level: the scan is bound by reading
+/// the ids.)
 #[inline]
 pub(crate) fn run_end(ids: &[u32], mut x: usize, id: u32) -> usize {
     const RUN_BLOCK: usize = 16;
@@ -750,65 +698,5 @@ where
     } else {
         let mut state = init();
         jobs.into_iter().map(|job| run(&mut state, job)).sum()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// [`LineWeights::block`] gives [`LineWeights::at`]'s weights bit for bit in every lane
-    /// where `at` gives some, and says so exactly when a lane has none (a zero, infinite or
-    /// NaN denominator).
-    #[test]
-    #[allow(clippy::needless_range_loop, reason = "lanes of several arrays")]
-    fn line_blocks_are_the_pixel_weights() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let mut lines: Vec<LineWeights> = (0..2000)
-            .map(|_| LineWeights {
-                a: [next() * 1e-3, next() * 1e-2, next()],
-                c: [next(), next() * 3.0, next() * 1e3],
-            })
-            .collect();
-        // Denominators that vanish at one column (x = 5), or are infinite or NaN everywhere.
-        lines.push(LineWeights {
-            a: [1.0, 1.0, 0.0],
-            c: [-2.0, -8.0, 0.0],
-        });
-        lines.push(LineWeights {
-            a: [0.0; 3],
-            c: [f64::INFINITY, 1.0, 2.0],
-        });
-        lines.push(LineWeights {
-            a: [0.0; 3],
-            c: [f64::NAN, 1.0, 2.0],
-        });
-        let mut bad_blocks = 0;
-        for line in &lines {
-            for x in [0, 1, 3, 4, 5, 7, 600, 1917] {
-                let (w, bad) = line.block::<4>(x);
-                let mut any = false;
-                for k in 0..4 {
-                    match line.at(x + k as i32) {
-                        Some(v) => assert_eq!(
-                            [w[0][k], w[1][k], w[2][k]].map(f32::to_bits),
-                            v.to_array().map(f32::to_bits),
-                            "x {x}, lane {k}"
-                        ),
-                        None => any = true,
-                    }
-                }
-                assert_eq!(bad, any, "x {x}");
-                bad_blocks += usize::from(bad);
-            }
-        }
-        // The zero denominator is in the blocks at 3, 4 and 5; the others are bad everywhere.
-        assert_eq!(bad_blocks, 3 + 2 * 8);
     }
 }

@@ -33,11 +33,12 @@
 //!
 //! Shading is parallel over bands of rows with rayon and bit-identical for any thread count:
 //! every pixel depends only on its own visibility entry and on per-row values that are pure
-//! functions of the row (cached per thread, see `frame::RowCache`). Per pixel the weights of the
-//! source triangle's vertices come from planes set up once per screen row (three plane
-//! evaluations and a reciprocal), and runs of background pixels are plain fills. Phong shading
-//! gathers each scanline's covered pixels into columns and lights them with vectorised loops
-//! (see the `phong` module).
+//! functions of the row (cached per thread, see `frame::RowCache`). Per pixel the
+//! perspective-correct values come from planes set up once per screen row — for Gouraud the
+//! source triangle's weights (three plane evaluations and a reciprocal), for Phong each
+//! interpolated component's own numerator plane over a shared denominator — and runs of
+//! background pixels are plain fills. Phong shading gathers each scanline's covered pixels into
+//! columns and lights them with vectorised loops (see the `phong` module).
 //!
 //! ```
 //! use glam::Vec3;

@@ -5,28 +5,35 @@
 //! wherever the vertex normals are shared.
 //!
 //! # The per-pixel path
-//! Each screen row is set up once — the perspective weight planes of its source triangle
-//! ([`RowWeights`]), the three vertices' positions, normals and colours gathered, the material,
-//! the double-sided flip and the exponent law folded in — in a small per-thread cache keyed by
-//! the row ([`crate::frame::RowCache`]). The setup is cheap on purpose: on dense meshes most
-//! triangles cover a handful of pixels (FlightHelmet at 1080p: about 13 000 visible rows, 17
-//! pixels and 4-pixel runs on average), so it is bound by the cache misses on the row and vertex
-//! tables. Per band of rows, a first scan therefore lists the rows the cache lacks and loads their
-//! table entries all at once ([`Pass::touch`]: independent loads, so the misses overlap) before
-//! they are set up.
+//! Each screen row is set up once — from the perspective weight planes of its source triangle
+//! ([`RowWeights`]) and its three vertices' positions, normals and colours, the ten planes the
+//! pixels interpolate ([`RowSetup`]), with the material, the double-sided flip and the exponent
+//! law folded in — in a small per-thread cache keyed by the row ([`crate::frame::RowCache`]).
+//! On dense meshes most triangles cover a handful of pixels (FlightHelmet at 1080p: about
+//! 13 000 visible rows, 17 pixels and 4-pixel runs on average), so the setups are bound by the
+//! cache misses on the row, triangle and vertex tables (some 16 lines a row): with the loads they
+//! take a quarter of the pass on one thread, and setting rows up 32 at a time as vectorised lane
+//! loops measured level with one at a time. Per band of rows, a first scan therefore lists the
+//! rows the cache lacks and loads their table entries all at once ([`Pass::touch`]: independent
+//! loads, so the misses overlap) before they are set up.
 //!
 //! The pixels are then done in two steps per scanline:
 //! 1. **Gather** (per run of one row, in blocks of [`GATHER`] = 4 pixels as fixed-size lane
-//!    arrays): the weights (three plane evaluations along the scanline and a reciprocal, in
-//!    `f64`) and the three blends of position, normal and colour, written as columns of a
-//!    [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows). A block at a run's end
-//!    writes lanes past it, which the next run overwrites (or, at the batch's end, the
-//!    columns' padding takes). Runs are short (3.8 pixels on average
-//!    for FlightHelmet at 1080p), so blocks of 4 beat blocks of 8, and the band's work is
-//!    compiled for AVX2 as well ([`shade_band`]): 57 M instructions a Phong pass against 64.5 M
-//!    for the scalar gather compiled for the baseline, and the pass 6 % faster (minimum of 300
-//!    passes, 2 threads, six alternating rounds). An AVX-512 copy of the band was no faster
-//!    with blocks of 8 and 8× *slower* with blocks of 4 (LLVM made lane stores scatters).
+//!    arrays): the interpolated values straight from planes. A perspective-correct value is
+//!    `Σ_j v_j·W_j(x, y) / Σ_j W_j(x, y)` with the `W_j` linear in the pixel, so each component
+//!    of position, normal and colour has a numerator plane `Σ_j v_j·W_j` of its own, set up once
+//!    per row ([`RowSetup`]). A pixel then costs the denominator plane, one reciprocal and per
+//!    component one plane and one product (in `f64`, rounded once to `f32`), written as columns
+//!    of a [`Batch`] (structure of arrays, up to [`BATCH`] pixels of any rows) — instead of
+//!    three weight planes, three quotients and nine blends of three products. On FlightHelmet
+//!    at 1080p (alternating binaries, eight rounds each) the shading pass takes 0.94× the time
+//!    of the blends on 2 threads and 0.96× on one (medians of the rounds' minima). A block at
+//!    a run's end writes lanes past it, which the next run overwrites (or, at the batch's end,
+//!    the columns' padding takes). Runs are short (3.8 pixels on average for FlightHelmet at
+//!    1080p), so blocks of 4 beat blocks of 8, and the band's work is compiled for AVX2 as
+//!    well ([`shade_band`]), whose 256-bit registers hold a block's four `f64` lanes. An
+//!    AVX-512 copy of the band was no faster with blocks of 8 and 8× *slower* with blocks of 4
+//!    (LLVM made lane stores scatters).
 //! 2. **Light** (vectorised, per batch): each step is a loop over the batch's columns —
 //!    normalise the normals, the directions to the viewer, then per directional light `N·L`, the
 //!    specular cosine, the power, and the sum as a select — so the compiler evaluates 4 pixels
@@ -58,8 +65,18 @@ use prism_core::Attenuation;
 const BATCH: usize = 256;
 
 /// Pixels of a run interpolated at once by [`Pass::gather`]: one block of lanes (fixed-size
-/// arrays, so the compiler vectorises the weights and the blends across pixels).
+/// arrays, so the compiler vectorises the planes across pixels).
 const GATHER: usize = 4;
+
+/// Planes of a [`RowSetup`]: the perspective denominator, then the numerators of the position,
+/// the normal and the colour, three components each.
+const PLANES: usize = 10;
+/// The first numerator plane of the position.
+const POSITION: usize = 1;
+/// The first numerator plane of the normal.
+const NORMAL: usize = 4;
+/// The first numerator plane of the colour.
+const COLOR: usize = 7;
 
 /// Length of the columns [`Pass::gather`] writes: a batch and the lanes a last block may write
 /// past its end (they are overwritten or never read).
@@ -124,69 +141,73 @@ impl Batch {
     }
 }
 
-/// Writes pixels `x + k` (`k < GATHER`) of a run set up as `s`, with weights `w[·][k]`, as the
-/// column entries `j + k` of `batch`: the blends of position, normal and colour per lane, each component
-/// in the order of the reference's `blend` (so the same bits), and the row's constants.
+/// Writes pixels `x + k` (`k < GATHER`) of scanline `y` of a run set up as `s`, whose planes
+/// along that scanline have the constant terms `line` ([`RowSetup::line`]), as the column
+/// entries `j + k` of `batch`: per lane the values of the tests' reference
+/// (`RowSetup::values`) by the same operations (so the same bits), and the row's constants.
+/// Returns whether a lane's denominator or its reciprocal is not finite, where the reference
+/// gives `None` and the lane's entries are garbage.
 #[inline(always)]
 #[allow(
     clippy::needless_range_loop,
     reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
 )]
-fn put_block(s: &RowSetup, w: &[[f32; GATHER]; 3], batch: &mut Batch, j: usize, x: u32) {
+fn put_block(s: &RowSetup, line: &[f64; PLANES], batch: &mut Batch, j: usize, x: i32) -> bool {
     const L: usize = GATHER;
     fn lanes(c: &mut [f32; ROOM], j: usize) -> &mut [f32; L] {
         (&mut c[j..j + L]).try_into().expect("GATHER lanes")
     }
-    let blend_into = |a: &[[f32; 3]; 3], c: usize, out: &mut [f32; L]| {
-        let (a0, a1, a2) = (a[0][c], a[1][c], a[2][c]);
+    let mut xs = [0f64; L];
+    let mut inv = [0f64; L];
+    // `0 · v` is 0 exactly when `v` is finite: the sum over the lanes of `0 · d + 0 · (1/d)` is
+    // 0 when every lane's denominator and its reciprocal are finite, NaN otherwise.
+    let mut finite = [0f64; L];
+    for k in 0..L {
+        xs[k] = f64::from(x + k as i32);
+        let d = s.a[0] * xs[k] + line[0];
+        inv[k] = 1.0 / d;
+        finite[k] = d * 0.0 + inv[k] * 0.0;
+    }
+    let bad = finite.iter().sum::<f64>() != 0.0;
+    let value = |p: usize, out: &mut [f32; L]| {
+        let (a, c) = (s.a[p], line[p]);
         for k in 0..L {
-            out[k] = a0 * w[0][k] + a1 * w[1][k] + a2 * w[2][k];
+            out[k] = ((a * xs[k] + c) * inv[k]) as f32;
         }
     };
     // Negation is a sign flip, whichever side of the normalisation it is done.
     let flip = if s.flip { 0x8000_0000u32 } else { 0 };
-    let position = s.position.map(|v| v.to_array());
-    let normal = s.normal.map(|v| v.to_array());
-    let colors = s.color.map(|c| c.map(|v| v.to_array()));
     let (diffuse, specular, ambient) = (
         s.diffuse.to_array(),
         s.specular.to_array(),
         s.ambient.to_array(),
     );
     for c in 0..3 {
-        blend_into(&position, c, lanes(&mut batch.p[c], j));
+        value(POSITION + c, lanes(&mut batch.p[c], j));
         let n = lanes(&mut batch.n[c], j);
-        blend_into(&normal, c, n);
+        value(NORMAL + c, n);
         for v in n.iter_mut() {
             *v = f32::from_bits(v.to_bits() ^ flip);
         }
         let kd = lanes(&mut batch.kd[c], j);
         let diffuse = diffuse[c];
-        match &colors {
-            Some(colors) => {
-                blend_into(colors, c, kd);
-                for v in kd.iter_mut() {
-                    *v *= diffuse;
-                }
+        if s.colored {
+            value(COLOR + c, kd);
+            for v in kd.iter_mut() {
+                *v *= diffuse;
             }
-            None => kd.fill(diffuse),
+        } else {
+            kd.fill(diffuse);
         }
         lanes(&mut batch.ks[c], j).fill(specular[c]);
         lanes(&mut batch.ambient[c], j).fill(ambient[c]);
     }
     let xs: &mut [u32; L] = (&mut batch.x[j..j + L]).try_into().expect("GATHER lanes");
     for (k, v) in xs.iter_mut().enumerate() {
-        *v = x + k as u32;
+        *v = (x + k as i32) as u32;
     }
     batch.exponent[j..j + L].fill(s.exponent);
-}
-
-/// The vertex values `a` blended with the weights `w`: `a₀·w.x + a₁·w.y + a₂·w.z`, in the
-/// order `Vec3` would do it (so the same bits).
-#[cfg(test)]
-#[inline(always)]
-fn blend(a: &[Vec3A; 3], w: Vec3) -> Vec3A {
-    a[0] * w.x + a[1] * w.y + a[2] * w.z
+    bad
 }
 
 /// Normalises the vectors `(x[j], y[j], z[j])` in place, to zero where that fails (as
@@ -383,24 +404,58 @@ pub(crate) struct Scratch {
     pending: Vec<u32>,
 }
 
-/// Everything a pixel of one screen row needs.
+/// Everything a pixel of one screen row needs: the planes `v_p(x, y) = a_p·x + (b_p·y + c_p)`
+/// in `f64` — `v_0 = Σ_j W_j`, the perspective denominator of the source triangle's weights
+/// `W_j / Σ_k W_k` ([`RowWeights`]), and for each component `p ≥ 1` of the position, the normal
+/// and the colour the numerator `Σ_j v_j·W_j` of its vertex values `v_j` — and the row's
+/// material constants.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RowSetup {
-    weights: RowWeights,
-    /// The vertices' positions, normals and colours in SIMD vectors ([`Vec3A`]: one blend is
-    /// three vector products and two sums instead of nine and six scalar ones, the same bits).
-    position: [Vec3A; 3],
-    normal: [Vec3A; 3],
-    /// `Some` when the vertex colours differ.
-    color: Option<[Vec3A; 3]>,
+    a: [f64; PLANES],
+    b: [f64; PLANES],
+    c: [f64; PLANES],
+    /// Whether the vertex colours differ (else the colour planes are unused).
+    colored: bool,
     /// `Kd` times the vertex colour when it is the same at all three vertices; `Kd` otherwise.
-    diffuse: Vec3A,
+    diffuse: Vec3,
     /// The double-sided flip.
     flip: bool,
     /// `Ka · Ia`.
     ambient: Vec3,
     specular: Vec3,
     exponent: Exponent,
+}
+
+impl RowSetup {
+    /// The constant terms of the planes along scanline `y`: `b_p·y + c_p`.
+    #[inline(always)]
+    fn line(&self, y: i32) -> [f64; PLANES] {
+        let y = f64::from(y);
+        std::array::from_fn(|p| self.b[p] * y + self.c[p])
+    }
+
+    /// The reciprocal of the denominator at column `x` of the scanline whose constant terms
+    /// are `line`, or `None` where the denominator or its reciprocal is not finite (a zero,
+    /// infinite or NaN denominator, or one too small to invert: degenerate `1/w`;
+    /// [`Pass::fallback`] handles that case). [`put_block`] makes the same test in lanes.
+    #[inline]
+    fn reciprocal(&self, line: &[f64; PLANES], x: f64) -> Option<f64> {
+        let d = self.a[0] * x + line[0];
+        let inv = 1.0 / d;
+        (d.is_finite() && inv.is_finite()).then_some(inv)
+    }
+
+    /// The interpolated values at pixel `(x, y)` — entry `p ≥ 1` is `v_p / v_0` rounded to
+    /// `f32` — or `None` where [`RowSetup::reciprocal`] fails.
+    #[cfg(test)]
+    fn values(&self, x: i32, y: i32) -> Option<[f32; PLANES]> {
+        let line = self.line(y);
+        let x = f64::from(x);
+        let inv = self.reciprocal(&line, x)?;
+        Some(std::array::from_fn(|p| {
+            ((self.a[p] * x + line[p]) * inv) as f32
+        }))
+    }
 }
 
 /// Per-frame constants of the pass.
@@ -456,29 +511,54 @@ impl<'a> Pass<'a> {
     /// The setup of screen row `row`; `None` for a zero-area row.
     #[inline(always)]
     pub(crate) fn row_setup(&self, row: usize) -> Option<RowSetup> {
-        let weights = RowWeights::new(self.screen, row)?;
+        let w = RowWeights::new(self.screen, row)?.planes();
         let scene = self.scene;
         let t = self.screen.source[row].index();
         let vx = &scene.vertices;
-        let [a, b, c] = scene.triangles.vertices[t];
-        let (a, b, c) = (a as usize, b as usize, c as usize);
+        let [a, b, c] = scene.triangles.vertices[t].map(|v| v as usize);
         let cols = [vx.color[a], vx.color[b], vx.color[c]];
         let uniform = cols[0] == cols[1] && cols[1] == cols[2];
         let m = scene.triangles.material[t].index();
         let diffuse = scene.materials.diffuse[m];
         let (ambient, specular, exponent) = self.materials[m];
         let flip = scene.triangles.double_sided[t] && face(scene, &self.viewer, t).2;
+        // Per vertex the values of the planes: 1 (the denominator), position, normal, colour.
+        let values = [a, b, c].map(|v| {
+            let (p, n, k) = (vx.position[v], vx.normal[v], vx.color[v]);
+            [1.0, p.x, p.y, p.z, n.x, n.y, n.z, k.x, k.y, k.z].map(f64::from)
+        });
+        let plane = |i: usize| -> [f64; PLANES] {
+            std::array::from_fn(|p| {
+                values[0][p] * w[0][i] + values[1][p] * w[1][i] + values[2][p] * w[2][i]
+            })
+        };
         Some(RowSetup {
-            weights,
-            position: [vx.position[a], vx.position[b], vx.position[c]].map(Vec3A::from),
-            normal: [vx.normal[a], vx.normal[b], vx.normal[c]].map(Vec3A::from),
-            color: (!uniform).then_some(cols.map(Vec3A::from)),
-            diffuse: Vec3A::from(if uniform { diffuse * cols[0] } else { diffuse }),
+            a: plane(0),
+            b: plane(1),
+            c: plane(2),
+            colored: !uniform,
+            diffuse: if uniform { diffuse * cols[0] } else { diffuse },
             flip,
             ambient,
             specular,
             exponent,
         })
+    }
+
+    /// The position, normal and colour of pixel `(x, y)` of screen row `row` where its
+    /// denominator or the reciprocal is not finite: the source vertices' values blended with the
+    /// shared weights of the core crate, in `f32`.
+    #[cold]
+    fn fallback(&self, row: usize, x: i32, y: i32) -> [[f32; 3]; 3] {
+        let w = reference_weights(self.screen, row, x, y);
+        let t = self.screen.source[row].index();
+        let [a, b, c] = self.scene.triangles.vertices[t].map(|v| v as usize);
+        let vx = &self.scene.vertices;
+        let blend = |col: &[Vec3]| {
+            (Vec3A::from(col[a]) * w.x + Vec3A::from(col[b]) * w.y + Vec3A::from(col[c]) * w.z)
+                .to_array()
+        };
+        [blend(&vx.position), blend(&vx.normal), blend(&vx.color)]
     }
 
     /// Shades every pixel of `vis` into `target`. Per band: a first scan splits each scanline
@@ -547,7 +627,6 @@ impl<'a> Pass<'a> {
     /// Interpolates pixels `x0..x1` of scanline `y` of screen row `row` set up as `s` into the
     /// next entries of `batch` (which must have room).
     #[inline(always)]
-    #[allow(clippy::needless_range_loop, reason = "lanes of several arrays")]
     fn gather(&self, s: &RowSetup, batch: &mut Batch, x0: usize, x1: usize, y: i32, row: usize) {
         let j0 = batch.len;
         let j1 = j0 + (x1 - x0);
@@ -557,25 +636,46 @@ impl<'a> Pass<'a> {
         } else if batch.exponent[0] != s.exponent {
             batch.mixed = true;
         }
-        let line = s.weights.line(y);
+        let line = s.line(y);
         let (mut j, mut x) = (j0, x0);
         while x < x1 {
-            let (mut w, bad) = line.block::<GATHER>(x as i32);
-            if bad {
-                // Rare: a lane whose perspective denominator vanished gets the shared weights.
-                for k in 0..GATHER.min(x1 - x) {
-                    let xk = (x + k) as i32;
-                    if line.at(xk).is_none() {
-                        let r = reference_weights(self.screen, row, xk, y);
-                        [w[0][k], w[1][k], w[2][k]] = r.to_array();
-                    }
-                }
+            if put_block(s, &line, batch, j, x as i32) {
+                self.fix_block(s, &line, batch, (j, x, x1), y, row);
             }
-            put_block(s, &w, batch, j, x as u32);
             x += GATHER;
             j += GATHER;
         }
         batch.len = j1;
+    }
+
+    /// Rare: the lanes of a block at column `x` (entry `j` of `batch`, up to `x1`) whose
+    /// denominator vanished get [`Pass::fallback`]'s values, as the tests' `Pass::pixel` does.
+    #[cold]
+    #[inline(never)]
+    fn fix_block(
+        &self,
+        s: &RowSetup,
+        line: &[f64; PLANES],
+        batch: &mut Batch,
+        (j, x, x1): (usize, usize, usize),
+        y: i32,
+        row: usize,
+    ) {
+        let diffuse = s.diffuse.to_array();
+        for k in 0..GATHER.min(x1 - x) {
+            let xk = (x + k) as i32;
+            if s.reciprocal(line, f64::from(xk)).is_some() {
+                continue;
+            }
+            let [p, n, col] = self.fallback(row, xk, y);
+            for c in 0..3 {
+                batch.p[c][j + k] = p[c];
+                batch.n[c][j + k] = if s.flip { -n[c] } else { n[c] };
+                if s.colored {
+                    batch.kd[c][j + k] = col[c] * diffuse[c];
+                }
+            }
+        }
     }
 
     /// Normalises and lights the pixels of `batch` and writes them to their columns of the
@@ -599,14 +699,18 @@ impl<'a> Pass<'a> {
         y: i32,
         row: usize,
     ) -> Vec3 {
-        let w = s.weights.at_or_reference(self.screen, row, x, y);
-        let p = Vec3::from(blend(&s.position, w));
-        let n = Vec3::from(blend(&s.normal, w)).normalize_or_zero();
+        let [p, n, col] = match s.values(x, y) {
+            Some(v) => [POSITION, NORMAL, COLOR].map(|i| [v[i], v[i + 1], v[i + 2]]),
+            None => self.fallback(row, x, y),
+        };
+        let p = Vec3::from(p);
+        let n = Vec3::from(n).normalize_or_zero();
         let n = if s.flip { -n } else { n };
-        let diffuse = Vec3::from(match &s.color {
-            Some(c) => s.diffuse * blend(c, w),
-            None => s.diffuse,
-        });
+        let diffuse = if s.colored {
+            s.diffuse * Vec3::from(col)
+        } else {
+            s.diffuse
+        };
         let v = self.viewer.to_viewer(p);
         let mut sum = s.ambient;
         for light in &self.lights {
@@ -622,7 +726,7 @@ impl<'a> Pass<'a> {
 
 /// One band of [`Pass::shade`]: compiled twice with `multiversion` and picked at run time (for
 /// the baseline target and for AVX2, whose 256-bit registers hold a gather block's four `f64`
-/// weights); the copies use no fused multiply-add, so they give the same bits. The lighting
+/// lanes); the copies use no fused multiply-add, so they give the same bits. The lighting
 /// inside is [`light_batch`], dispatched on its own.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn shade_band<'a, 'b, const BLINN: bool>(
@@ -868,8 +972,7 @@ mod tests {
     /// [`check`] with the screen table edited by `edit` after the geometry stage.
     fn check_edited(scene: &Scene, projection: Projection, edit: impl Fn(&mut ScreenTriangles)) {
         let (w, h) = (900, 400);
-        let size = FrameSize::new(w, h).unwrap();
-        let camera = Camera::fit(&scene.bounds().unwrap(), projection, size);
+        let camera = fitted(scene, projection, (w, h));
         let mut screen = geometry::transform(scene, &camera);
         edit(&mut screen);
         let rows: Vec<u32> = (0..screen.len() as u32).collect();
@@ -887,7 +990,7 @@ mod tests {
             pass.baseline = baseline;
             // Stale colours where the frame is background, the background elsewhere: every
             // pixel must be written (or already hold its value).
-            let mut image = prism_core::Image::new(size, bg);
+            let mut image = prism_core::Image::new(camera.size, bg);
             for (i, &id) in vis.id.iter().enumerate() {
                 if id == VisibilityBuffer::NONE && i % 3 == 0 {
                     image.r[i] = 9.0;
@@ -919,8 +1022,184 @@ mod tests {
         }
     }
 
+    /// [`put_block`] writes [`RowSetup::values`]' bits in every lane where `values` gives
+    /// some, and says so exactly when a lane has none (a zero, infinite or NaN denominator, or
+    /// one too small to invert).
+    #[test]
+    fn blocks_are_the_pixel_values() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let setup = |a: [f64; PLANES], b: [f64; PLANES], c: [f64; PLANES], flip: bool| RowSetup {
+            a,
+            b,
+            c,
+            colored: true,
+            diffuse: Vec3::ONE,
+            flip,
+            ambient: Vec3::ZERO,
+            specular: Vec3::ZERO,
+            exponent: Exponent::Int(1),
+        };
+        let mut setups: Vec<RowSetup> = (0..2000)
+            .map(|i| {
+                let mut a: [f64; PLANES] = std::array::from_fn(|_| next() * 1e-2);
+                let b: [f64; PLANES] = std::array::from_fn(|_| next() * 1e-2);
+                let mut c: [f64; PLANES] = std::array::from_fn(|_| next() * 1e3);
+                // The denominator positive across the frame, as inside a triangle.
+                (a[0], c[0]) = (next().abs() * 1e-3, 1.0 + next().abs());
+                setup(a, b, c, i % 2 == 0)
+            })
+            .collect();
+        // Denominators that vanish at one column (x = 5 on line 0), are infinite, NaN or too
+        // small to invert (1e-310, whose reciprocal overflows) everywhere.
+        let (mut a, b, mut c) = ([0.5; PLANES], [0.0; PLANES], [1.0; PLANES]);
+        (a[0], c[0]) = (1.0, -5.0);
+        setups.push(setup(a, b, c, false));
+        for d in [f64::INFINITY, f64::NAN, 1e-310] {
+            (a[0], c[0]) = (0.0, d);
+            setups.push(setup(a, b, c, false));
+        }
+        let mut batch = Batch::new();
+        let mut bad_blocks = 0;
+        for s in &setups {
+            let y = 0;
+            let line = s.line(y);
+            for x in [0, 1, 3, 4, 5, 7, 600, 1917] {
+                let bad = put_block(s, &line, &mut batch, 8, x);
+                let mut any = false;
+                for k in 0..GATHER {
+                    let Some(v) = s.values(x + k as i32, y) else {
+                        any = true;
+                        continue;
+                    };
+                    let flip = if s.flip { -1.0 } else { 1.0 };
+                    for c in 0..3 {
+                        let got = [batch.p[c], batch.n[c], batch.kd[c]].map(|col| col[8 + k]);
+                        let want = [v[POSITION + c], flip * v[NORMAL + c], v[COLOR + c]];
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "x {x}, lane {k}"
+                        );
+                    }
+                    assert_eq!(batch.x[8 + k], (x + k as i32) as u32);
+                }
+                assert_eq!(bad, any, "x {x}");
+                bad_blocks += usize::from(bad);
+            }
+        }
+        // The zero denominator is in the blocks at 3, 4 and 5; the others are bad everywhere.
+        assert_eq!(bad_blocks, 3 + 3 * 8);
+    }
+
     fn cloud() -> Scene {
         procedural::lit_cloud_scene(procedural::CloudDetail::TEST)
+    }
+
+    /// A camera of `w × h` pixels fitted to `scene`.
+    fn fitted(scene: &Scene, projection: Projection, (w, h): (u32, u32)) -> Camera {
+        let size = FrameSize::new(w, h).unwrap();
+        Camera::fit(&scene.bounds().unwrap(), projection, size)
+    }
+
+    /// [`Pass::gather`] on blocks that mix finite and vanishing denominators in one run (a
+    /// denominator plane `x − 5`, zero at column 5 of every line), on coloured rows with a
+    /// non-unit `Kd`, half of them flipped: every lane the reference's bits, the finite ones
+    /// from the planes and the vanishing one from [`Pass::fallback`].
+    #[test]
+    fn mixed_blocks_take_the_fallback_lane_by_lane() {
+        let scene = cloud();
+        let camera = fitted(&scene, Projection::perspective_default(), (900, 400));
+        let screen = geometry::transform(&scene, &camera);
+        let pass = Pass::new(&scene, &screen, Viewer::new(&camera));
+        let (mut checked, mut fallen) = (0, 0);
+        for row in (0..screen.len()).step_by(97) {
+            let Some(mut s) = pass.row_setup(row) else {
+                continue;
+            };
+            (s.a[0], s.b[0], s.c[0]) = (1.0, 0.0, -5.0);
+            s.colored = true;
+            s.diffuse = Vec3::new(0.5, 0.25, 2.0);
+            s.flip = row % 2 == 0;
+            for (x0, x1) in [(2, 9), (3, 6), (5, 6), (4, 13), (0, 5)] {
+                let y = 7;
+                let mut batch = Batch::new();
+                batch.len = 3;
+                pass.gather(&s, &mut batch, x0, x1, y, row);
+                assert_eq!(batch.len, 3 + x1 - x0);
+                for (j, x) in (3..).zip(x0..x1) {
+                    let x = x as i32;
+                    let [p, n, col] = match s.values(x, y) {
+                        Some(v) => [POSITION, NORMAL, COLOR].map(|i| [v[i], v[i + 1], v[i + 2]]),
+                        None => {
+                            fallen += 1;
+                            pass.fallback(row, x, y)
+                        }
+                    };
+                    let d = s.diffuse.to_array();
+                    for c in 0..3 {
+                        let n = if s.flip { -n[c] } else { n[c] };
+                        let got = [batch.p[c][j], batch.n[c][j], batch.kd[c][j]];
+                        let want = [p[c], n, d[c] * col[c]];
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "row {row}, x {x}, channel {c}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked > 100 && fallen > 20,
+            "{checked} pixels, {fallen} fallen back"
+        );
+    }
+
+    /// The planes interpolate what the shared weights of the core crate give: at pixels of
+    /// covered rows (whole and clipped pieces, perspective and parallel), the position and
+    /// normal of [`RowSetup::values`] are the source vertices blended with
+    /// [`source_barycentrics`](prism_core::raster::source_barycentrics), up to rounding. (The
+    /// batched path and the reference share the setup; this checks the setup itself.)
+    #[test]
+    fn planes_interpolate_the_shared_weights() {
+        let scene = cloud();
+        for projection in [
+            Projection::perspective_default(),
+            Projection::parallel_default(),
+        ] {
+            let camera = fitted(&scene, projection, (300, 200));
+            let screen = geometry::transform(&scene, &camera);
+            let rows: Vec<u32> = (0..screen.len() as u32).collect();
+            let vis = prism_hsr::zbuffer::render(&screen, &rows);
+            let pass = Pass::new(&scene, &screen, Viewer::new(&camera));
+            let mut checked = 0;
+            for (i, &id) in vis.id.iter().enumerate().step_by(7) {
+                if id == VisibilityBuffer::NONE {
+                    continue;
+                }
+                let (x, y) = ((i % 300) as i32, (i / 300) as i32);
+                let row = id as usize;
+                let v = pass.row_setup(row).unwrap().values(x, y).unwrap();
+                let [p, n, _] = pass.fallback(row, x, y);
+                for c in 0..3 {
+                    for (got, want) in [(v[POSITION + c], p[c]), (v[NORMAL + c], n[c])] {
+                        assert!(
+                            (got - want).abs() <= 1e-4 * (1.0 + want.abs()),
+                            "row {row} ({x}, {y}): {got} against {want}"
+                        );
+                    }
+                }
+                checked += 1;
+            }
+            assert!(checked > 500, "{checked}");
+        }
     }
 
     #[test]
@@ -946,12 +1225,7 @@ mod tests {
     #[test]
     fn vanishing_denominators_take_the_shared_weights() {
         let scene = cloud();
-        let size = FrameSize::new(900, 400).unwrap();
-        let camera = Camera::fit(
-            &scene.bounds().unwrap(),
-            Projection::perspective_default(),
-            size,
-        );
+        let camera = fitted(&scene, Projection::perspective_default(), (900, 400));
         let zeroed = |screen: &mut ScreenTriangles| {
             for r in (0..screen.len()).step_by(5) {
                 screen.inv_w[r] = [0.0; 3];
@@ -962,6 +1236,7 @@ mod tests {
         zeroed(&mut screen);
         let rows: Vec<u32> = (0..screen.len() as u32).collect();
         let vis = prism_hsr::zbuffer::render(&screen, &rows);
+        let pass = Pass::new(&scene, &screen, Viewer::new(&camera));
         let failing = vis
             .id
             .iter()
@@ -969,8 +1244,8 @@ mod tests {
             .filter(|&(i, &id)| {
                 id != VisibilityBuffer::NONE && id % 5 == 0 && {
                     let (x, y) = ((i % 900) as i32, (i / 900) as i32);
-                    let w = RowWeights::new(&screen, id as usize).unwrap();
-                    w.line(y).at(x).is_none()
+                    let s = pass.row_setup(id as usize).unwrap();
+                    s.values(x, y).is_none()
                 }
             })
             .count();
