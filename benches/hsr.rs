@@ -2,9 +2,9 @@
 //! that feeds it.
 //!
 //! Group `zbuffer/<scene>/<width>x<height>`, one id per variant, side by side in one run:
-//! `reference` (the straightforward scan), `banded-seq` (`parallel: false`: the direct pass),
-//! `banded-1t` (the default on a 1-thread pool: also the direct pass) and `banded-2t` (the banded
-//! pass on a 2-thread pool). Group `geometry/<scene>/<width>x<height>`: `seq`
+//! `reference` (the straightforward scan), `banded-seq` (`parallel: false`: the bands one after
+//! another on the calling thread), `banded-1t` (the default on a 1-thread pool: the same) and
+//! `banded-2t` (the banded pass on a 2-thread pool). Group `geometry/<scene>/<width>x<height>`: `seq`
 //! (`geometry::transform_into`), `par-1t` and `par-2t` (the pipeline's `transform_parallel` on
 //! pools of 1 and 2 threads). Throughput is the selected (scene) triangles, so reports read in
 //! triangles per second. Scenes: procedural 1k–100k (1M and 4K with

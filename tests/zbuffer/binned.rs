@@ -1,5 +1,7 @@
 //! The tiled z-buffer against the straightforward reference scan: identical depth bits, ids and
-//! counters, for any thread count, at odd frame sizes, with ties and triangles on tile borders.
+//! counters (with the occlusion test, which leaves out the fragments of the triangles it rejects,
+//! the same counters for every thread count and block width), at odd frame sizes, with ties and
+//! triangles on tile borders.
 
 use glam::{IVec2, Vec3};
 use prism_core::procedural::{self, Mesh, Rng};
@@ -34,8 +36,10 @@ fn counters(s: &ZBufferStats) -> (usize, usize, usize) {
     (s.triangles, s.fragments, s.writes)
 }
 
-/// Tiled (parallel on 1 and 2 threads, and sequential), with every block width, against the
-/// reference: bit for bit.
+/// Tiled (parallel on 1 and 2 threads, and sequential), with every block width, with and without
+/// the occlusion test, against the reference: bit for bit. Without the test the counters are the
+/// reference's; with it the triangle and write counts are, the fragments at most the reference's
+/// (all of them when nothing was rejected), and all the statistics are the same in every run.
 fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
     let mut reference = VisibilityBuffer::new(tris.size);
     let rs = zbuffer::render_reference(tris, selection, &mut reference);
@@ -53,7 +57,14 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         BlockWidth::Sixteen,
         BlockWidth::EightByTwo,
     ] {
-        for (parallel, keep_depth) in [(false, true), (true, true), (false, false), (true, false)] {
+        for (parallel, keep_depth, occlusion_test) in [
+            (false, true, true),
+            (true, true, true),
+            (false, false, true),
+            (true, false, true),
+            (false, true, false),
+            (true, false, false),
+        ] {
             let mut v = VisibilityBuffer::new(tris.size);
             // Reuse a dirty buffer of the right size: every pixel must be rewritten.
             v.id.fill(7);
@@ -62,10 +73,13 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
                 parallel,
                 blocks,
                 keep_depth,
+                occlusion_test,
             };
             // Two threads, so `parallel` runs the banded pass.
             let s = pools[1].install(|| zbuffer::render_with(tris, selection, &mut v, &config));
-            let what = format!("{blocks:?} blocks, parallel {parallel}, keep depth {keep_depth}");
+            let what = format!(
+                "{blocks:?} blocks, parallel {parallel}, occlusion {occlusion_test}, keep depth {keep_depth}"
+            );
             outs.push((what, v, s));
         }
     }
@@ -84,11 +98,25 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
                 "{name} {what}: depth bits differ"
             );
         }
-        assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
-        assert_eq!(
-            *s, outs[0].2,
-            "{name} {what}: stats depend on the thread count"
-        );
+        if what.contains("occlusion false") {
+            assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
+            assert_eq!(s.tile_rejects, 0, "{name} {what}: rejects without the test");
+        } else {
+            assert_eq!(
+                (s.triangles, s.writes),
+                (rs.triangles, rs.writes),
+                "{name} {what}: counters differ"
+            );
+            assert!(s.fragments <= rs.fragments, "{name} {what}: fragments");
+            if s.tile_rejects == 0 {
+                assert_eq!(s.fragments, rs.fragments, "{name} {what}: fragments");
+            }
+            // outs[0] is one thread with the default config (the test on).
+            assert_eq!(
+                *s, outs[0].2,
+                "{name} {what}: stats depend on the thread count or the block width"
+            );
+        }
     }
     reference
 }
@@ -380,4 +408,83 @@ fn concurrent_renders_agree() {
             }
         }
     });
+}
+
+/// The occlusion test rejects exactly what lies behind: a quad over the whole frame drawn
+/// first, then small triangles behind it (all rejected: the fragments counted are the
+/// reference's less theirs) and in front of it, each nearer than all before it, or as near
+/// with a lower row (none rejected: they could win pixels), in frames of two bands and of five
+/// (the small triangles straddle their borders); a frame narrower than a block has no test.
+#[test]
+fn occlusion_test_rejects_what_lies_behind() {
+    for (w, h) in [(150, 90), (640, 300), (7, 90)] {
+        let size = FrameSize::new(w, h).unwrap();
+        let (wi, hi) = (w as i32, h as i32);
+        let mut rng = Rng::new(5);
+        // Rows 0..4: small triangles at the quad's depth with lower rows (they win ties); rows
+        // 4 and 5: the quad; then small ones behind it and in front of it, alternately.
+        let mut list = Vec::new();
+        let small = |rng: &mut Rng, z: [f32; 3]| {
+            let c = IVec2::new(
+                rng.range(0.0, wi as f32 * 256.0) as i32,
+                rng.range(0.0, hi as f32 * 256.0) as i32,
+            );
+            let v = [0; 3].map(|_| {
+                c + IVec2::new(
+                    rng.range(-900.0, 900.0) as i32,
+                    rng.range(-900.0, 900.0) as i32,
+                )
+            });
+            (v, z)
+        };
+        for _ in 0..4 {
+            list.push(small(&mut rng, [0.5; 3]));
+        }
+        list.push(([px(0, 0), px(wi, 0), px(0, hi)], [0.5; 3]));
+        list.push(([px(wi, 0), px(wi, hi), px(0, hi)], [0.5; 3]));
+        let mut hidden = Vec::new();
+        for k in 0..400 {
+            // Behind: gentle depth slopes, so the plane stays behind the quad over the whole
+            // box the test reads (a steep one could reach nearer at a corner of its box, outside
+            // the triangle, and rightly not be rejected).
+            let z = if k % 2 == 0 {
+                let base = rng.range(0.51, 0.99);
+                [0; 3].map(|_| base + rng.range(0.0, 0.002))
+            } else {
+                // In front: each nearer than everything drawn before it, so none is rejected.
+                let base = 0.45 - k as f32 * 0.001;
+                [0; 3].map(|_| base + rng.range(0.0, 0.0002))
+            };
+            if k % 2 == 0 {
+                hidden.push(list.len() as u32);
+            }
+            list.push(small(&mut rng, z));
+        }
+        let t = table(size, &list);
+        // The quad first, then the tied ones, then the rest.
+        let mut order: Vec<u32> = vec![4, 5, 0, 1, 2, 3];
+        order.extend(6..t.len() as u32);
+        let v = check(&format!("occlusion {w}x{h}"), &t, &order);
+        // (The reference's ids, as `check` asserts: ties are exercised where one wins pixels.)
+        assert!((0..4).any(|r| v.id.contains(&r)), "no tie won");
+        let mut r = VisibilityBuffer::new(size);
+        let all_frags = zbuffer::render_reference(&t, &order, &mut r).fragments;
+        let hidden_frags = zbuffer::render_reference(&t, &hidden, &mut r).fragments;
+        assert!(hidden_frags > 0);
+        for threads in [1, 2] {
+            let mut v = VisibilityBuffer::new(size);
+            let s = pool(threads).install(|| zbuffer::render_into(&t, &order, &mut v));
+            if w < zbuffer::LANES as u32 {
+                // Frames narrower than a block are drawn pixel by pixel, with no test.
+                assert_eq!((s.fragments, s.tile_rejects), (all_frags, 0), "{s:?}");
+                continue;
+            }
+            assert_eq!(
+                s.fragments,
+                all_frags - hidden_frags,
+                "{w}x{h}, {threads} threads: {s:?}"
+            );
+            assert!(s.tile_rejects > 0, "{s:?}");
+        }
+    }
 }

@@ -117,7 +117,7 @@ impl VisibilityBuffer {
     /// read the cache lines they overwrite, where a fill loop must). Measured with the z-buffer
     /// (FlightHelmet, 1920×1080, Intel Xeon): its banded pass on 2 threads 2–4 % faster than
     /// with `fill(1.0)` and 1–2 % faster than with a `fill` compiled for AVX-512 (alternating
-    /// frames), its one-thread pass, which clears the whole frame at once, 8 % faster.
+    /// frames), its former one-thread pass, which cleared the whole frame at once, 8 % faster.
     pub fn clear_depth(depth: &mut [f32]) {
         const SEED: usize = 1024;
         let n = depth.len();

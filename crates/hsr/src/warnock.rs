@@ -1719,6 +1719,7 @@ impl<'a> Worker<'a> {
                 y0,
                 y1,
                 blocks: BlockWidth::Auto,
+                occlusion: true,
             };
             // The largest depth now in the strip (background counts as 1.0): a candidate
             // whose depth lower bound exceeds it cannot be the nearest at any pixel, so it is

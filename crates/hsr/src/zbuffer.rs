@@ -23,7 +23,8 @@
 //!    selection order whatever the thread count. The chunk buffers are kept between calls (one
 //!    set, behind a mutex; a concurrent call uses fresh ones), so a stream of frames neither
 //!    allocates nor page-faults.
-//! 2. **Bands** ([`raster`]): one rayon task per band (a contiguous slice of both buffers —
+//! 2. **Bands** ([`raster`]): one rayon task per band (one after another with one thread or
+//!    [`ZBufferConfig::parallel`] off; a contiguous slice of both buffers —
 //!    or, when the caller keeps no depth ([`ZBufferConfig::keep_depth`]), of the ids and a
 //!    depth buffer of the task's thread that stays in its cache — cleared first), the bands
 //!    with the most bin entries first, so the pass ends on light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
@@ -43,21 +44,36 @@
 //! Depth is evaluated per pixel with exactly the expression of [`TriangleSetup::depth_at`]
 //! (never stepped incrementally, which would change bits), coverage is the exact integer edge test
 //! of the shared setup, and each pixel sees the same fragments in the same order as the reference
-//! scan ([`render_reference`]), so the result — depth bits, ids and statistics — is identical to it
-//! for any thread count.
+//! scan ([`render_reference`]), so the result — depth bits, ids and the triangle and write
+//! counts — is identical to it, and every statistic is the same for any thread count (the
+//! fragment count too is the reference's with the occlusion test off).
 //!
-//! Boxes of at most [`bin::TINY_BOX`] pixels that cover no pixel centre are dropped at setup (in
-//! the lane blocks after their depth plane is computed with the others', one at a time before).
+//! # Occlusion test
+//! Before a small triangle is drawn into a band, the largest depth in its box there is compared
+//! with a lower bound of every depth the kernels compute in the box (`raster::occluded`): when
+//! all of the box is nearer already, no fragment can pass the depth test and the triangle is
+//! skipped in that band (counted in [`ZBufferStats::tile_rejects`]). The test reads the box's
+//! depths in the kernels' lane blocks and nothing else. It pays where surfaces hide others
+//! drawn after them: on FlightHelmet at 1920×1080, in file order, half the triangles that cover
+//! a pixel centre (a third of the fragments) lie behind what is drawn before them. Where nothing
+//! is hidden (one convex surface) it is pure cost, so a band backs off after 8 tests in a row
+//! that reject nothing and draws the next 56 small triangles untested (deterministic: the
+//! band's own state, in its triangle order). Measured against the pass without the test (AMD
+//! EPYC Zen 3, 2 vCPU, binaries alternating, the ids-only pass as the frame runs it): FlightHelmet
+//! at 1080p 0.93× on 2 threads and 0.95× on one (with depths kept, 0.95×), the whole frame
+//! 0.98–0.99×; 256 overlapping spheres (depth complexity 12) 0.68×, 1024 (45) 0.58×; a convex
+//! UV sphere of 180 000 front faces 1.02× (1.15× without the back-off). Wide triangles (drawn
+//! span by span) and bands narrower than a block are not tested.
 //!
-//! # Which variant
-//! With more than one rayon thread, [`render_into`] runs the banded pass above. With one thread
-//! (or [`ZBufferConfig::parallel`] off) binning buys nothing, so it runs the *direct* pass: each
-//! chunk of the selection is set up and drawn at once, in selection order, into the whole frame
-//! with the same setup and kernels. Both give the reference's bits and the same statistics.
-//! Measured on this 2-core machine, the direct pass beats the reference scan on FlightHelmet and
-//! on a million triangles at 1920 × 1080, is within ~5 % of it on small frames (640 × 480) of
-//! small-triangle meshes, and ~10 % slower only on a million 2–8-pixel triangles at 4K, where
-//! both are setup-bound. The reference scan stays as the oracle.
+//! # One thread
+//! With one thread (or [`ZBufferConfig::parallel`] off) the same bands are drawn one after
+//! another. An earlier *direct* pass drew each chunk into the whole frame as soon as it was set
+//! up (no binning, a few per cent faster on one thread before the occlusion test), but it would
+//! test a triangle over other rows than the bands do, so its statistics would depend on the
+//! thread count, and testing it band by band cost more than binning does (FlightHelmet at 1080p:
+//! the direct pass with band-by-band tests 1.01–1.03× the direct pass without any; the banded
+//! pass on one thread with the test and its back-off 0.95×). The reference scan stays as the
+//! oracle.
 
 pub mod bin;
 pub mod raster;
@@ -105,13 +121,18 @@ pub enum BlockWidth {
 pub struct ZBufferStats {
     /// Triangles set up (those with area that touch the frame).
     pub triangles: usize,
-    /// Pixel centres covered (fragments), before the depth test.
+    /// Pixel centres covered (fragments) by the triangles drawn, before the depth test: those
+    /// of the triangles the occlusion test rejected in a band (`tile_rejects`) are not
+    /// counted. With [`ZBufferConfig::occlusion_test`] off, every covered pixel centre, as in
+    /// [`render_reference`] (which the depth complexity of a view should be measured with).
     pub fragments: usize,
     /// Fragments that won the depth test when they were drawn.
     pub writes: usize,
     /// Band × triangle pairs binned (0 for the reference scan).
     pub bin_entries: usize,
-    /// Bin entries rejected without touching a pixel (0: kept for the JSON schema).
+    /// Bin entries (a triangle in one band) that the occlusion test rejected: every depth in
+    /// the triangle's box in the band was nearer than any the triangle has there, so none of
+    /// its pixels was tested.
     pub tile_rejects: usize,
     /// Bin entries drawn span by span, with no per-pixel edge test (wide triangles).
     pub tile_accepts: usize,
@@ -145,8 +166,8 @@ impl ZBufferStats {
 /// How the z-buffer runs. The result is bit-identical for every setting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ZBufferConfig {
-    /// Use rayon's current thread pool (banded pass when it has more than one thread); off: the
-    /// sequential direct pass.
+    /// Use rayon's current thread pool (the bands in parallel when it has more than one
+    /// thread); off, the bands are drawn one after another on the calling thread.
     pub parallel: bool,
     /// The inner loops' block width ([`BlockWidth::Auto`] by default; the same bits for every
     /// choice). More fields may follow: build a config with `..ZBufferConfig::default()`.
@@ -156,10 +177,13 @@ pub struct ZBufferConfig {
     /// left empty (its allocation freed): for callers that need only the visible ids, such as
     /// deferred shading. The ids are the same bits either way. FlightHelmet at 1920×1080 on 2
     /// threads (Intel Xeon, frames alternating between the two settings): the pass 7–10 %
-    /// faster, the whole frame 3–6 %, for the 8 MB of depths not written back to memory. (The
-    /// one-thread pass draws the whole frame at once, against a frame-sized buffer kept between
-    /// calls: no faster.)
+    /// faster, the whole frame 3–6 %, for the 8 MB of depths not written back to memory.
     pub keep_depth: bool,
+    /// Test each small triangle against the depths of its box in the band before drawing it,
+    /// and skip it where it lies behind all of them (the default; see the module's *Occlusion
+    /// test*). The buffer is the same bits either way; only the statistics differ: off, every
+    /// covered pixel centre is a fragment, as in [`render_reference`], and `tile_rejects` is 0.
+    pub occlusion_test: bool,
 }
 
 impl Default for ZBufferConfig {
@@ -168,6 +192,7 @@ impl Default for ZBufferConfig {
             parallel: true,
             blocks: BlockWidth::Auto,
             keep_depth: true,
+            occlusion_test: true,
         }
     }
 }
@@ -184,7 +209,7 @@ pub fn render(tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuffer {
 }
 
 /// Renders the rows in `selection` of `tris` into `vis` (cleared first): banded and parallel on
-/// rayon's current pool, or the direct pass when that pool has one thread.
+/// rayon's current pool (one band after another when that pool has one thread).
 ///
 /// # Panics
 /// If a selected row is out of range.
@@ -222,23 +247,6 @@ pub fn render_with(
     // Reuse the chunk buffers of the previous frame (a fresh set if another call holds them).
     let mut pool = take_kept(&SCRATCH);
     let width = size.width() as usize;
-    if !config.parallel || rayon::current_num_threads() == 1 {
-        let stats = if config.keep_depth {
-            let frame = (&mut vis.depth[..], &mut vis.id[..]);
-            render_direct(tris, selection, frame, &bands, &mut pool, config.blocks)
-        } else {
-            // The whole frame's depths in a buffer kept between calls (a fresh one if another
-            // call holds it), put back after.
-            let mut depth = take_kept(&FRAME_DEPTH);
-            depth.resize(n, 1.0);
-            let frame = (&mut depth[..], &mut vis.id[..]);
-            let stats = render_direct(tris, selection, frame, &bands, &mut pool, config.blocks);
-            put_back(&FRAME_DEPTH, depth);
-            stats
-        };
-        put_back(&SCRATCH, pool);
-        return stats;
-    }
     let n = bin::bin(tris, selection, &bands, config.parallel, &mut pool);
     let chunks = &pool[..n];
     let stride = bands.rows as usize * width;
@@ -259,6 +267,7 @@ pub fn render_with(
                 y0,
                 y1: (y0 + bands.rows).min(bands.height),
                 blocks: config.blocks,
+                occlusion: config.occlusion_test,
             };
             raster::draw_band(index, chunks, &mut band, &mut s);
         };
@@ -288,16 +297,19 @@ pub fn render_with(
             .enumerate()
             .collect()
     };
-    // (The pass is parallel here: a sequential call took the one-thread pass above.) Heaviest
-    // bands first (by bin entries), dealt alternately to the two halves rayon splits the list
-    // into, so each half runs in decreasing cost and the pass ends on light bands: a shorter
-    // tail with one thread idle. Any order gives the same buffers.
-    let cost: Vec<usize> = (0..jobs.len())
-        .map(|b| chunks.iter().map(|c| c.band(b).len()).sum())
-        .collect();
-    let slot = deal_by_cost(&cost);
-    jobs.sort_unstable_by_key(|job| slot[job.0]);
-    let parts: Vec<ZBufferStats> = jobs.into_par_iter().with_max_len(1).map(work).collect();
+    let parts: Vec<ZBufferStats> = if config.parallel && rayon::current_num_threads() > 1 {
+        // Heaviest bands first (by bin entries), dealt alternately to the two halves rayon
+        // splits the list into, so each half runs in decreasing cost and the pass ends on
+        // light bands: a shorter tail with one thread idle. Any order gives the same buffers.
+        let cost: Vec<usize> = (0..jobs.len())
+            .map(|b| chunks.iter().map(|c| c.band(b).len()).sum())
+            .collect();
+        let slot = deal_by_cost(&cost);
+        jobs.sort_unstable_by_key(|job| slot[job.0]);
+        jobs.into_par_iter().with_max_len(1).map(work).collect()
+    } else {
+        jobs.into_iter().map(work).collect()
+    };
     for p in &parts {
         stats.add(p);
     }
@@ -321,41 +333,6 @@ fn deal_by_cost(cost: &[usize]) -> Vec<usize> {
     slot
 }
 
-/// One thread: no bands at all. Each chunk of the selection is set up and drawn at once, in
-/// selection order, into the whole frame (while its compact copies are still in cache): the
-/// reference scan's order with the fast setup and lane kernels.
-fn render_direct(
-    tris: &ScreenTriangles,
-    selection: &[u32],
-    (depth, id): (&mut [f32], &mut [u32]),
-    bands: &bin::Bands,
-    pool: &mut Vec<bin::Chunk>,
-    blocks: BlockWidth,
-) -> ZBufferStats {
-    VisibilityBuffer::clear_depth(depth);
-    id.fill(VisibilityBuffer::NONE);
-    if pool.is_empty() {
-        pool.push(bin::Chunk::default());
-    }
-    let chunk = &mut pool[0];
-    let mut frame = raster::Band {
-        depth,
-        id,
-        width: bands.width as usize,
-        x0: 0,
-        y0: 0,
-        y1: bands.height,
-        blocks,
-    };
-    let mut stats = ZBufferStats::default();
-    for rows in selection.chunks(bin::CHUNK) {
-        bin::setup_chunk(tris, rows, chunk);
-        stats.triangles += chunk.set_up;
-        raster::draw_direct(bands, chunk, &mut frame, &mut stats);
-    }
-    stats
-}
-
 /// The buffers kept in `kept` between calls, taken out (a fresh default while another call
 /// holds them; a poisoned lock still yields them: they hold no invariant a panic could break).
 fn take_kept<T: Default>(kept: &Mutex<T>) -> T {
@@ -376,12 +353,6 @@ fn put_back<T>(kept: &Mutex<T>, value: T) {
 /// A band of the banded pass: its index, its depths (`None`: the drawing thread's scratch,
 /// [`BAND_DEPTH`]) and its ids.
 type BandJob<'a> = (usize, (Option<&'a mut [f32]>, &'a mut [u32]));
-
-/// The whole frame's depths for the one-thread pass when the caller keeps none
-/// ([`ZBufferConfig::keep_depth`]), kept between frames (like the chunk buffers: for the life of
-/// the process, the largest frame's), so that pass costs what it costs keeping depths; growing a
-/// fresh buffer each frame would fill it twice.
-static FRAME_DEPTH: Mutex<Vec<f32>> = Mutex::new(Vec::new());
 
 thread_local! {
     /// A band's depths when the caller keeps none ([`ZBufferConfig::keep_depth`]): one buffer

@@ -17,7 +17,7 @@
 
 use prism_core::VisibilityBuffer;
 
-use super::bin::{Bands, Chunk, Tri, WideEdges};
+use super::bin::{Chunk, Tri, WideEdges};
 use super::{BlockWidth, LANES, LANES_AVX512, ZBufferStats};
 
 /// A rectangle of the frame being drawn: depth and id, row-major, `width` pixels a row. The
@@ -39,6 +39,10 @@ pub struct Band<'a> {
     pub y1: i32,
     /// The inner loops' block width.
     pub blocks: BlockWidth,
+    /// Test each small triangle against the depths of its box in the band before drawing it,
+    /// and draw it only if it could win a pixel (the z-buffer's *Occlusion test*); off, every
+    /// triangle is drawn (every covered pixel centre is then tested, as in the reference scan).
+    pub occlusion: bool,
 }
 
 /// Per-lane fragment and write counters of one triangle (a lane sees at most a frame's pixels
@@ -67,11 +71,62 @@ impl<const L: usize> Counts<L> {
     }
 }
 
-/// Fragment and write totals of a band (or of a chunk drawn directly).
+/// Fragment and write totals of a band (or of one triangle drawn into a tile), the triangles
+/// the occlusion test rejected ([`occluded`]), and the test's back-off: after
+/// [`OCCLUSION_MISSES`] tests in a row that reject nothing, the next [`OCCLUSION_SKIP`] small
+/// triangles are drawn untested, so a band of nothing but visible triangles (a convex
+/// surface) pays for one test in eight. The state is the band's, updated in the band's
+/// triangle order, so the decisions are the same for any thread count.
 #[derive(Clone, Copy, Debug, Default)]
 struct Totals {
     fragments: usize,
     writes: usize,
+    occluded: usize,
+    misses: u32,
+    skip: u32,
+}
+
+/// Occlusion tests in a row that reject nothing before the test backs off ([`Totals`]).
+const OCCLUSION_MISSES: u32 = 8;
+
+/// Small triangles drawn untested when the occlusion test backs off ([`Totals`]).
+const OCCLUSION_SKIP: u32 = 56;
+
+impl Totals {
+    /// Whether the next small triangle is to be tested (counting down a back-off).
+    #[inline(always)]
+    fn test_next(&mut self) -> bool {
+        if self.skip > 0 {
+            self.skip -= 1;
+            false
+        } else {
+            true
+        }
+    }
+
+    /// Records a test's answer (`hidden`: rejected) and returns it.
+    #[inline(always)]
+    fn tested(&mut self, hidden: bool) -> bool {
+        if hidden {
+            self.occluded += 1;
+            self.misses = 0;
+        } else {
+            self.misses += 1;
+            if self.misses >= OCCLUSION_MISSES {
+                self.misses = 0;
+                self.skip = OCCLUSION_SKIP;
+            }
+        }
+        hidden
+    }
+
+    /// Adds the totals to the pass's statistics (the rejected triangles as
+    /// [`ZBufferStats::tile_rejects`]).
+    fn add_to(&self, stats: &mut ZBufferStats) {
+        stats.fragments += self.fragments;
+        stats.writes += self.writes;
+        stats.tile_rejects += self.occluded;
+    }
 }
 
 /// Clears `band` and draws every triangle binned to band `index`, chunk after chunk.
@@ -93,34 +148,11 @@ pub fn draw_band(index: usize, chunks: &[Chunk], band: &mut Band<'_>, stats: &mu
         stats.tile_accepts += accepts;
     }
     std::hint::black_box(warm);
-    stats.fragments += total.fragments;
-    stats.writes += total.writes;
+    total.add_to(stats);
 }
 
 /// How many band-list entries ahead [`draw_band`] loads a triangle's record.
 const PREFETCH_AHEAD: usize = 4;
-
-/// Draws the triangles of one set-up chunk, in order, straight into `frame` (the whole frame as
-/// one band): the sequential order, with no binning. The bin statistics are counted as the
-/// banded pass would count them, so they do not depend on the mode.
-pub fn draw_direct(bands: &Bands, chunk: &Chunk, frame: &mut Band<'_>, stats: &mut ZBufferStats) {
-    let mut total = Totals::default();
-    for tri in &chunk.tris {
-        let (b0, b1) = bands.span(i32::from(tri.rect[1]), i32::from(tri.rect[3]));
-        stats.bin_entries += b1 - b0;
-        if tri.wide != Tri::NONE {
-            stats.tile_accepts += b1 - b0;
-        }
-    }
-    let work = Work {
-        tris: &chunk.tris,
-        order: None,
-        wide: &chunk.wide,
-    };
-    draw_list(work, frame, &mut total);
-    stats.fragments += total.fragments;
-    stats.writes += total.writes;
-}
 
 /// Triangles to draw: those of `tris` listed in `order` (in its order), or all of them; `wide`
 /// holds the exact edges of the ones drawn span by span ([`Tri::wide`]).
@@ -132,7 +164,8 @@ struct Work<'t> {
 }
 
 /// Draws one triangle into `band` (clipped to it) with the kernels of the z-buffer; returns the
-/// fragments (covered pixel centres inside the band) it tested.
+/// fragments (covered pixel centres inside the band) it tested: none where the occlusion test
+/// ([`occluded`]) finds the triangle behind every depth of its box.
 pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> usize {
     let mut total = Totals::default();
     let work = Work {
@@ -280,15 +313,80 @@ fn draw_one<const L: usize, const PAIRS: bool>(
         // `spans_rows`). Tiny boxes take the lane blocks: drawing boxes of up to 8 pixels
         // pixel by pixel instead (as before the kernels were inlined per target) made the
         // visibility pass 2–3 % slower at 1080p, level at 4K (FlightHelmet, AVX2, AMD EPYC Zen 3).
+        // Bands as narrow take no occlusion test either; with [`Band::occlusion`] the lane
+        // kernels first test the box's rows in the band against the depths there
+        // ([`occluded`]) and draw only a triangle that could win a pixel.
+        let rows = rows(tri, band);
         if band.width < LANES {
-            draw_scalar(tri, band, total);
+            draw_scalar(tri, rows, band, total);
         } else if PAIRS && pairs_fit(tri, band) {
-            lanes_pairs(tri, band, total);
+            lanes_pairs(tri, rows, band, total);
         } else {
-            lanes_rows::<L>(tri, band, total);
+            lanes_rows::<L>(tri, rows, band, total);
         }
         false
     }
+}
+/// Whether the triangle lies behind every depth in its box's rows `ya..yb` (within the band):
+/// the largest depth there is below a lower bound of every depth the kernels compute in the
+/// box, so none of its fragments can pass the depth test ([`resolve`]: a fragment must be
+/// nearer, or as near with a lower row) and drawing it would change nothing. The test reads
+/// the box's depths in lane blocks, as the kernels do, without edge tests, depth planes or
+/// stores. (The back-off in [`Totals`] decides which triangles are tested.)
+///
+/// The bound: the kernels' depth `(z0 + dzdx·x) + dzdy·y` (offsets from the box origin,
+/// exact in `f32`) is within `3u·S` of its exact value, `S = |z0| + |dzdx|·(w − 1) +
+/// |dzdy|·(h − 1)` over the `w × h` box and `u = 2⁻²⁴` (three roundings of partial sums
+/// bounded by `S`); the exact plane's minimum over the box is at a corner. The bound takes
+/// `8u·S` off that minimum (computed in `f64`), so it is below every computed depth. Only a
+/// positive bound rejects (a non-finite plane's NaN bound, or one at or below 0, none), so
+/// lanes outside the box can take 0.0 in the maximum without changing the answer: the result
+/// is a function of the box's depths alone, the same for every block width.
+#[inline(always)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
+)]
+fn occluded<const L: usize>(tri: &Tri, band: &Band<'_>, (ya, yb): (i32, i32)) -> bool {
+    let b = tri.bbox();
+    let (w, h) = (f64::from(b.x1 - b.x0 - 1), f64::from(b.y1 - b.y0 - 1));
+    let (z0, gx, gy) = (f64::from(tri.z0), f64::from(tri.dzdx), f64::from(tri.dzdy));
+    let size = z0.abs() + gx.abs() * w + gy.abs() * h;
+    let bound =
+        z0 + (gx * w).min(0.0) + (gy * h).min(0.0) - size * f64::from(8.0 * f32::EPSILON / 2.0);
+    let (xa, xb) = columns(tri, band);
+    if bound.is_nan() || bound <= 0.0 || xa >= xb || ya >= yb {
+        // (An empty box: outside a tile's columns or rows, nothing to draw or reject.)
+        return false;
+    }
+    let (width, bx) = (band.width, band.x0);
+    let mut far = f32::NEG_INFINITY;
+    let lane: [i32; L] = std::array::from_fn(|k| k as i32);
+    let last_start = bx + (width - L) as i32;
+    let mut m = [0f32; L];
+    for y in ya..yb {
+        let line = (y - band.y0) as usize * width;
+        // The kernels' blocks: aligned to multiples of L from the band's first column, the
+        // last moved left to stay in the row, lanes outside the box's columns masked.
+        let mut nominal = bx + ((xa - bx) & !(L as i32 - 1));
+        while nominal < xb {
+            let xs = nominal.min(last_start);
+            let at = line + (xs - bx) as usize;
+            let d: &[f32; L] = (&band.depth[at..at + L]).try_into().expect("L");
+            let (first, end) = (nominal.max(xa) - xs, xb - xs);
+            for k in 0..L {
+                let in_x = -i32::from(lane[k] >= first) & -i32::from(lane[k] < end);
+                // d where in the box, else 0.0 (below the positive bound).
+                let v = f32::from_bits(d[k].to_bits() & in_x as u32);
+                m[k] = if v > m[k] { v } else { m[k] };
+            }
+            nominal += L as i32;
+        }
+    }
+    for v in m {
+        far = if v > far { v } else { far };
+    }
+    f64::from(far) < bound
 }
 
 /// Each edge's change from a block's first pixel to its lane `k`, for blocks `w` columns wide
@@ -306,12 +404,20 @@ fn edge_steps<const L: usize>(tri: &Tri, w: usize) -> [[i32; L]; 3] {
     step
 }
 
-/// A small triangle: every row of its box, in lane blocks of `L` with the three edge tests.
+/// A small triangle: rows `ya..yb` of its box (within the band), in lane blocks of `L` with the
+/// three edge tests.
 #[inline(always)]
-fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
+fn lanes_rows<const L: usize>(
+    tri: &Tri,
+    (ya, yb): (i32, i32),
+    band: &mut Band<'_>,
+    total: &mut Totals,
+) {
+    if band.occlusion && total.test_next() && total.tested(occluded::<L>(tri, band, (ya, yb))) {
+        return;
+    }
     let mut local = Counts::<L>::default();
     let counts = &mut local;
-    let (ya, yb) = rows(tri, band);
     let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
     let (width, bx) = (band.width, band.x0);
@@ -366,12 +472,14 @@ fn lanes_rows<const L: usize>(tri: &Tri, band: &mut Band<'_>, total: &mut Totals
     clippy::needless_range_loop,
     reason = "fixed-size lane loops index several arrays at once: the form that vectorises"
 )]
-fn lanes_pairs(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
+fn lanes_pairs(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut Totals) {
     const W: usize = LANES;
     const L: usize = 2 * LANES;
+    if band.occlusion && total.test_next() && total.tested(occluded::<W>(tri, band, (ya, yb))) {
+        return;
+    }
     let mut local = Counts::<L>::default();
     let counts = &mut local;
-    let (ya, yb) = rows(tri, band);
     let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
     let (width, bx) = (band.width, band.x0);
@@ -594,8 +702,7 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
 }
 
 /// Bands narrower than [`LANES`]: pixel by pixel.
-fn draw_scalar(tri: &Tri, band: &mut Band<'_>, total: &mut Totals) {
-    let (ya, yb) = rows(tri, band);
+fn draw_scalar(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut Totals) {
     let (xa, xb) = columns(tri, band);
     let b = tri.bbox();
     for y in ya..yb {
@@ -630,9 +737,37 @@ mod tests {
     use prism_core::FrameSize;
     use prism_core::raster::SUBPIXEL_ONE;
 
+    /// The occlusion test's back-off: after [`OCCLUSION_MISSES`] tests in a row that reject
+    /// nothing, [`OCCLUSION_SKIP`] triangles go untested; a rejection resets the count.
+    #[test]
+    fn occlusion_backs_off_after_misses() {
+        let mut t = Totals::default();
+        let mut tests = 0;
+        // Nothing hidden: OCCLUSION_MISSES tests in every OCCLUSION_MISSES + OCCLUSION_SKIP.
+        for _ in 0..(OCCLUSION_MISSES + OCCLUSION_SKIP) * 10 {
+            if t.test_next() {
+                tests += 1;
+                assert!(!t.tested(false));
+            }
+        }
+        assert_eq!(tests, OCCLUSION_MISSES * 10);
+        assert_eq!((t.occluded, t.skip), (0, 0));
+        // A rejection in the middle of a run of misses starts the count again.
+        for k in 0..2 * OCCLUSION_MISSES - 2 {
+            assert!(t.test_next(), "{k}");
+            t.tested(k == OCCLUSION_MISSES - 2);
+        }
+        assert_eq!(t.occluded, 1);
+        assert!(t.test_next());
+        t.tested(false);
+        assert!(!t.test_next(), "backed off");
+    }
+
     /// Drawn into a tile (any origin, width and height, narrower than a block or not), every
     /// triangle writes what it writes into the same pixels of the whole frame, with every block
-    /// width: the tile is the frame's rectangle, bit for bit, and the fragments are those inside.
+    /// width and with the occlusion test or without: the tile is the frame's rectangle, bit for
+    /// bit. Without the test the fragments are those inside; with it, fewer (it rejects some
+    /// triangles) but the same for every block width.
     #[test]
     fn tiles_match_the_frame_for_every_origin_and_block_width() {
         let size = FrameSize::new(97, 61).unwrap();
@@ -661,75 +796,94 @@ mod tests {
         }
         assert!(wide.len() > 20 && tris.len() > 300);
         let (fw, fh) = (97usize, 61usize);
-        for blocks in [
-            BlockWidth::Auto,
-            BlockWidth::Four,
-            BlockWidth::Eight,
-            BlockWidth::Sixteen,
-            BlockWidth::EightByTwo,
-        ] {
-            let (mut depth, mut id) =
-                (vec![1.0f32; fw * fh], vec![VisibilityBuffer::NONE; fw * fh]);
-            let mut frame = Band {
-                depth: &mut depth,
-                id: &mut id,
-                width: fw,
-                x0: 0,
-                y0: 0,
-                y1: fh as i32,
-                blocks,
-            };
-            let fragments: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut frame)).sum();
-            let written = id.iter().filter(|&&i| i != VisibilityBuffer::NONE).count();
-            assert!(written > fw * fh / 2, "{written}");
-            // The last four tiles cut the frame in four: their fragments add up to the frame's.
-            let mut quarters = 0;
-            for (k, (x0, y0, w, h)) in [
-                (0, 0, 97, 61),
-                (3, 5, 30, 17),
-                (29, 1, 7, 9),
-                (50, 40, 47, 21),
-                (90, 0, 7, 61),
-                (13, 13, 8, 8),
-                (2, 20, 9, 11),
-                (40, 3, 15, 20),
-                (60, 30, 16, 16),
-                (20, 44, 17, 12),
-                (61, 7, 1, 1),
-                (0, 0, 50, 30),
-                (50, 0, 47, 30),
-                (0, 30, 50, 31),
-                (50, 30, 47, 31),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                let (mut td, mut ti) = (vec![1.0f32; w * h], vec![VisibilityBuffer::NONE; w * h]);
-                let mut tile = Band {
-                    depth: &mut td,
-                    id: &mut ti,
-                    width: w,
-                    x0,
-                    y0,
-                    y1: y0 + h as i32,
+        let mut all = 0;
+        for occlusion in [false, true] {
+            let mut tested = Vec::new();
+            for blocks in [
+                BlockWidth::Auto,
+                BlockWidth::Four,
+                BlockWidth::Eight,
+                BlockWidth::Sixteen,
+                BlockWidth::EightByTwo,
+            ] {
+                let (mut depth, mut id) =
+                    (vec![1.0f32; fw * fh], vec![VisibilityBuffer::NONE; fw * fh]);
+                let mut frame = Band {
+                    depth: &mut depth,
+                    id: &mut id,
+                    width: fw,
+                    x0: 0,
+                    y0: 0,
+                    y1: fh as i32,
                     blocks,
+                    occlusion,
                 };
-                let n: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut tile)).sum();
-                if k >= 11 {
-                    quarters += n;
-                }
-                for y in 0..h {
-                    for x in 0..w {
-                        let f = (y0 as usize + y) * fw + x0 as usize + x;
-                        assert_eq!(
-                            (ti[y * w + x], td[y * w + x].to_bits()),
-                            (id[f], depth[f].to_bits()),
-                            "{blocks:?} tile at ({x0}, {y0}) {w}x{h}, pixel ({x}, {y})"
-                        );
+                let fragments: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut frame)).sum();
+                let written = id.iter().filter(|&&i| i != VisibilityBuffer::NONE).count();
+                assert!(written > fw * fh / 2, "{written}");
+                // The last four tiles cut the frame in four: their fragments add up to the frame's.
+                let mut quarters = 0;
+                for (k, (x0, y0, w, h)) in [
+                    (0, 0, 97, 61),
+                    (3, 5, 30, 17),
+                    (29, 1, 7, 9),
+                    (50, 40, 47, 21),
+                    (90, 0, 7, 61),
+                    (13, 13, 8, 8),
+                    (2, 20, 9, 11),
+                    (40, 3, 15, 20),
+                    (60, 30, 16, 16),
+                    (20, 44, 17, 12),
+                    (61, 7, 1, 1),
+                    (0, 0, 50, 30),
+                    (50, 0, 47, 30),
+                    (0, 30, 50, 31),
+                    (50, 30, 47, 31),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    let (mut td, mut ti) =
+                        (vec![1.0f32; w * h], vec![VisibilityBuffer::NONE; w * h]);
+                    let mut tile = Band {
+                        depth: &mut td,
+                        id: &mut ti,
+                        width: w,
+                        x0,
+                        y0,
+                        y1: y0 + h as i32,
+                        blocks,
+                        occlusion,
+                    };
+                    let n: usize = tris.iter().map(|t| draw_tri(t, &wide, &mut tile)).sum();
+                    if k >= 11 {
+                        quarters += n;
+                    }
+                    for y in 0..h {
+                        for x in 0..w {
+                            let f = (y0 as usize + y) * fw + x0 as usize + x;
+                            assert_eq!(
+                                (ti[y * w + x], td[y * w + x].to_bits()),
+                                (id[f], depth[f].to_bits()),
+                                "{blocks:?} tile at ({x0}, {y0}) {w}x{h}, pixel ({x}, {y})"
+                            );
+                        }
                     }
                 }
+                if !occlusion {
+                    assert_eq!(quarters, fragments, "{blocks:?}");
+                }
+                tested.push(fragments);
             }
-            assert_eq!(quarters, fragments, "{blocks:?}");
+            assert!(
+                tested.iter().all(|&f| f == tested[0]),
+                "{occlusion:?}: {tested:?}"
+            );
+            if occlusion {
+                assert!(tested[0] < all, "{} of {all}", tested[0]);
+            } else {
+                all = tested[0];
+            }
         }
     }
 }
