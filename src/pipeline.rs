@@ -701,7 +701,7 @@ mod tests {
 
     /// Keeping no depth ([`FrameConfig::keep_depth`] off, the default) changes only the depth
     /// column: the picture and the ids are the same bits as with it, on 1, 2 and 3 threads (the
-    /// z-buffer's one-thread and banded passes), frame after frame in one [`Frame`], switching
+    /// z-buffer's bands one after another and in parallel), frame after frame in one [`Frame`], switching
     /// back and forth; the depths are the z-buffer's and the reference scan's when kept and
     /// empty when not, for the z-buffer, while the other algorithms fill them either way.
     #[test]

@@ -48,7 +48,7 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
     for (threads, pool) in [1, 2].into_iter().zip(&pools) {
         let mut v = VisibilityBuffer::new(FrameSize::new(3, 5).unwrap());
         let s = pool.install(|| zbuffer::render_into(tris, selection, &mut v));
-        outs.push((format!("{threads} threads"), v, s));
+        outs.push((format!("{threads} threads"), v, s, true));
     }
     for blocks in [
         BlockWidth::Auto,
@@ -80,10 +80,10 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
             let what = format!(
                 "{blocks:?} blocks, parallel {parallel}, occlusion {occlusion_test}, keep depth {keep_depth}"
             );
-            outs.push((what, v, s));
+            outs.push((what, v, s, occlusion_test));
         }
     }
-    for (what, v, s) in &outs {
+    for (what, v, s, occlusion_test) in &outs {
         assert_eq!(v.size(), reference.size(), "{name} {what}: size");
         assert_eq!(
             v.id, reference.id,
@@ -98,7 +98,13 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
                 "{name} {what}: depth bits differ"
             );
         }
-        if what.contains("occlusion false") {
+        // outs[0] is one thread with the default config (the test on).
+        assert_eq!(
+            (s.bin_entries, s.tile_accepts),
+            (outs[0].2.bin_entries, outs[0].2.tile_accepts),
+            "{name} {what}: bins depend on the config"
+        );
+        if !occlusion_test {
             assert_eq!(counters(s), counters(&rs), "{name} {what}: counters differ");
             assert_eq!(s.tile_rejects, 0, "{name} {what}: rejects without the test");
         } else {
@@ -111,7 +117,6 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
             if s.tile_rejects == 0 {
                 assert_eq!(s.fragments, rs.fragments, "{name} {what}: fragments");
             }
-            // outs[0] is one thread with the default config (the test on).
             assert_eq!(
                 *s, outs[0].2,
                 "{name} {what}: stats depend on the thread count or the block width"
@@ -415,6 +420,8 @@ fn concurrent_renders_agree() {
 /// reference's less theirs) and in front of it, each nearer than all before it, or as near
 /// with a lower row (none rejected: they could win pixels), in frames of two bands and of five
 /// (the small triangles straddle their borders); a frame narrower than a block has no test.
+/// (Hidden and front triangles come in pairs at one place, so no band sees the eight misses in
+/// a row that would start the test's back-off.)
 #[test]
 fn occlusion_test_rejects_what_lies_behind() {
     for (w, h) in [(150, 90), (640, 300), (7, 90)] {
@@ -442,23 +449,15 @@ fn occlusion_test_rejects_what_lies_behind() {
         }
         list.push(([px(0, 0), px(wi, 0), px(0, hi)], [0.5; 3]));
         list.push(([px(wi, 0), px(wi, hi), px(0, hi)], [0.5; 3]));
+        // Pairs at the same place (so every band sees them alternate: the back-off never
+        // starts) on flat planes: one behind the quad, then one in front of everything drawn
+        // before it.
         let mut hidden = Vec::new();
-        for k in 0..400 {
-            // Behind: gentle depth slopes, so the plane stays behind the quad over the whole
-            // box the test reads (a steep one could reach nearer at a corner of its box, outside
-            // the triangle, and rightly not be rejected).
-            let z = if k % 2 == 0 {
-                let base = rng.range(0.51, 0.99);
-                [0; 3].map(|_| base + rng.range(0.0, 0.002))
-            } else {
-                // In front: each nearer than everything drawn before it, so none is rejected.
-                let base = 0.45 - k as f32 * 0.001;
-                [0; 3].map(|_| base + rng.range(0.0, 0.0002))
-            };
-            if k % 2 == 0 {
-                hidden.push(list.len() as u32);
-            }
-            list.push(small(&mut rng, z));
+        for k in 0..200 {
+            let (xy, _) = small(&mut rng, [0.0; 3]);
+            hidden.push(list.len() as u32);
+            list.push((xy, [rng.range(0.51, 0.99); 3]));
+            list.push((xy, [0.45 - k as f32 * 0.002; 3]));
         }
         let t = table(size, &list);
         // The quad first, then the tied ones, then the rest.
@@ -487,4 +486,46 @@ fn occlusion_test_rejects_what_lies_behind() {
             assert!(s.tile_rejects > 0, "{s:?}");
         }
     }
+}
+
+/// Ties at the margin of the occlusion test's bound: small triangles on the plane of a quad
+/// under the whole frame (their vertices' depths from the same plane, nearly flat, so their
+/// computed depths tie with the quad's or miss it by an ulp or two), drawn after it with lower
+/// rows: wherever one ties or is nearer it must win, so none may be rejected where it wins a
+/// pixel — `check` compares every pixel with the reference, with and without the test.
+#[test]
+fn occlusion_ties_on_one_plane() {
+    let size = FrameSize::new(200, 120).unwrap();
+    let plane = |p: IVec2| {
+        let (x, y) = (f64::from(p.x) / 256.0, f64::from(p.y) / 256.0);
+        (0.5 + 3e-9 * x - 2e-9 * y) as f32
+    };
+    let mut rng = Rng::new(77);
+    let mut list = Vec::new();
+    for _ in 0..600 {
+        let c = IVec2::new(
+            rng.range(0.0, 200.0 * 256.0) as i32,
+            rng.range(0.0, 120.0 * 256.0) as i32,
+        );
+        let v = [0; 3].map(|_| {
+            c + IVec2::new(
+                rng.range(-1200.0, 1200.0) as i32,
+                rng.range(-1200.0, 1200.0) as i32,
+            )
+        });
+        list.push((v, v.map(plane)));
+    }
+    let quad = [
+        [px(0, 0), px(200, 0), px(0, 120)],
+        [px(200, 0), px(200, 120), px(0, 120)],
+    ];
+    for q in quad {
+        list.push((q, q.map(plane)));
+    }
+    let t = table(size, &list);
+    let mut order = vec![600, 601];
+    order.extend(0..600);
+    let v = check("ties on one plane", &t, &order);
+    let small = v.id.iter().filter(|&&i| i < 600).count();
+    assert!(small > 1000, "the small triangles should win ties: {small}");
 }

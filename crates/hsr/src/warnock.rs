@@ -1719,7 +1719,10 @@ impl<'a> Worker<'a> {
                 y0,
                 y1,
                 blocks: BlockWidth::Auto,
-                occlusion: true,
+                // (Candidates are drawn nearest bound first with the far test above; the
+                // z-buffer's occlusion test measured level here, and off, every candidate drawn
+                // counts in `pixel_depth_tests`.)
+                occlusion: false,
             };
             // The largest depth now in the strip (background counts as 1.0): a candidate
             // whose depth lower bound exceeds it cannot be the nearest at any pixel, so it is

@@ -26,9 +26,10 @@
 //! 2. **Bands** ([`raster`]): one rayon task per band (one after another with one thread or
 //!    [`ZBufferConfig::parallel`] off; a contiguous slice of both buffers —
 //!    or, when the caller keeps no depth ([`ZBufferConfig::keep_depth`]), of the ids and a
-//!    depth buffer of the task's thread that stays in its cache — cleared first), the bands
-//!    with the most bin entries first, so the pass ends on light bands and the threads finish close together (on FlightHelmet at 1080p, 2 threads,
-//!    the workers slept a quarter less often per pass). A triangle whose box is at most
+//!    depth buffer of the task's thread that stays in its cache — cleared first); in parallel,
+//!    the bands with the most bin entries first, so the pass ends on light bands and the
+//!    threads finish close together (on FlightHelmet at 1080p, 2 threads, the workers slept a
+//!    quarter less often per pass). A triangle whose box is at most
 //!    [`bin::SPAN_MIN_WIDTH`] pixels wide is stepped row by row in lane blocks aligned to
 //!    multiples of their width (neighbours' blocks then overlap exactly or not at all, which
 //!    keeps store-to-load forwarding working), with the three `i32` edge tests, exact depths
@@ -44,9 +45,13 @@
 //! Depth is evaluated per pixel with exactly the expression of [`TriangleSetup::depth_at`]
 //! (never stepped incrementally, which would change bits), coverage is the exact integer edge test
 //! of the shared setup, and each pixel sees the same fragments in the same order as the reference
-//! scan ([`render_reference`]), so the result — depth bits, ids and the triangle and write
-//! counts — is identical to it, and every statistic is the same for any thread count (the
-//! fragment count too is the reference's with the occlusion test off).
+//! scan ([`render_reference`]) — less those of triangles the occlusion test proves cannot win it
+//! — so the result — depth bits, ids and the triangle and write counts — is identical to it, and
+//! every statistic is the same for any thread count (the fragment count too is the reference's
+//! with the occlusion test off).
+//!
+//! Boxes of at most [`bin::TINY_BOX`] pixels that cover no pixel centre are dropped at setup (in
+//! the lane blocks after their depth plane is computed with the others', one at a time before).
 //!
 //! # Occlusion test
 //! Before a small triangle is drawn into a band, the largest depth in its box there is compared

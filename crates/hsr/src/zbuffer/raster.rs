@@ -327,6 +327,7 @@ fn draw_one<const L: usize, const PAIRS: bool>(
         false
     }
 }
+
 /// Whether the triangle lies behind every depth in its box's rows `ya..yb` (within the band):
 /// the largest depth there is below a lower bound of every depth the kernels compute in the
 /// box, so none of its fragments can pass the depth test ([`resolve`]: a fragment must be
@@ -336,8 +337,10 @@ fn draw_one<const L: usize, const PAIRS: bool>(
 ///
 /// The bound: the kernels' depth `(z0 + dzdx·x) + dzdy·y` (offsets from the box origin,
 /// exact in `f32`) is within `3u·S` of its exact value, `S = |z0| + |dzdx|·(w − 1) +
-/// |dzdy|·(h − 1)` over the `w × h` box and `u = 2⁻²⁴` (three roundings of partial sums
-/// bounded by `S`); the exact plane's minimum over the box is at a corner. The bound takes
+/// |dzdy|·(h − 1)` over the `w × h` box and `u = 2⁻²⁴` (four roundings: two products, whose
+/// errors add to at most `u·S`, and two sums bounded by `S`; products of an `f32` and a small
+/// integer, and sums, are exact where they fall among subnormals); the exact plane's minimum
+/// over the box is at a corner. The bound takes
 /// `8u·S` off that minimum (computed in `f64`), so it is below every computed depth. Only a
 /// positive bound rejects (a non-finite plane's NaN bound, or one at or below 0, none), so
 /// lanes outside the box can take 0.0 in the maximum without changing the answer: the result
