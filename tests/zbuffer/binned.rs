@@ -50,13 +50,7 @@ fn check(name: &str, tris: &ScreenTriangles, selection: &[u32]) -> VisibilityBuf
         let s = pool.install(|| zbuffer::render_into(tris, selection, &mut v));
         outs.push((format!("{threads} threads"), v, s, true));
     }
-    for blocks in [
-        BlockWidth::Auto,
-        BlockWidth::Four,
-        BlockWidth::Eight,
-        BlockWidth::Sixteen,
-        BlockWidth::EightByTwo,
-    ] {
+    for blocks in BlockWidth::ALL {
         for (parallel, keep_depth, occlusion_test) in [
             (false, true, true),
             (true, true, true),

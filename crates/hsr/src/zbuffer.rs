@@ -121,6 +121,17 @@ pub enum BlockWidth {
     EightByTwo,
 }
 
+impl BlockWidth {
+    /// Every choice, for tests and benches that compare them.
+    pub const ALL: [BlockWidth; 5] = [
+        BlockWidth::Auto,
+        BlockWidth::Four,
+        BlockWidth::Eight,
+        BlockWidth::Sixteen,
+        BlockWidth::EightByTwo,
+    ];
+}
+
 /// What the z-buffer did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ZBufferStats {

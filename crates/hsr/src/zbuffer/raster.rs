@@ -340,8 +340,8 @@ fn draw_one<const L: usize, const PAIRS: bool>(
 /// |dzdy|·(h − 1)` over the `w × h` box and `u = 2⁻²⁴` (four roundings: two products, whose
 /// errors add to at most `u·S`, and two sums bounded by `S`; products of an `f32` and a small
 /// integer, and sums, are exact where they fall among subnormals); the exact plane's minimum
-/// over the box is at a corner. The bound takes
-/// `8u·S` off that minimum (computed in `f64`), so it is below every computed depth. Only a
+/// over the box is at a corner. The bound takes [`DEPTH_MARGIN`]`·S` (`8u·S`) off that minimum
+/// (computed in `f64`), so it is below every computed depth. Only a
 /// positive bound rejects (a non-finite plane's NaN bound, or one at or below 0, none), so
 /// lanes outside the box can take 0.0 in the maximum without changing the answer: the result
 /// is a function of the box's depths alone, the same for every block width.
@@ -355,15 +355,13 @@ fn occluded<const L: usize>(tri: &Tri, band: &Band<'_>, (ya, yb): (i32, i32)) ->
     let (w, h) = (f64::from(b.x1 - b.x0 - 1), f64::from(b.y1 - b.y0 - 1));
     let (z0, gx, gy) = (f64::from(tri.z0), f64::from(tri.dzdx), f64::from(tri.dzdy));
     let size = z0.abs() + gx.abs() * w + gy.abs() * h;
-    let bound =
-        z0 + (gx * w).min(0.0) + (gy * h).min(0.0) - size * f64::from(8.0 * f32::EPSILON / 2.0);
+    let bound = z0 + (gx * w).min(0.0) + (gy * h).min(0.0) - size * DEPTH_MARGIN;
     let (xa, xb) = columns(tri, band);
     if bound.is_nan() || bound <= 0.0 || xa >= xb || ya >= yb {
         // (An empty box: outside a tile's columns or rows, nothing to draw or reject.)
         return false;
     }
     let (width, bx) = (band.width, band.x0);
-    let mut far = f32::NEG_INFINITY;
     let lane: [i32; L] = std::array::from_fn(|k| k as i32);
     let last_start = bx + (width - L) as i32;
     let mut m = [0f32; L];
@@ -386,10 +384,24 @@ fn occluded<const L: usize>(tri: &Tri, band: &Band<'_>, (ya, yb): (i32, i32)) ->
             nominal += L as i32;
         }
     }
-    for v in m {
-        far = if v > far { v } else { far };
-    }
+    let far = m.into_iter().fold(0f32, |a, v| if v > a { v } else { a });
     f64::from(far) < bound
+}
+
+/// [`occluded`]'s margin per unit of the plane's magnitude: `8u`, `u = 2⁻²⁴` the unit roundoff
+/// of `f32`.
+const DEPTH_MARGIN: f64 = 8.0 * (f32::EPSILON as f64 / 2.0);
+
+/// The lane kernels' first step: whether `tri`'s rows `ya..yb` in `band` are skipped, tested
+/// by [`occluded`] where [`Band::occlusion`] is on and the band's back-off ([`Totals`]) allows.
+#[inline(always)]
+fn skip_occluded<const L: usize>(
+    tri: &Tri,
+    rows: (i32, i32),
+    band: &Band<'_>,
+    total: &mut Totals,
+) -> bool {
+    band.occlusion && total.test_next() && total.tested(occluded::<L>(tri, band, rows))
 }
 
 /// Each edge's change from a block's first pixel to its lane `k`, for blocks `w` columns wide
@@ -416,7 +428,7 @@ fn lanes_rows<const L: usize>(
     band: &mut Band<'_>,
     total: &mut Totals,
 ) {
-    if band.occlusion && total.test_next() && total.tested(occluded::<L>(tri, band, (ya, yb))) {
+    if skip_occluded::<L>(tri, (ya, yb), band, total) {
         return;
     }
     let mut local = Counts::<L>::default();
@@ -478,7 +490,7 @@ fn lanes_rows<const L: usize>(
 fn lanes_pairs(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut Totals) {
     const W: usize = LANES;
     const L: usize = 2 * LANES;
-    if band.occlusion && total.test_next() && total.tested(occluded::<W>(tri, band, (ya, yb))) {
+    if skip_occluded::<W>(tri, (ya, yb), band, total) {
         return;
     }
     let mut local = Counts::<L>::default();
@@ -802,13 +814,7 @@ mod tests {
         let mut all = 0;
         for occlusion in [false, true] {
             let mut tested = Vec::new();
-            for blocks in [
-                BlockWidth::Auto,
-                BlockWidth::Four,
-                BlockWidth::Eight,
-                BlockWidth::Sixteen,
-                BlockWidth::EightByTwo,
-            ] {
+            for blocks in BlockWidth::ALL {
                 let (mut depth, mut id) =
                     (vec![1.0f32; fw * fh], vec![VisibilityBuffer::NONE; fw * fh]);
                 let mut frame = Band {
