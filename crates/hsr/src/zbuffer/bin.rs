@@ -48,7 +48,9 @@ impl Bands {
     /// and 64 rows (32 at 1920 pixels across). Half that size measured 4–7 % slower on
     /// FlightHelmet at 1080p and 4K, since more triangles straddle two bands and are drawn
     /// twice. Larger bands are fewer (8 at 640 × 480, 34 at 1920 × 1080), which would limit the
-    /// balance of work across many more than 8 threads.
+    /// balance of work across many more than 8 threads. On an AMD EPYC Zen 3 (512 KiB of L2 a
+    /// core, which a 1080p band of ids and depths fills), the ids-only pass on FlightHelmet at
+    /// 1080p, 2 threads, binaries alternating: bands of 16 rows 1.10×, of 64 rows 0.99×.
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
         let (w, h) = (size.width() as i32, size.height() as i32);
