@@ -478,16 +478,19 @@ fn finite(
 
 /// Area-weighted vertex normals: each face adds its unnormalised cross product (twice its area
 /// times its unit normal) to its three vertices, and the sums are normalised. Vertices used by no
-/// face, or only by degenerate faces, get +Y.
+/// face, or only by degenerate faces, get +Y. A face with a vertex index out of range adds
+/// nothing ([`Scene::validate`] reports it).
 #[must_use]
 pub fn area_weighted_normals(position: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut sum = vec![Vec3::ZERO; position.len()];
     for &[a, b, c] in triangles {
-        let (pa, pb, pc) = (
-            position[a as usize],
-            position[b as usize],
-            position[c as usize],
-        );
+        let (Some(&pa), Some(&pb), Some(&pc)) = (
+            position.get(a as usize),
+            position.get(b as usize),
+            position.get(c as usize),
+        ) else {
+            continue;
+        };
         let n = (pb - pa).cross(pc - pa);
         if n.is_finite() {
             sum[a as usize] += n;
@@ -502,6 +505,8 @@ pub fn area_weighted_normals(position: &[Vec3], triangles: &[[u32; 3]]) -> Vec<V
 #[derive(Clone, Debug, Default)]
 pub struct SceneBuilder {
     scene: Scene,
+    /// The first mesh that could not be added, reported by [`SceneBuilder::build`].
+    error: Option<SceneError>,
 }
 
 impl SceneBuilder {
@@ -531,12 +536,16 @@ impl SceneBuilder {
     }
 
     /// Appends a mesh (already in world space) with its own vertices and computed normals.
+    /// A mesh with an index out of its own vertices is left out, and [`SceneBuilder::build`]
+    /// reports it ([`SceneError::VertexOutOfRange`] with the mesh's index and vertex count);
+    /// NaN or infinite positions are reported there too.
     pub fn add_mesh(&mut self, mesh: &Mesh, material: MaterialId, double_sided: bool) -> &mut Self {
         self.add_mesh_transformed(mesh, Mat4::IDENTITY, material, double_sided)
     }
 
     /// Appends a mesh transformed by `transform`; a transform that mirrors (negative determinant)
-    /// flips the winding so front faces stay counter-clockwise.
+    /// flips the winding so front faces stay counter-clockwise. Indices are checked as in
+    /// [`SceneBuilder::add_mesh`].
     pub fn add_mesh_transformed(
         &mut self,
         mesh: &Mesh,
@@ -544,6 +553,23 @@ impl SceneBuilder {
         material: MaterialId,
         double_sided: bool,
     ) -> &mut Self {
+        // An index past the mesh's own vertices would name another mesh's (or overflow): the
+        // mesh is left out and `build` reports the first such index.
+        let count = mesh.positions.len();
+        let first_row = self.scene.triangles.len();
+        let bad = mesh.indices.iter().enumerate().find_map(|(k, tri)| {
+            tri.iter()
+                .find(|&&i| i as usize >= count)
+                .map(|&vertex| SceneError::VertexOutOfRange {
+                    triangle: first_row + k,
+                    vertex,
+                    vertices: count,
+                })
+        });
+        if let Some(e) = bad {
+            self.error.get_or_insert(e);
+            return self;
+        }
         let base = self.scene.vertices.position.len() as u32;
         let node = self.node_count();
         let positions: Vec<Vec3> = mesh
@@ -591,9 +617,69 @@ impl SceneBuilder {
     /// Validates and returns the scene.
     ///
     /// # Errors
-    /// See [`Scene::validate`].
+    /// The first mesh left out for an index out of its vertices
+    /// ([`SceneBuilder::add_mesh`]), else see [`Scene::validate`].
     pub fn build(self) -> Result<Scene, SceneError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
         self.scene.validate()?;
         Ok(self.scene)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Mesh {
+        Mesh { positions, indices }
+    }
+
+    fn corner() -> Vec<Vec3> {
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y]
+    }
+
+    /// An index past a mesh's vertices is an error from `build`, not a panic, and not a
+    /// reference to the vertices of a mesh added after it.
+    #[test]
+    fn builder_reports_an_index_out_of_its_mesh() {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        b.add_mesh(&mesh(corner(), vec![[0, 1, 2]]), m, false);
+        b.add_mesh(&mesh(corner(), vec![[0, 1, 2], [0, 5, 1]]), m, false);
+        b.add_mesh(&mesh(vec![Vec3::Z; 8], vec![[0, 1, 2]]), m, false);
+        b.add_mesh(&mesh(corner(), vec![[0, 1, u32::MAX]]), m, false);
+        assert_eq!(
+            b.build().unwrap_err(),
+            SceneError::VertexOutOfRange {
+                triangle: 2,
+                vertex: 5,
+                vertices: 3
+            }
+        );
+    }
+
+    #[test]
+    fn builder_reports_positions_that_are_not_finite() {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        b.add_mesh(
+            &mesh(vec![Vec3::ZERO, Vec3::NAN, Vec3::Y], vec![[0, 1, 2]]),
+            m,
+            false,
+        );
+        assert!(matches!(
+            b.build().unwrap_err(),
+            SceneError::NotFinite { .. }
+        ));
+    }
+
+    #[test]
+    fn normals_skip_faces_with_an_index_out_of_range() {
+        let n = area_weighted_normals(&corner(), &[[0, 1, 9], [0, 1, 2]]);
+        assert_eq!(n, vec![Vec3::Z; 3]);
+        let n = area_weighted_normals(&corner(), &[[7, 1, 2]]);
+        assert_eq!(n, vec![Vec3::Y; 3]);
     }
 }
