@@ -149,3 +149,43 @@ fn empty_selection_and_near_plane() {
         agreement::check_contract(ContractKind::Raycast, &a).unwrap();
     }
 }
+
+/// Found by the `render` fuzz target: a triangle with an edge exactly on a column of pixel
+/// centres, clipped into two pieces by the left side of the view. The fill rule leaves the
+/// centres on that (right) edge uncovered; the rays hit the triangle there, and with no piece
+/// covering the centre ray casting writes the source's lowest row — the other piece, whose own
+/// edges are pixels away. The mismatches are edge mismatches of the source triangle.
+#[test]
+fn rays_on_a_clipped_triangles_edge_are_edge_mismatches() {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    let mesh = procedural::Mesh {
+        positions: vec![
+            Vec3::new(2.03125, -3.3125, -3.3125),
+            Vec3::new(2.8125, 0.0, 0.0),
+            Vec3::new(0.0, 0.8125, 0.0),
+        ],
+        indices: vec![[2, 0, 1]],
+    };
+    b.add_mesh(&mesh, m, true);
+    let scene = b.build().unwrap();
+    let camera = Camera::look_at(
+        Vec3::new(0.0625, 0.0, 0.0),
+        Vec3::new(3.65625, 0.03125, 0.0),
+        Vec3::Y,
+        Projection::Parallel {
+            height: 2.4375,
+            near: -2.0,
+            far: 4.875,
+        },
+        FrameSize::new(33, 34).unwrap(),
+    );
+    let tris = geometry::transform(&scene, &camera);
+    assert_eq!(tris.len(), 2, "the triangle is clipped into two pieces");
+    let rows = all_rows(&tris);
+    let reference = zbuffer::render(&tris, &rows);
+    let (vis, _) = raycast::render(&scene, &camera, &tris, &rows, &RaycastConfig::default());
+    let a = agreement::compare(&tris, &reference, &vis);
+    assert!(a.edge > 0, "the case no longer arises: {}", a.json());
+    agreement::check_contract(ContractKind::Raycast, &a).unwrap();
+}

@@ -14,7 +14,10 @@
 //!   neighbourhood: an intersection (or split) line, where depth sort may disagree;
 //! - **edge** — the centre lies within one pixel of an edge of either triangle: where a ray caster's
 //!   floating-point test and the fixed-point fill rule may disagree (this includes a row drawn
-//!   where it does not cover the pixel at all, near its edge);
+//!   where it does not cover the pixel at all, near its edge). The edges of a clipped triangle
+//!   are those of all its pieces (the rows of one source next to each other in the table): a
+//!   ray that grazes the source triangle's edge where no piece covers the centre is written as
+//!   the source's lowest row, which may be another piece than the one whose edge it grazed;
 //! - **unexplained** — anything else (also ids that are not rows of the table).
 //!
 //! [`check_contract`] then says whether an algorithm stayed within its contract. [`cases`] holds
@@ -200,8 +203,9 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
             return Mismatch::Intersection;
         }
     }
-    let near_edge =
-        |id: u32| id != VisibilityBuffer::NONE && edge_distance(tris, id as usize, x, y) <= 1.0;
+    let near_edge = |id: u32| {
+        id != VisibilityBuffer::NONE && source_edge_distance(tris, id as usize, x, y) <= 1.0
+    };
     if near_edge(r) || near_edge(o) {
         return Mismatch::Edge;
     }
@@ -240,6 +244,23 @@ fn near_plane_crossing(a: &TriangleSetup, b: &TriangleSetup, x: i32, y: i32) -> 
     let sign = |x: i32, y: i32| (a.depth_at(x, y) - b.depth_at(x, y)).partial_cmp(&0.0);
     let s0 = sign(x, y);
     (-1..=1).any(|dy| (-1..=1).any(|dx| sign(x + dx, y + dy) != s0))
+}
+
+/// Distance in pixels from pixel `(x, y)`'s centre to the nearest edge segment of row `row` or
+/// of a row next to it with the same source triangle (the pieces of a clipped triangle).
+fn source_edge_distance(tris: &ScreenTriangles, row: usize, x: i32, y: i32) -> f64 {
+    let source = tris.source[row];
+    let first = (0..row)
+        .rev()
+        .take_while(|&r| tris.source[r] == source)
+        .last()
+        .unwrap_or(row);
+    let end = (row + 1..tris.len())
+        .find(|&r| tris.source[r] != source)
+        .unwrap_or(tris.len());
+    (first..end)
+        .map(|r| edge_distance(tris, r, x, y))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Distance in pixels from pixel `(x, y)`'s centre to the nearest edge segment of row `row`.
