@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs the prism-io fuzz target for a bounded time (default 60 s) when cargo-fuzz is installed;
+# Runs the fuzz targets for a bounded time each (default 60 s) when cargo-fuzz is installed;
 # otherwise says so and exits 0, so CI can call it unconditionally.
 # Usage: .ci/fuzz.sh [seconds]
 set -euo pipefail
@@ -26,7 +26,7 @@ else
 fi
 
 corpus="fuzz/corpus/gltf_load"
-mkdir -p "$corpus"
+mkdir -p "$corpus" fuzz/corpus/render
 # Seed with the shared models when this checkout has them (small files only).
 for shared in "$root/shared/models" "$root/../shared/models"; do
     if [ -d "$shared" ]; then
@@ -35,5 +35,9 @@ for shared in "$root/shared/models" "$root/../shared/models"; do
     fi
 done
 
-cargo "${toolchain[@]}" fuzz run "${sanitizer[@]}" --fuzz-dir fuzz gltf_load "$corpus" -- \
-    -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10
+# Each target for the given time: the glTF loader, then the renderer on scenes built from the
+# bytes (every hidden-surface algorithm against the z-buffer's contract).
+for target in gltf_load render; do
+    cargo "${toolchain[@]}" fuzz run "${sanitizer[@]}" --fuzz-dir fuzz "$target" "fuzz/corpus/$target" -- \
+        -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10
+done
