@@ -438,3 +438,24 @@ fn obj_with_mtl_materials() {
             .all(|n| *n == glam::Vec3::Z)
     );
 }
+
+/// From memory with no base directory, an OBJ's `mtllib` is not read: the default grey, the
+/// same triangles as from the file.
+#[test]
+fn obj_from_memory_reads_no_mtl() {
+    let text = "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n";
+    std::fs::write(tmp("quad2.mtl"), "newmtl red\nKd 0.9 0.1 0.1\n").unwrap();
+    let loaded = prism_io::obj::load_slice(text.as_bytes(), None).unwrap();
+    assert_eq!(loaded.scene.triangles.len(), 2);
+    assert_eq!(loaded.scene.materials.name, vec!["OBJ default".to_owned()]);
+    let path = tmp("quad2.obj");
+    std::fs::write(&path, text.replace("quad.mtl", "quad2.mtl")).unwrap();
+    let from_file = prism_io::load(&path).unwrap();
+    assert_eq!(
+        from_file.scene.triangles.vertices,
+        loaded.scene.triangles.vertices
+    );
+    assert_eq!(from_file.scene.materials.name, vec!["red".to_owned()]);
+    let err = prism_io::obj::load_slice(b"v 0 0 0\nf 1 2 9\n", None).unwrap_err();
+    assert!(err.to_string().contains("<memory>"), "{err}");
+}

@@ -10,7 +10,7 @@
 //! that use them are dropped and counted).
 
 use std::io::BufReader;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use prism_core::scene::area_weighted_normals;
@@ -33,6 +33,28 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         source,
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
+    load_impl(&bytes, Some(base), file)
+}
+
+/// Loads OBJ text from memory. The `.mtl` files it names are read relative to `base_dir`; with
+/// `None`, none is read and every model gets the default grey. Errors name the file
+/// `<memory>`.
+///
+/// ```
+/// let loaded = prism_io::obj::load_slice(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", None).unwrap();
+/// assert_eq!(loaded.scene.triangles.len(), 1);
+/// // A face naming a vertex that does not exist: a clear error, no panic.
+/// assert!(prism_io::obj::load_slice(b"v 0 0 0\nf 1 2 3\n", None).is_err());
+/// ```
+///
+/// # Errors
+/// As [`load`], less the read error.
+pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Loaded, IoError> {
+    let file = base_dir.map_or_else(|| PathBuf::from("<memory>"), |b| b.join("<memory>"));
+    load_impl(bytes, base_dir, file)
+}
+
+fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded, IoError> {
     // The update stays: tobj's `merging`/`reordering` features (which another crate may enable)
     // add fields.
     #[allow(clippy::needless_update)]
@@ -44,8 +66,9 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
         ..Default::default()
     };
     let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| {
-            tobj::load_mtl(base.join(mtl))
+        tobj::load_obj_buf(&mut BufReader::new(bytes), &options, |mtl| match base {
+            Some(base) => tobj::load_mtl(base.join(mtl)),
+            None => Err(tobj::LoadError::OpenFileFailed),
         })
         .map_err(|e| IoError::Obj {
             file: file.clone(),
