@@ -620,3 +620,51 @@ fn paint_order_and_buffer_do_not_depend_on_the_thread_count() {
         assert_eq!(one.2, four.2);
     }
 }
+
+/// Found by the `render` fuzz target: a triangle clipped at the far plane, whose depth plane
+/// passes 1.0 at covered pixel centres along an edge once its vertices are snapped. Those
+/// fragments lie behind the cleared buffer, so the z-buffer leaves the pixels background; the
+/// painter, which paints without a depth test, must leave them too.
+#[test]
+fn fragments_beyond_the_far_plane_stay_background() {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    let mesh = procedural::Mesh {
+        positions: vec![
+            Vec3::new(2.03125, -3.3125, 0.1875),
+            Vec3::new(2.8125, 1.40625, 0.0),
+            Vec3::ZERO,
+        ],
+        indices: vec![[0, 2, 1]],
+    };
+    b.add_mesh(&mesh, m, true);
+    let scene = b.build().unwrap();
+    let camera = Camera::look_at(
+        Vec3::ZERO,
+        Vec3::ZERO,
+        Vec3::Y,
+        Projection::Parallel {
+            height: 0.0625,
+            near: -1.484375,
+            far: 0.0,
+        },
+        FrameSize::new(63, 33).unwrap(),
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let rows = all(&tris);
+    // The case arises: covered centres whose depth is beyond 1.0.
+    let beyond = (0..tris.len())
+        .filter_map(|r| TriangleSetup::new(&tris, r))
+        .map(|s| {
+            let b = s.bbox;
+            (b.y0..b.y1)
+                .flat_map(|y| (b.x0..b.x1).map(move |x| (x, y)))
+                .filter(|&(x, y)| s.covers(x, y) && s.depth_at(x, y) > 1.0)
+                .count()
+        })
+        .sum::<usize>();
+    assert!(beyond > 0, "no fragment beyond the far plane");
+    let reference = zbuffer::render(&tris, &rows);
+    let (vis, _) = painter::render(&tris, &rows, &PainterConfig::default());
+    assert_eq!(vis.id, reference.id);
+}

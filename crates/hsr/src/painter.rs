@@ -66,8 +66,11 @@
 //! painted in list order *with* a per-pixel depth test ([`VisibilityBuffer::test_and_set`]) against
 //! what is already in the buffer: the z-buffer's answer for the rest.
 //!
-//! Painting otherwise overwrites (no depth test); the depth column still receives each painted
-//! piece's depth so the buffer can be compared with the z-buffer's.
+//! Painting otherwise overwrites (no depth test) — except that a fragment must beat the cleared
+//! buffer, as in the z-buffer: one whose depth lies beyond the far plane (1.0, which a covered
+//! centre near a far-clipped edge can pass once snapping has moved the plane) or is NaN is not
+//! painted; the depth column still receives each painted piece's depth so the buffer can be
+//! compared with the z-buffer's.
 //!
 //! # Layout for speed
 //! Profiling FlightHelmet (53k front faces at 1920×1080) showed the time in three places: the
@@ -1117,7 +1120,16 @@ impl<'a> Sorter<'a> {
                     covered += 1;
                     let k = line + x as usize;
                     let d = setup.depth_at(x, y);
-                    if !depth_test || VisibilityBuffer::closer(d, row, depths[k], ids[k]) {
+                    // Without the depth test a fragment still has to beat the cleared buffer:
+                    // one beyond the far plane (a covered centre whose plane, moved by the
+                    // snapping, passes 1.0 there) or with a NaN depth stays background, as in
+                    // the z-buffer.
+                    let (cur_depth, cur_id) = if depth_test {
+                        (depths[k], ids[k])
+                    } else {
+                        (1.0, VisibilityBuffer::NONE)
+                    };
+                    if VisibilityBuffer::closer(d, row, cur_depth, cur_id) {
                         ids[k] = row;
                         depths[k] = d;
                         written += 1;
