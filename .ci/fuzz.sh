@@ -25,19 +25,19 @@ else
     sanitizer=(-s none)
 fi
 
-corpus="fuzz/corpus/gltf_load"
-mkdir -p "$corpus" fuzz/corpus/render
-# Seed with the shared models when this checkout has them (small files only).
+mkdir -p fuzz/corpus/gltf_load fuzz/corpus/obj_load fuzz/corpus/render
+# Seed the loaders with the shared models when this checkout has them (small files only).
 for shared in "$root/shared/models" "$root/../shared/models"; do
     if [ -d "$shared" ]; then
-        find "$shared" \( -name '*.gltf' -o -name '*.glb' \) -size -512k -exec cp -n {} "$corpus/" \;
+        find "$shared" \( -name '*.gltf' -o -name '*.glb' \) -size -512k -exec cp -n {} fuzz/corpus/gltf_load/ \;
+        find "$shared" -name '*.obj' -size -512k -exec cp -n {} fuzz/corpus/obj_load/ \;
         break
     fi
 done
 
-# Each target for the given time: the glTF loader, then the renderer on scenes built from the
-# bytes (every hidden-surface algorithm against the z-buffer's contract).
-for target in gltf_load render; do
+# Each target for the given time: the glTF and OBJ loaders, then the renderer on scenes built
+# from the bytes (every hidden-surface algorithm against the z-buffer's contract).
+for target in gltf_load obj_load render; do
     cargo "${toolchain[@]}" fuzz run "${sanitizer[@]}" --fuzz-dir fuzz "$target" "fuzz/corpus/$target" -- \
         -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10
 done
