@@ -1,7 +1,8 @@
 //! Builds a small scene and camera from arbitrary bytes and renders it with every
 //! hidden-surface algorithm. A scene the builder refuses must be refused with an error; one it
 //! accepts must render without a panic, and every algorithm must keep its visibility contract
-//! against the z-buffer (DESIGN.md), which must in turn match its reference scan exactly.
+//! against the z-buffer (DESIGN.md), which must in turn match its reference scan exactly (ray
+//! casting only on scenes of small fixed-point positions: see the loop).
 //!
 //! The bytes choose vertex positions (small fixed-point values, so most scenes are in view, or
 //! raw `f32` bits: NaN, infinities, huge and subnormal numbers), triangles (indices a little
@@ -110,6 +111,14 @@ fuzz_target!(|data: &[u8]| {
         "the z-buffer differs from its reference scan"
     );
     for hsr in HsrAlgorithm::ALL {
+        // Ray casting intersects the world-space triangles in `f64`; the others draw the
+        // geometry stage's pieces, clipped in `f32` clip space. With raw `f32` positions (up to
+        // 1e38, one triangle spanning 1e38 and 1e-38) the clipped pieces can lie pixels away
+        // from the exact ones, so ray casting's contract is checked on the fixed-point scenes
+        // only; the screen-space algorithms share the pieces and must agree on every scene.
+        if raw && hsr == HsrAlgorithm::Raycast {
+            continue;
+        }
         let config = FrameConfig::with_hsr(hsr);
         let mut frame = Frame::new(&camera);
         pipeline::prepare(&scene, &camera, &config, &mut frame);

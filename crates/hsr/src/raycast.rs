@@ -22,6 +22,13 @@
 //!
 //! Rows of pixels run in parallel with rayon; every pixel is computed independently, so the result
 //! is the same for any thread count.
+//!
+//! The contract with the raster algorithms (near ties, intersection lines, edges) assumes the
+//! geometry stage's pieces are the exact ones up to snapping. The stage clips in `f32` clip
+//! space, so a triangle whose vertices differ by many orders of magnitude (the `render` fuzz
+//! target's raw `f32` positions: one vertex near 1e38, another near 1e-38) can have pieces
+//! pixels away from the exact clipped shape, which ray casting, in `f64` world space, does
+//! not share; there the two answers may differ anywhere.
 
 use glam::{DMat4, DVec3, DVec4, Vec3A};
 use obvhs::aabb::Aabb;
