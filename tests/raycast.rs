@@ -189,3 +189,93 @@ fn rays_on_a_clipped_triangles_edge_are_edge_mismatches() {
     assert!(a.edge > 0, "the case no longer arises: {}", a.json());
     agreement::check_contract(ContractKind::Raycast, &a).unwrap();
 }
+
+/// Found by the `render` fuzz target: triangles lying on the far plane of a parallel camera
+/// whose far plane passes through the eye (the scene as the fuzzer made it). The z-buffer keeps
+/// their fragments at depth 1.0 (the tie with the cleared buffer goes to the row); a ray's
+/// parameter there may round past the far plane and miss. Those pixels are near ties with the
+/// background.
+#[test]
+fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    let mesh = procedural::Mesh {
+        positions: vec![
+            Vec3::new(-1.46875, 0.0, -3.28125),
+            Vec3::new(-0.03125, -1.0, 3.375),
+            Vec3::new(3.4375, -0.15625, 0.53125),
+            Vec3::new(0.03125, 0.0625, -0.15625),
+            Vec3::new(-0.96875, -0.28125, 0.0),
+            Vec3::new(1.21875, -0.75, 0.28125),
+            Vec3::new(-0.03125, -0.03125, -0.03125),
+            Vec3::new(-0.03125, -0.03125, -0.03125),
+            Vec3::new(-0.03125, 1.84375, -0.03125),
+            Vec3::new(-0.03125, -2.5625, 0.28125),
+            Vec3::new(-2.59375, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -0.03125),
+            Vec3::new(0.53125, 0.03125, 0.0625),
+            Vec3::new(-0.09375, -0.5625, -0.03125),
+            Vec3::new(-0.03125, -0.5625, -0.0625),
+            Vec3::new(-0.53125, 0.0, 0.0),
+            Vec3::new(0.0, 0.71875, 0.0),
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(-3.59375, -2.375, -3.59375),
+            Vec3::new(0.0625, 1.46875, 1.40625),
+        ],
+        indices: vec![
+            [20, 2, 1],
+            [9, 2, 7],
+            [0, 10, 9],
+            [0, 0, 0],
+            [10, 18, 16],
+            [0, 9, 1],
+            [2, 2, 8],
+            [9, 0, 17],
+            [1, 2, 0],
+            [7, 0, 2],
+            [2, 8, 9],
+            [0, 17, 1],
+            [2, 0, 8],
+            [2, 2, 12],
+            [12, 1, 2],
+            [0, 7, 8],
+            [2, 2, 9],
+            [0, 16, 2],
+            [9, 0, 2],
+            [2, 8, 12],
+            [12, 18, 18],
+            [18, 9, 18],
+            [18, 12, 12],
+            [0, 0, 2],
+            [0, 0, 2],
+            [1, 2, 15],
+            [2, 8, 0],
+            [12, 0, 2],
+            [2, 2, 17],
+            [0, 20, 9],
+            [0, 0, 17],
+            [1, 0, 0],
+        ],
+    };
+    b.add_mesh(&mesh, m, true);
+    let scene = b.build().unwrap();
+    let camera = Camera::look_at(
+        Vec3::ZERO,
+        Vec3::ZERO,
+        Vec3::Y,
+        Projection::Parallel {
+            height: 1.0625,
+            near: -1.875,
+            far: 0.0,
+        },
+        FrameSize::new(51, 33).unwrap(),
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let rows = all_rows(&tris);
+    let reference = zbuffer::render(&tris, &rows);
+    let (vis, _) = raycast::render(&scene, &camera, &tris, &rows, &RaycastConfig::default());
+    let a = agreement::compare(&tris, &reference, &vis);
+    assert!(a.near_tie > 0, "the case no longer arises: {}", a.json());
+    agreement::check_contract(ContractKind::Raycast, &a).unwrap();
+}

@@ -153,3 +153,31 @@ fn a_swap_at_the_crossing_line_is_an_intersection() {
     assert!(agreement::check_contract(ContractKind::Exact, &a).is_err());
     agreement::check_contract(ContractKind::Painter, &a).unwrap();
 }
+
+/// A surface on a clip plane against the background is a near tie: the z-buffer keeps a
+/// fragment at depth 1.0 (the tie with the cleared buffer goes to the row), where a ray's
+/// parameter may round past the far plane (found by the `render` fuzz target: triangles on the
+/// far plane of a parallel camera). Background against a surface between the planes is not.
+#[test]
+fn background_against_a_surface_on_a_clip_plane_is_a_near_tie() {
+    let big = [px(-10.0, -10.0), px(90.0, -5.0), px(5.0, 70.0)];
+    let size = FrameSize::new(W, H).unwrap();
+    for (depth, class) in [
+        (1.0, Mismatch::NearTie),
+        (1.0 - 2e-6, Mismatch::NearTie),
+        (0.0, Mismatch::NearTie),
+        (0.5, Mismatch::Unexplained),
+        (1.0 - 1e-3, Mismatch::Unexplained),
+    ] {
+        let tris = screen_of(size, &[(big, [depth; 3])]);
+        let z = zbuffer::render(&tris, &[0]);
+        assert_eq!(z.id[(25 * W + 30) as usize], 0, "depth {depth}");
+        for (r, o) in [(0, VisibilityBuffer::NONE), (VisibilityBuffer::NONE, 0)] {
+            assert_eq!(
+                agreement::classify(&tris, r, o, 30, 25),
+                class,
+                "depth {depth}"
+            );
+        }
+    }
+}

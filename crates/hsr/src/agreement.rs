@@ -8,7 +8,9 @@
 //!   each plane's depth gradient): two triangles coplanar in the world have screen planes that
 //!   differ by that much, and an algorithm that works in world space (ray casting) may see either
 //!   in front. For algorithms that use the shared planes this adds nothing but ~1e-7 on ordinary
-//!   slopes;
+//!   slopes. A row against the background is a near tie too where the row's depth at the centre
+//!   is that close (with the one plane's snapping term) to a clip plane, 0 or 1: a surface lying
+//!   on the near or far plane, which clipping keeps and a ray's parameter range may round away;
 //! - **intersection** — both rows cover the centre and it lies within √2 pixels of the line where
 //!   the two depth planes are equal, or the sign of the depth difference changes within its 3×3
 //!   neighbourhood: an intersection (or split) line, where depth sort may disagree;
@@ -203,6 +205,15 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
             return Mismatch::Intersection;
         }
     }
+    // One side background: a surface on the near or far plane (see the module's near ties).
+    if let (Some(a), None) | (None, Some(a)) = (&sr, &so)
+        && a.covers(x, y)
+    {
+        let d = f64::from(a.depth_at(x, y));
+        if d.abs().min((d - 1.0).abs()) < plane_tolerance(a) {
+            return Mismatch::NearTie;
+        }
+    }
     let near_edge = |id: u32| {
         id != VisibilityBuffer::NONE && source_edge_distance(tris, id as usize, x, y) <= 1.0
     };
@@ -214,9 +225,23 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
 
 /// [`NEAR_TIE`] plus the depth change of each plane under a vertex displacement of √2/512 px.
 fn near_tie_tolerance(a: &TriangleSetup, b: &TriangleSetup) -> f64 {
-    let slope = |s: &TriangleSetup| f64::from(s.depth.dzdx).hypot(f64::from(s.depth.dzdy));
-    let snap = std::f64::consts::SQRT_2 / (2.0 * f64::from(SUBPIXEL_ONE));
-    let t = f64::from(NEAR_TIE) + (slope(a) + slope(b)) * snap;
+    finite_or_tie(f64::from(NEAR_TIE) + (snap_change(a) + snap_change(b)))
+}
+
+/// [`NEAR_TIE`] plus the depth change of one plane under a vertex displacement of √2/512 px
+/// (a row against a clip plane).
+fn plane_tolerance(a: &TriangleSetup) -> f64 {
+    finite_or_tie(f64::from(NEAR_TIE) + snap_change(a))
+}
+
+/// The depth change of a plane under a vertex displacement of √2/512 px.
+fn snap_change(s: &TriangleSetup) -> f64 {
+    let slope = f64::from(s.depth.dzdx).hypot(f64::from(s.depth.dzdy));
+    slope * std::f64::consts::SQRT_2 / (2.0 * f64::from(SUBPIXEL_ONE))
+}
+
+/// `t`, or [`NEAR_TIE`] where `t` is not finite.
+fn finite_or_tie(t: f64) -> f64 {
     if t.is_finite() {
         t
     } else {
