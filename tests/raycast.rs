@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 use prism_core::{
-    Camera, FrameSize, Projection, SceneBuilder, ScreenTriangles, geometry, procedural,
+    Camera, FrameSize, Projection, Scene, SceneBuilder, ScreenTriangles, geometry, procedural,
 };
 use prism_hsr::agreement::{self, Agreement, ContractKind};
 use prism_hsr::raycast::{self, RaycastConfig};
@@ -150,6 +150,28 @@ fn empty_selection_and_near_plane() {
     }
 }
 
+/// A one-mesh, double-sided scene and a camera at `eye` looking at `target`: the form the
+/// `render` fuzz target builds its cases in.
+fn fuzz_case(
+    positions: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
+    (eye, target): (Vec3, Vec3),
+    projection: Projection,
+    (w, h): (u32, u32),
+) -> (Scene, Camera) {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(&procedural::Mesh { positions, indices }, m, true);
+    let camera = Camera::look_at(
+        eye,
+        target,
+        Vec3::Y,
+        projection,
+        FrameSize::new(w, h).unwrap(),
+    );
+    (b.build().unwrap(), camera)
+}
+
 /// Found by the `render` fuzz target: a triangle with an edge exactly on a column of pixel
 /// centres, clipped into two pieces by the left side of the view. The fill rule leaves the
 /// centres on that (right) edge uncovered; the rays hit the triangle there, and with no piece
@@ -157,28 +179,23 @@ fn empty_selection_and_near_plane() {
 /// edges are pixels away. The mismatches are edge mismatches of the source triangle.
 #[test]
 fn rays_on_a_clipped_triangles_edge_are_edge_mismatches() {
-    let mut b = SceneBuilder::new();
-    let m = b.material_diffuse(Vec3::ONE);
-    let mesh = procedural::Mesh {
-        positions: vec![
+    let (scene, camera) = fuzz_case(
+        vec![
             Vec3::new(2.03125, -3.3125, -3.3125),
             Vec3::new(2.8125, 0.0, 0.0),
             Vec3::new(0.0, 0.8125, 0.0),
         ],
-        indices: vec![[2, 0, 1]],
-    };
-    b.add_mesh(&mesh, m, true);
-    let scene = b.build().unwrap();
-    let camera = Camera::look_at(
-        Vec3::new(0.0625, 0.0, 0.0),
-        Vec3::new(3.65625, 0.03125, 0.0),
-        Vec3::Y,
+        vec![[2, 0, 1]],
+        (
+            Vec3::new(0.0625, 0.0, 0.0),
+            Vec3::new(3.65625, 0.03125, 0.0),
+        ),
         Projection::Parallel {
             height: 2.4375,
             near: -2.0,
             far: 4.875,
         },
-        FrameSize::new(33, 34).unwrap(),
+        (33, 34),
     );
     let tris = geometry::transform(&scene, &camera);
     assert_eq!(tris.len(), 2, "the triangle is clipped into two pieces");
@@ -197,10 +214,8 @@ fn rays_on_a_clipped_triangles_edge_are_edge_mismatches() {
 /// background.
 #[test]
 fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
-    let mut b = SceneBuilder::new();
-    let m = b.material_diffuse(Vec3::ONE);
-    let mesh = procedural::Mesh {
-        positions: vec![
+    let (scene, camera) = fuzz_case(
+        vec![
             Vec3::new(-1.46875, 0.0, -3.28125),
             Vec3::new(-0.03125, -1.0, 3.375),
             Vec3::new(3.4375, -0.15625, 0.53125),
@@ -223,7 +238,7 @@ fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
             Vec3::new(-3.59375, -2.375, -3.59375),
             Vec3::new(0.0625, 1.46875, 1.40625),
         ],
-        indices: vec![
+        vec![
             [20, 2, 1],
             [9, 2, 7],
             [0, 10, 9],
@@ -257,19 +272,13 @@ fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
             [0, 0, 17],
             [1, 0, 0],
         ],
-    };
-    b.add_mesh(&mesh, m, true);
-    let scene = b.build().unwrap();
-    let camera = Camera::look_at(
-        Vec3::ZERO,
-        Vec3::ZERO,
-        Vec3::Y,
+        (Vec3::ZERO, Vec3::ZERO),
         Projection::Parallel {
             height: 1.0625,
             near: -1.875,
             far: 0.0,
         },
-        FrameSize::new(51, 33).unwrap(),
+        (51, 33),
     );
     let tris = geometry::transform(&scene, &camera);
     let rows = all_rows(&tris);
