@@ -12,6 +12,18 @@ fn all_rows(t: &ScreenTriangles) -> Vec<u32> {
     (0..t.len() as u32).collect()
 }
 
+/// Ray casting `rows` against the z-buffer's picture of them.
+fn raycast_agreement(
+    scene: &Scene,
+    camera: &Camera,
+    tris: &ScreenTriangles,
+    rows: &[u32],
+) -> Agreement {
+    let reference = zbuffer::render(tris, rows);
+    let (vis, _) = raycast::render(scene, camera, tris, rows, &RaycastConfig::default());
+    agreement::compare(tris, &reference, &vis)
+}
+
 fn add(total: &mut Agreement, a: &Agreement) {
     total.pixels += a.pixels;
     total.equal += a.equal;
@@ -121,9 +133,7 @@ fn back_faces_not_selected_are_transparent() {
         let front: Vec<u32> = (0..tris.len() as u32)
             .filter(|&r| tris.signed_area2(r as usize) < 0)
             .collect();
-        let reference = zbuffer::render(&tris, &front);
-        let (vis, _) = raycast::render(&scene, &camera, &tris, &front, &RaycastConfig::default());
-        let a = agreement::compare(&tris, &reference, &vis);
+        let a = raycast_agreement(&scene, &camera, &tris, &front);
         println!("{projection:?}: {}", a.json());
         agreement::check_contract(ContractKind::Raycast, &a).unwrap();
     }
@@ -200,9 +210,7 @@ fn rays_on_a_clipped_triangles_edge_are_edge_mismatches() {
     let tris = geometry::transform(&scene, &camera);
     assert_eq!(tris.len(), 2, "the triangle is clipped into two pieces");
     let rows = all_rows(&tris);
-    let reference = zbuffer::render(&tris, &rows);
-    let (vis, _) = raycast::render(&scene, &camera, &tris, &rows, &RaycastConfig::default());
-    let a = agreement::compare(&tris, &reference, &vis);
+    let a = raycast_agreement(&scene, &camera, &tris, &rows);
     assert!(a.edge > 0, "the case no longer arises: {}", a.json());
     agreement::check_contract(ContractKind::Raycast, &a).unwrap();
 }
@@ -282,9 +290,7 @@ fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
     );
     let tris = geometry::transform(&scene, &camera);
     let rows = all_rows(&tris);
-    let reference = zbuffer::render(&tris, &rows);
-    let (vis, _) = raycast::render(&scene, &camera, &tris, &rows, &RaycastConfig::default());
-    let a = agreement::compare(&tris, &reference, &vis);
+    let a = raycast_agreement(&scene, &camera, &tris, &rows);
     assert!(a.near_tie > 0, "the case no longer arises: {}", a.json());
     agreement::check_contract(ContractKind::Raycast, &a).unwrap();
 }

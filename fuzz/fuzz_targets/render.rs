@@ -116,7 +116,8 @@ fuzz_target!(|data: &[u8]| {
         // 1e38, one triangle spanning 1e38 and 1e-38) the clipped pieces can lie pixels away
         // from the exact ones, so ray casting's contract is checked on the fixed-point scenes
         // only; the screen-space algorithms share the pieces and must agree on every scene.
-        if raw && hsr == HsrAlgorithm::Raycast {
+        // (The z-buffer is the reference, drawn above.)
+        if hsr == HsrAlgorithm::ZBuffer || (raw && hsr == HsrAlgorithm::Raycast) {
             continue;
         }
         let config = FrameConfig::with_hsr(hsr);

@@ -101,13 +101,16 @@ impl VisibilityBuffer {
     /// The id of a pixel that no triangle covers.
     pub const NONE: u32 = u32::MAX;
 
+    /// The depth of a pixel that no triangle covers: the far plane.
+    pub const FAR: f32 = 1.0;
+
     /// A cleared buffer.
     #[must_use]
     pub fn new(size: FrameSize) -> Self {
         VisibilityBuffer {
             size,
             id: vec![Self::NONE; size.pixels()],
-            depth: vec![1.0; size.pixels()],
+            depth: vec![Self::FAR; size.pixels()],
         }
     }
 
@@ -121,7 +124,7 @@ impl VisibilityBuffer {
     pub fn clear_depth(depth: &mut [f32]) {
         const SEED: usize = 1024;
         let n = depth.len();
-        depth[..n.min(SEED)].fill(1.0);
+        depth[..n.min(SEED)].fill(Self::FAR);
         let mut done = n.min(SEED);
         while done < n {
             let m = done.min(n - done);
@@ -142,7 +145,7 @@ impl VisibilityBuffer {
         self.id.clear();
         self.id.resize(size.pixels(), Self::NONE);
         self.depth.clear();
-        self.depth.resize(size.pixels(), 1.0);
+        self.depth.resize(size.pixels(), Self::FAR);
     }
 
     /// The frame size.

@@ -210,7 +210,7 @@ pub fn classify(tris: &ScreenTriangles, r: u32, o: u32, x: i32, y: i32) -> Misma
         && a.covers(x, y)
     {
         let d = f64::from(a.depth_at(x, y));
-        if d.abs().min((d - 1.0).abs()) < plane_tolerance(a) {
+        if d.abs().min((d - f64::from(VisibilityBuffer::FAR)).abs()) < plane_tolerance(a) {
             return Mismatch::NearTie;
         }
     }

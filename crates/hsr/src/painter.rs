@@ -1127,7 +1127,7 @@ impl<'a> Sorter<'a> {
                     let (cur_depth, cur_id) = if depth_test {
                         (depths[k], ids[k])
                     } else {
-                        (1.0, VisibilityBuffer::NONE)
+                        (VisibilityBuffer::FAR, VisibilityBuffer::NONE)
                     };
                     if VisibilityBuffer::closer(d, row, cur_depth, cur_id) {
                         ids[k] = row;

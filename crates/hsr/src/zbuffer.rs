@@ -257,7 +257,7 @@ pub fn render_with(
         vis.depth = Vec::new();
     } else if vis.depth.len() != n {
         vis.depth.clear();
-        vis.depth.resize(n, 1.0);
+        vis.depth.resize(n, VisibilityBuffer::FAR);
     }
     let bands = bin::Bands::new(size);
     // Reuse the chunk buffers of the previous frame (a fresh set if another call holds them).
@@ -291,7 +291,7 @@ pub fn render_with(
             Some(depth) => draw(depth),
             None => BAND_DEPTH.with_borrow_mut(|scratch| {
                 if scratch.len() < len {
-                    scratch.resize(len, 1.0);
+                    scratch.resize(len, VisibilityBuffer::FAR);
                 }
                 draw(&mut scratch[..len]);
             }),
