@@ -511,6 +511,8 @@ fn lanes_rows<const L: usize>(
     let (width, bx) = (band.width, band.x0);
     let last_start = bx + (width - L) as i32;
     let step = edge_steps::<L>(tri, L);
+    // The slices held once, so the pointers and lengths stay in registers across the blocks.
+    let (depth, id) = (&mut *band.depth, &mut *band.id);
     for y in ya..yb {
         let dy = y - b.y0;
         let erow = [0, 1, 2].map(|i| tri.c[i].wrapping_add(tri.b[i].wrapping_mul(dy)));
@@ -527,8 +529,8 @@ fn lanes_rows<const L: usize>(
             let dx = xs - b.x0;
             let e = [0, 1, 2].map(|i| erow[i].wrapping_add(tri.a[i].wrapping_mul(dx)));
             let at = line + (xs - bx) as usize;
-            let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
-            let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
+            let d: &mut [f32; L] = (&mut depth[at..at + L]).try_into().expect("L");
+            let ids: &mut [u32; L] = (&mut id[at..at + L]).try_into().expect("L");
             block::<true, L>(
                 d,
                 ids,
@@ -577,6 +579,8 @@ fn lanes_pairs(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut
     let lane_y: [f32; L] = std::array::from_fn(|k| (k / W) as f32);
     let lane_r: [i32; L] = std::array::from_fn(|k| (k / W) as i32);
     let lane_c: [i32; L] = std::array::from_fn(|k| (k % W) as i32);
+    // The slices held once, so the pointers and lengths stay in registers across the blocks.
+    let (depth, id) = (&mut *band.depth, &mut *band.id);
     // Pairs of rows aligned to even rows from the band's first; the last pair of a band of odd
     // height is moved up a row (its first row masked: the previous pair did it).
     let mut y = band.y0 + ((ya - band.y0) & !1);
@@ -602,12 +606,23 @@ fn lanes_pairs(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut
                 inside[k] = in_x & in_y & !(ev >> 31);
             }
             let at = line + (xs - bx) as usize;
+            // The block's two rows: one bounds check each for depth and id.
+            let (d0, d1) = depth[at..at + width + W].split_at_mut(width);
+            let (i0, i1) = id[at..at + width + W].split_at_mut(width);
+            let (d0, d1): (&mut [f32; W], &mut [f32; W]) = (
+                (&mut d0[..W]).try_into().expect("W"),
+                (&mut d1[..W]).try_into().expect("W"),
+            );
+            let (i0, i1): (&mut [u32; W], &mut [u32; W]) = (
+                (&mut i0[..W]).try_into().expect("W"),
+                (&mut i1[..W]).try_into().expect("W"),
+            );
             let mut d = [0f32; L];
             let mut ids = [0u32; L];
-            d[..W].copy_from_slice(&band.depth[at..at + W]);
-            d[W..].copy_from_slice(&band.depth[at + width..at + width + W]);
-            ids[..W].copy_from_slice(&band.id[at..at + W]);
-            ids[W..].copy_from_slice(&band.id[at + width..at + width + W]);
+            d[..W].copy_from_slice(d0);
+            d[W..].copy_from_slice(d1);
+            ids[..W].copy_from_slice(i0);
+            ids[W..].copy_from_slice(i1);
             let (z0, dzdx, dzdy) = (tri.z0, tri.dzdx, tri.dzdy);
             let (fx, fy) = (dx as f32, dy as f32);
             let mut z = [0f32; L];
@@ -615,10 +630,10 @@ fn lanes_pairs(tri: &Tri, (ya, yb): (i32, i32), band: &mut Band<'_>, total: &mut
                 z[k] = (z0 + dzdx * (fx + lane_x[k])) + dzdy * (fy + lane_y[k]);
             }
             resolve(&mut d, &mut ids, &z, &inside, tri.row, counts);
-            band.depth[at..at + W].copy_from_slice(&d[..W]);
-            band.depth[at + width..at + width + W].copy_from_slice(&d[W..]);
-            band.id[at..at + W].copy_from_slice(&ids[..W]);
-            band.id[at + width..at + width + W].copy_from_slice(&ids[W..]);
+            d0.copy_from_slice(&d[..W]);
+            d1.copy_from_slice(&d[W..]);
+            i0.copy_from_slice(&ids[..W]);
+            i1.copy_from_slice(&ids[W..]);
             nominal += W as i32;
         }
         y += 2;
@@ -765,12 +780,13 @@ fn spans_rows<const L: usize>(tri: &Tri, w: &WideEdges, band: &mut Band<'_>, tot
             continue;
         }
         let last_start = bx + (width - L) as i32;
+        let (depth, id) = (&mut *band.depth, &mut *band.id);
         let mut nominal = bx + ((lo - bx) & !(L as i32 - 1));
         while nominal < hi {
             let xs = nominal.min(last_start);
             let at = line + (xs - bx) as usize;
-            let d: &mut [f32; L] = (&mut band.depth[at..at + L]).try_into().expect("L");
-            let ids: &mut [u32; L] = (&mut band.id[at..at + L]).try_into().expect("L");
+            let d: &mut [f32; L] = (&mut depth[at..at + L]).try_into().expect("L");
+            let ids: &mut [u32; L] = (&mut id[at..at + L]).try_into().expect("L");
             block::<false, L>(
                 d,
                 ids,
