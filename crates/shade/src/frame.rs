@@ -273,6 +273,13 @@ impl<T: Clone> RowCache<T> {
         (self.tag[slot] == id).then_some(slot)
     }
 
+    /// Prefetches the lines of `id`'s value slot ([`prism_core::prefetch`]), ahead of
+    /// [`RowCache::put`]. Changes nothing.
+    #[inline(always)]
+    pub(crate) fn prefetch(&self, id: u32) {
+        prism_core::prefetch(&self.value[id as usize & (CACHE - 1)]);
+    }
+
     /// Stores `value` in `slot` (from [`RowCache::claimed`]).
     #[inline(always)]
     pub(crate) fn put(&mut self, slot: usize, value: Option<T>) {

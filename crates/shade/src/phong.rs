@@ -822,6 +822,9 @@ fn band_body<const BLINN: bool>(
             x = end;
         }
     }
+    for &id in &st.pending {
+        st.cache.prefetch(id);
+    }
     pass.touch(&st.pending);
     for &id in &st.pending {
         if let Some(slot) = st.cache.claimed(id) {
