@@ -136,6 +136,7 @@ fn transform_projected_kept(
     stats.skipped = scene.triangles.len() - count;
     // Append the other ranges, the columns copied in parallel (the copy is memory-bound).
     let parts = &*parts;
+    let base = out.len();
     let ScreenTriangles {
         source,
         xy,
@@ -145,7 +146,15 @@ fn transform_projected_kept(
         ..
     } = out;
     rayon::join(
-        || append(bary, parts, |p| &p.bary),
+        || {
+            // Only the parts with clipped rows have weights; the rows before theirs get the
+            // identity's.
+            let mut start = base;
+            for p in parts {
+                geometry::append_bary(bary, start, &p.bary);
+                start += p.len();
+            }
+        },
         || {
             rayon::join(
                 || append(xy, parts, |p| &p.xy),
@@ -645,6 +654,8 @@ mod tests {
                         .install(|| transform_parallel(&scene, camera, &mut scratch, &mut out));
                     assert_eq!(s, rs, "{threads} threads: stats");
                     assert_eq!(out, reference, "{threads} threads: table");
+                    // The weights column too, as written (up to the last clipped row).
+                    assert_eq!(out.bary, reference.bary, "{threads} threads: weights");
                 }
             }
             // Uneven ranges, concatenated in order.
@@ -667,6 +678,7 @@ mod tests {
             }
             assert_eq!(stats, rs);
             assert_eq!(whole, reference);
+            assert_eq!(whole.bary, reference.bary);
         }
     }
 

@@ -305,5 +305,40 @@ fn rows_keep_scene_order_with_clipped_triangles_between() {
         sources.windows(2).all(|w| w[0] <= w[1]),
         "rows out of scene order"
     );
-    assert_eq!(screen.bary.len(), screen.len());
+    // The weights: the identity's for the unclipped rows, written up to the last clipped row
+    // only (the rows after it read as the identity).
+    let last_clipped = sources.iter().rposition(|s| s % 5 == 0).unwrap();
+    assert_eq!(screen.bary.len(), last_clipped + 1);
+    assert!(
+        last_clipped + 1 < screen.len(),
+        "unclipped rows end the table"
+    );
+    for (row, s) in sources.iter().enumerate() {
+        let w = screen.barycentrics(row);
+        if s % 5 == 0 {
+            assert_ne!(w, geometry::IDENTITY_WEIGHTS, "clipped row {row}");
+        } else {
+            assert_eq!(w, geometry::IDENTITY_WEIGHTS, "unclipped row {row}");
+        }
+    }
+    // A frame with nothing to clip writes no weights.
+    let mut inside = Mesh {
+        positions: Vec::new(),
+        indices: Vec::new(),
+    };
+    for (_, p) in mesh
+        .positions
+        .chunks(3)
+        .enumerate()
+        .filter(|(k, _)| k % 5 != 0)
+    {
+        inside.positions.extend_from_slice(p);
+    }
+    inside.indices = (0..inside.positions.len() as u32 / 3)
+        .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+        .collect();
+    let scene = scene_of(&inside);
+    let stats = geometry::transform_into(&scene, &camera, &mut screen);
+    assert_eq!((stats.clipped, stats.output), (0, 240));
+    assert!(screen.bary.is_empty());
 }

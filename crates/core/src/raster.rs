@@ -315,6 +315,6 @@ pub fn source_barycentrics(
     y: i32,
 ) -> Vec3 {
     let l = setup.perspective_barycentrics(x, y);
-    let [b0, b1, b2] = tris.bary[row];
+    let [b0, b1, b2] = tris.barycentrics(row);
     b0 * l.x + b1 * l.y + b2 * l.z
 }

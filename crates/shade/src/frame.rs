@@ -148,7 +148,7 @@ impl RowWeights {
             edge_plane(xy, inv_w, sign, area, 1),
             edge_plane(xy, inv_w, sign, area, 2),
         ];
-        let [b0, b1, b2] = screen.bary[row];
+        let [b0, b1, b2] = screen.barycentrics(row);
         let bary = [b0.as_dvec3(), b1.as_dvec3(), b2.as_dvec3()];
         let w = [
             weight_plane(&bary, &e, 0),

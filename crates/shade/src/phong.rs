@@ -636,8 +636,9 @@ impl<'a> Pass<'a> {
             prefetch(&sc.xy[r][2]);
             prefetch(&sc.inv_w[r][0]);
             prefetch(&sc.inv_w[r][2]);
-            prefetch(&sc.bary[r][0]);
-            prefetch(&sc.bary[r][2]);
+            if let Some(b) = sc.bary.get(r) {
+                prefetch(b);
+            }
             prefetch(&sc.source[r]);
         }
         for &r in rows {
