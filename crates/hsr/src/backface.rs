@@ -306,12 +306,26 @@ pub fn keep_scene_into(
             ..BackfaceStats::default()
         };
         let first = k * PAR_CHUNK;
-        let mut kept = Vec::with_capacity(flags.len());
+        // Branch-free (half the triangles of a closed mesh face away, in no pattern a branch
+        // predictor can follow): every index is written, and the count of kept ones advances
+        // only past those kept.
+        let mut kept = vec![0u32; flags.len()];
+        let mut n = 0;
+        let (mut front, mut edge_on, mut ds_kept) = (0, 0, 0);
         for (i, (&f, &ds)) in flags.iter().zip(double_sided).enumerate() {
-            if count(&mut stats, f & FRONT != 0, f & EDGE != 0, ds) {
-                kept.push((first + i) as u32);
-            }
+            let is_front = usize::from(f & FRONT != 0);
+            let is_ds = usize::from(ds);
+            front += is_front;
+            edge_on += usize::from(f & EDGE != 0);
+            ds_kept += (1 - is_front) & is_ds;
+            kept[n] = (first + i) as u32;
+            n += is_front | is_ds;
         }
+        kept.truncate(n);
+        stats.front = front;
+        stats.back = flags.len() - front;
+        stats.edge_on = edge_on;
+        stats.double_sided_kept = ds_kept;
         (stats, kept)
     };
     let parts: Vec<(BackfaceStats, Vec<u32>)> = flags
