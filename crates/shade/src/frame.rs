@@ -253,14 +253,15 @@ impl<T: Clone> RowCache<T> {
         slot
     }
 
-    /// Marks `id` as cached ahead of computing its value (see [`RowCache::claimed`]); `true` when
-    /// it was not, so the caller must compute it.
-    #[inline]
-    pub(crate) fn claim(&mut self, id: u32) -> bool {
+    /// Where `claim` holds, marks `id` as cached ahead of computing its value (see
+    /// [`RowCache::claimed`]) and returns `true` when it was not, so the caller must compute
+    /// it; where it does not, changes nothing and returns `false`. Without a branch on either.
+    #[inline(always)]
+    pub(crate) fn claim_if(&mut self, id: u32, claim: bool) -> bool {
         let slot = id as usize & (CACHE - 1);
-        let new = self.tag[slot] != id;
-        self.tag[slot] = id;
-        new
+        let old = self.tag[slot];
+        self.tag[slot] = if claim { id } else { old };
+        claim & (old != id)
     }
 
     /// The slot of a claimed `id`, unless another id has claimed it since (which then computes

@@ -386,7 +386,7 @@ fn light_term<const BLINN: bool>(
 }
 
 /// A run of one id on a scanline of a band.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct Run {
     line: u32,
     start: u32,
@@ -789,52 +789,64 @@ fn band_body<const BLINN: bool>(
     code: [u8; 3],
 ) -> usize {
     let y0 = px.start / width.max(1);
-    st.runs.clear();
-    st.pending.clear();
+    let n = px.id.len();
+    // The whole band is background first (one fill); the covered runs overwrite theirs.
+    px.out.fill(0, n, background, code);
+    // The first scan writes every run and advances past the covered ones only, and claims
+    // rows the same way, so it has no branch on the ids (covered and background runs
+    // alternate in no pattern a predictor follows): measured against the branches, the
+    // shading pass 1.03× faster on 2 threads (FlightHelmet, 1080p, 10 paired rounds).
+    let (mut runs, mut pending) = (0, 0);
     let mut covered = 0;
     for (line, ids) in px.id.chunks(width).enumerate() {
         let o = line * width;
+        // Room for a run per pixel of the scanline (the buffers grow to what the thread's
+        // bands need, and are kept across them).
+        if st.runs.len() <= runs + ids.len() {
+            st.runs.resize(runs + ids.len() + 1, Run::default());
+        }
+        if st.pending.len() <= pending + ids.len() {
+            st.pending.resize(pending + ids.len() + 1, 0);
+        }
         let mut x = 0;
         while x < ids.len() {
             let id = ids[x];
             let end = run_end(ids, x, id);
-            if id == VisibilityBuffer::NONE {
-                px.out.fill(o + x, o + end, background, code);
-            } else {
-                covered += end - x;
-                st.runs.push(Run {
-                    line: line as u32,
-                    start: x as u32,
-                    end: end as u32,
-                    id,
-                });
-                if st.cache.claim(id) {
-                    st.pending.push(id);
-                }
-                // Prefetch the run's pixels (a pixel per 16) so that writing them
-                // later hits the cache.
-                let mut k = x;
-                while k < end {
-                    px.out.prefetch(o + k);
-                    k += 16;
-                }
-                px.out.prefetch(o + end - 1);
-            }
+            let hit = id != VisibilityBuffer::NONE;
+            st.runs[runs] = Run {
+                line: line as u32,
+                start: x as u32,
+                end: end as u32,
+                id,
+            };
+            runs += usize::from(hit);
+            covered += (end - x) * usize::from(hit);
+            st.pending[pending] = id;
+            pending += usize::from(st.cache.claim_if(id, hit));
+            // Prefetch the run's first and last pixels so that writing them later hits the
+            // cache (the fill above brought most in already).
+            px.out.prefetch(o + x);
+            px.out.prefetch(o + end - 1);
             x = end;
         }
     }
-    for &id in &st.pending {
+    let pending = &st.pending[..pending];
+    for &id in pending {
         st.cache.prefetch(id);
     }
-    pass.touch(&st.pending);
-    for &id in &st.pending {
+    pass.touch(pending);
+    for &id in pending {
         if let Some(slot) = st.cache.claimed(id) {
             st.cache.put(slot, pass.row_setup(id as usize));
         }
     }
     let Scratch {
-        cache, batch, runs, ..
+        cache,
+        batch,
+        runs: all,
+        ..
     } = st;
+    let runs = &all[..runs];
     let out = &mut px.out;
     let mut i = 0;
     while i < runs.len() {
