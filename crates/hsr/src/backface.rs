@@ -281,10 +281,6 @@ pub fn scene_stats(scene: &Scene, camera: &Camera) -> BackfaceStats {
     stats
 }
 
-/// One chunk of [`keep_scene_into`]: its index, its flags (to fill), its triangles and their
-/// double-sided flags.
-type CullChunk<'a> = (usize, ((&'a mut [u8], &'a [[u32; 3]]), &'a [bool]));
-
 /// Object-space back-face removal ahead of the geometry stage: `keep` is set to the scene
 /// triangles [`select_into`] would keep (front faces and double-sided back faces), ascending, so
 /// the geometry stage can skip the others instead of transforming them
@@ -302,16 +298,9 @@ pub fn keep_scene_into(
     flags: &mut Vec<u8>,
     keep: &mut Vec<u32>,
 ) -> BackfaceStats {
-    let tris = &scene.triangles.vertices;
-    let pos = &scene.vertices.position;
-    flags.clear();
-    flags.resize(tris.len(), 0);
-    let viewer = Viewer::new(camera);
+    classify_scene_par_into(scene, camera, flags);
     let double_sided = &scene.triangles.double_sided;
-    // Each chunk is classified and counted in one task (one parallel step, not two).
-    let count_chunk = |(k, ((flags, tris), double_sided)): CullChunk<'_>| {
-        classify_block(tris, pos, viewer, flags);
-        let flags = &*flags;
+    let count_chunk = |(k, (flags, double_sided)): (usize, (&[u8], &[bool]))| {
         let mut stats = BackfaceStats {
             triangles: flags.len(),
             ..BackfaceStats::default()
@@ -340,8 +329,7 @@ pub fn keep_scene_into(
         (stats, kept)
     };
     let parts: Vec<(BackfaceStats, Vec<u32>)> = flags
-        .par_chunks_mut(PAR_CHUNK)
-        .zip(tris.par_chunks(PAR_CHUNK))
+        .par_chunks(PAR_CHUNK)
         .zip(double_sided.par_chunks(PAR_CHUNK))
         .enumerate()
         .map(count_chunk)
