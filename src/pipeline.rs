@@ -646,7 +646,8 @@ mod tests {
             let mut reference = ScreenTriangles::default();
             let rs = geometry::transform_into(&scene, camera, &mut reference);
             assert!(rs.clipped > 0 || camera == &cameras[0]);
-            for threads in [1, 2] {
+            // (Three and four threads: more ranges, some with clipped rows and some without.)
+            for threads in [1, 2, 3, 4] {
                 let mut scratch = GeometryScratch::default();
                 let mut out = ScreenTriangles::default();
                 for _ in 0..2 {
@@ -679,6 +680,48 @@ mod tests {
             assert_eq!(stats, rs);
             assert_eq!(whole, reference);
             assert_eq!(whole.bary, reference.bary);
+        }
+    }
+
+    /// The threads' ranges joined when only a middle one has clipped rows: the weights column
+    /// is padded with the identity between the parts, exactly the sequential table's.
+    #[test]
+    fn clipped_rows_in_one_range_only() {
+        let mut b = SceneBuilder::new();
+        let m = b.material_diffuse(Vec3::ONE);
+        let sphere = procedural::uv_sphere(Vec3::new(0.0, 0.0, -6.0), 1.0, 60, 120);
+        b.add_mesh(&sphere, m, false);
+        // A small field through the eye (crossing the near plane), between two spheres.
+        b.add_mesh(&procedural::wavy_field(8, 4.0, 0.1), m, false);
+        b.add_mesh(&sphere, m, false);
+        let scene = b.build().unwrap();
+        let size = FrameSize::new(160, 120).unwrap();
+        let camera = Camera::look_at(
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -6.0),
+            Vec3::Y,
+            Projection::perspective_default(),
+            size,
+        );
+        let mut reference = ScreenTriangles::default();
+        let rs = geometry::transform_into(&scene, &camera, &mut reference);
+        let field = 2 * 8 * 8;
+        assert!(rs.clipped > 0 && rs.clipped <= field, "{rs:?}");
+        assert!(!reference.bary.is_empty() && reference.bary.len() < reference.len());
+        for threads in [2, 3, 4] {
+            let mut scratch = GeometryScratch::default();
+            let mut out = ScreenTriangles::default();
+            let s = pool(threads)
+                .install(|| transform_parallel(&scene, &camera, &mut scratch, &mut out));
+            assert_eq!(s, rs, "{threads} threads: stats");
+            assert_eq!(out.bary, reference.bary, "{threads} threads: weights");
+            assert_eq!(out, reference, "{threads} threads: table");
+            if threads == 3 {
+                // The first and last ranges are spheres; only the middle one clips.
+                let parts = &scratch.parts;
+                assert_eq!(parts.len(), 2);
+                assert!(!parts[0].bary.is_empty() && parts[1].bary.is_empty());
+            }
         }
     }
 

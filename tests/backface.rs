@@ -267,3 +267,32 @@ fn lane_and_parallel_passes_equal_the_per_face_formula() {
     assert_eq!(a, b);
     assert_eq!(a, reference_flags(&scene, &camera));
 }
+
+/// The cull ahead of the geometry stage (`keep_scene_into`, branch-free, chunk by chunk in
+/// parallel) keeps exactly the front faces and the double-sided back faces, in order, with the
+/// statistics of the scene pass: several chunks of 8192 triangles, meshes single- and
+/// double-sided in turn, scratch reused from a larger scene.
+#[test]
+fn culling_ahead_keeps_front_and_double_sided_faces() {
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    for k in 0..5 {
+        let center = Vec3::new(k as f32 * 2.5 - 5.0, 0.0, 0.0);
+        b.add_mesh(&procedural::uv_sphere(center, 1.0, 40, 60), m, k % 2 == 1);
+    }
+    let scene = b.build().unwrap();
+    assert!(scene.triangles.len() > 2 * 8192);
+    let camera = perspective_at(12.0);
+    let front = backface::front_facing_scene(&scene, &camera);
+    let expected: Vec<u32> = (0..scene.triangles.len())
+        .filter(|&t| front[t] || scene.triangles.double_sided[t])
+        .map(|t| t as u32)
+        .collect();
+    assert!(expected.len() < scene.triangles.len() && expected.len() > scene.triangles.len() / 2);
+    let (mut flags, mut keep) = (vec![7u8; 100_000], vec![3u32; 5]);
+    for _ in 0..2 {
+        let stats = backface::keep_scene_into(&scene, &camera, &mut flags, &mut keep);
+        assert_eq!(keep, expected);
+        assert_eq!(stats, backface::scene_stats(&scene, &camera));
+    }
+}

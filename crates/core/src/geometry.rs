@@ -62,7 +62,7 @@ pub struct ScreenTriangles {
     pub inv_w: Vec<[f32; 3]>,
     /// Weights of the source triangle's vertices at each vertex of the first `bary.len()` rows:
     /// the rows of the identity for a triangle that was not clipped. The column may be shorter
-    /// than the table: a row past its end has the identity's weights (read them with
+    /// than the table (never longer): a row past its end has the identity's weights (read them with
     /// [`ScreenTriangles::barycentrics`]). The geometry stage writes it up to its last clipped
     /// piece only, so an unclipped frame writes no weights at all (36 bytes of its 88 a row).
     pub bary: Vec<[Vec3; 3]>,
@@ -138,6 +138,10 @@ impl ScreenTriangles {
         self.z.push(v.map(|c| (c.pos.z / c.pos.w).clamp(0.0, 1.0)));
         self.inv_w.push(v.map(|c| 1.0 / c.pos.w));
         // The rows since the column's end (unclipped ones) get the identity first.
+        debug_assert!(
+            self.bary.len() < self.source.len(),
+            "weights past the table's end"
+        );
         self.bary.resize(self.source.len() - 1, IDENTITY);
         self.bary.push(v.map(|c| c.bary));
         true
@@ -496,7 +500,8 @@ fn transform_inner<'t>(
 
 /// Rows of the fast path (no clipping, identity barycentrics) collected in fixed arrays and
 /// appended to the output columns [`Staged::ROWS`] at a time: one bulk copy per column instead
-/// of five pushes (each with its capacity check) per triangle.
+/// of four pushes (each with its capacity check) per triangle, and no weights
+/// ([`ScreenTriangles::bary`]).
 struct Staged {
     len: usize,
     source: [TriangleId; Staged::ROWS],
@@ -564,7 +569,8 @@ impl GeometryStats {
 }
 
 impl ScreenTriangles {
-    /// Reserves room for `n` more rows in every column.
+    /// Reserves room for `n` more rows in every column but the weights (written only up to the
+    /// last clipped row).
     pub fn reserve(&mut self, n: usize) {
         self.source.reserve(n);
         self.xy.reserve(n);
@@ -586,6 +592,10 @@ impl ScreenTriangles {
 /// `start` of its table: the column is padded with [`IDENTITY_WEIGHTS`] up to `start` first,
 /// and left as it is when `bary` is empty (its rows then have the identity's weights too).
 pub fn append_bary(column: &mut Vec<[Vec3; 3]>, start: usize, bary: &[[Vec3; 3]]) {
+    debug_assert!(
+        column.len() <= start,
+        "weights past the rows they belong to"
+    );
     if !bary.is_empty() {
         column.resize(start, IDENTITY);
         column.extend_from_slice(bary);

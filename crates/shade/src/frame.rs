@@ -729,3 +729,36 @@ where
         jobs.into_iter().map(|job| run(&mut state, job)).sum()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `claim_if` claims like a claim where asked (new once, then cached) and changes nothing
+    /// where not: not a free slot, not a slot another row holds, not a row already cached.
+    #[test]
+    fn claims_only_where_asked() {
+        let mut cache = RowCache::<u32>::new();
+        let (a, b) = (5u32, 5 + CACHE as u32); // the same slot
+        assert!(!cache.claim_if(a, false));
+        assert_eq!(cache.claimed(a), None, "a refused claim left the slot free");
+        assert!(cache.claim_if(a, true));
+        assert!(!cache.claim_if(a, true), "claimed already");
+        let slot = cache.claimed(a).unwrap();
+        cache.put(slot, Some(7));
+        assert!(!cache.claim_if(b, false));
+        assert_eq!(
+            cache.claimed(a),
+            Some(slot),
+            "a refused claim evicted the row"
+        );
+        assert_eq!(cache.get(slot), Some(&7));
+        assert!(!cache.claim_if(VisibilityBuffer::NONE, false));
+        assert_eq!(cache.claimed(a), Some(slot));
+        assert!(
+            cache.claim_if(b, true),
+            "another row takes the slot when asked"
+        );
+        assert_eq!(cache.claimed(a), None);
+    }
+}

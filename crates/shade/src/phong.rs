@@ -398,9 +398,10 @@ struct Run {
 pub(crate) struct Scratch {
     cache: RowCache<RowSetup>,
     batch: Box<Batch>,
-    /// The covered runs of the band being shaded, scanline by scanline.
+    /// The covered runs of the band being shaded, scanline by scanline: its first entries (as
+    /// many as the band's first scan counts; the rest are leftovers, room for the next band).
     runs: Vec<Run>,
-    /// Rows of the band claimed in the cache, to set up.
+    /// Rows of the band claimed in the cache, to set up: its first entries, likewise.
     pending: Vec<u32>,
 }
 
@@ -590,8 +591,9 @@ impl<'a> Pass<'a> {
         [blend(&vx.position), blend(&vx.normal), blend(&vx.color)]
     }
 
-    /// Shades every pixel of `vis` into `target`. Per band: a first scan splits each scanline
-    /// into runs of one id, fills the background runs, and lists the rows the cache lacks;
+    /// Shades every pixel of `vis` into `target`. Per band: the band is filled with the
+    /// background, then a first scan splits each scanline into runs of one id and lists the
+    /// covered runs and the rows the cache lacks (without branching on the ids);
     /// their table entries are touched all at once (independent loads, so the misses overlap)
     /// before their setups are computed; then, per scanline, the covered pixels are
     /// interpolated run by run into a [`Batch`], which is normalised and lit column by column
@@ -858,8 +860,8 @@ fn band_body<const BLINN: bool>(
             i += 1;
             let (id, mut x, end) = (run.id, run.start as usize, run.end as usize);
             let slot = cache.slot(id, || pass.row_setup(id as usize));
+            // A zero-area row shows the background, which the band was filled with.
             let Some(s) = cache.get(slot) else {
-                out.fill(o + x, o + end, background, code);
                 continue;
             };
             while x < end {
