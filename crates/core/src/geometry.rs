@@ -110,7 +110,7 @@ impl ScreenTriangles {
     #[inline]
     #[must_use]
     pub fn barycentrics(&self, row: usize) -> [Vec3; 3] {
-        self.bary.get(row).copied().unwrap_or(IDENTITY)
+        self.bary.get(row).copied().unwrap_or(IDENTITY_WEIGHTS)
     }
 
     /// Twice the signed area of row `i` in fixed-point units (y down: counter-clockwise on
@@ -142,7 +142,7 @@ impl ScreenTriangles {
             self.bary.len() < self.source.len(),
             "weights past the table's end"
         );
-        self.bary.resize(self.source.len() - 1, IDENTITY);
+        self.bary.resize(self.source.len() - 1, IDENTITY_WEIGHTS);
         self.bary.push(v.map(|c| c.bary));
         true
     }
@@ -191,7 +191,6 @@ pub struct ProjectedVertex {
 const NOT_FINITE: u8 = 1 << 6;
 /// The weights of an unclipped triangle's vertices: the rows of the identity.
 pub const IDENTITY_WEIGHTS: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
-const IDENTITY: [Vec3; 3] = IDENTITY_WEIGHTS;
 
 /// Projects `positions` with the camera's view-projection matrix into the first
 /// `positions.len()` entries of `out` (the rest are left as they are). Callers may split the
@@ -597,7 +596,7 @@ pub fn append_bary(column: &mut Vec<[Vec3; 3]>, start: usize, bary: &[[Vec3; 3]]
         "weights past the rows they belong to"
     );
     if !bary.is_empty() {
-        column.resize(start, IDENTITY);
+        column.resize(start, IDENTITY_WEIGHTS);
         column.extend_from_slice(bary);
     }
 }
@@ -734,9 +733,9 @@ mod tests {
             a.inv_w.push([1.0; 3]);
         }
         let mut b = a.clone();
-        b.bary = vec![IDENTITY; 3];
+        b.bary = vec![IDENTITY_WEIGHTS; 3];
         assert_eq!(a, b);
-        assert_eq!(a.barycentrics(3), IDENTITY);
+        assert_eq!(a.barycentrics(3), IDENTITY_WEIGHTS);
         let clipped = [Vec3::X, Vec3::new(0.5, 0.5, 0.0), Vec3::Z];
         b.bary[1] = clipped;
         assert_ne!(a, b);
@@ -749,7 +748,7 @@ mod tests {
         assert!(
             (0..8)
                 .filter(|&r| r != 5)
-                .all(|r| c.barycentrics(r) == IDENTITY)
+                .all(|r| c.barycentrics(r) == IDENTITY_WEIGHTS)
         );
         // Appending one without leaves the column as it is.
         let before = c.bary.clone();

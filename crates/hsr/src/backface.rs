@@ -306,26 +306,16 @@ pub fn keep_scene_into(
             ..BackfaceStats::default()
         };
         let first = k * PAR_CHUNK;
-        // Branch-free (half the triangles of a closed mesh face away, in no pattern a branch
-        // predictor can follow): every index is written, and the count of kept ones advances
-        // only past those kept.
+        // Every index is written, and the count of kept ones advances only past those kept:
+        // no branch (half the triangles of a closed mesh face away, in no pattern a branch
+        // predictor can follow).
         let mut kept = vec![0u32; flags.len()];
         let mut n = 0;
-        let (mut front, mut edge_on, mut ds_kept) = (0, 0, 0);
         for (i, (&f, &ds)) in flags.iter().zip(double_sided).enumerate() {
-            let is_front = usize::from(f & FRONT != 0);
-            let is_ds = usize::from(ds);
-            front += is_front;
-            edge_on += usize::from(f & EDGE != 0);
-            ds_kept += (1 - is_front) & is_ds;
             kept[n] = (first + i) as u32;
-            n += is_front | is_ds;
+            n += usize::from(count(&mut stats, f & FRONT != 0, f & EDGE != 0, ds));
         }
         kept.truncate(n);
-        stats.front = front;
-        stats.back = flags.len() - front;
-        stats.edge_on = edge_on;
-        stats.double_sided_kept = ds_kept;
         (stats, kept)
     };
     let parts: Vec<(BackfaceStats, Vec<u32>)> = flags
@@ -343,19 +333,15 @@ pub fn keep_scene_into(
     stats
 }
 
-#[inline]
+/// Counts one triangle into `stats` and returns whether it is kept (front facing, or double
+/// sided): without a branch on either, for the callers' kept lists.
+#[inline(always)]
 fn count(stats: &mut BackfaceStats, front: bool, edge_on: bool, double_sided: bool) -> bool {
     stats.edge_on += usize::from(edge_on);
-    if front {
-        stats.front += 1;
-        true
-    } else {
-        stats.back += 1;
-        if double_sided {
-            stats.double_sided_kept += 1;
-        }
-        double_sided
-    }
+    stats.front += usize::from(front);
+    stats.back += usize::from(!front);
+    stats.double_sided_kept += usize::from(!front & double_sided);
+    front | double_sided
 }
 
 /// Selects the rows of `tris` to keep: front faces and double-sided back faces (every row when

@@ -634,10 +634,9 @@ impl<'a> Pass<'a> {
         let vx = &self.scene.vertices;
         for &r in rows {
             let r = r as usize;
-            prefetch(&sc.xy[r][0]);
-            prefetch(&sc.xy[r][2]);
-            prefetch(&sc.inv_w[r][0]);
-            prefetch(&sc.inv_w[r][2]);
+            // (Each call hints every line its value spans.)
+            prefetch(&sc.xy[r]);
+            prefetch(&sc.inv_w[r]);
             if let Some(b) = sc.bary.get(r) {
                 prefetch(b);
             }
@@ -645,8 +644,7 @@ impl<'a> Pass<'a> {
         }
         for &r in rows {
             let t = sc.source[r as usize].index();
-            prefetch(&tr.vertices[t][0]);
-            prefetch(&tr.vertices[t][2]);
+            prefetch(&tr.vertices[t]);
             prefetch(&tr.material[t]);
             prefetch(&tr.double_sided[t]);
         }
@@ -654,12 +652,9 @@ impl<'a> Pass<'a> {
             let t = sc.source[r as usize].index();
             for v in tr.vertices[t] {
                 let v = v as usize;
-                prefetch(&vx.position[v].x);
-                prefetch(&vx.position[v].z);
-                prefetch(&vx.normal[v].x);
-                prefetch(&vx.normal[v].z);
-                prefetch(&vx.color[v].x);
-                prefetch(&vx.color[v].z);
+                prefetch(&vx.position[v]);
+                prefetch(&vx.normal[v]);
+                prefetch(&vx.color[v]);
             }
         }
     }
