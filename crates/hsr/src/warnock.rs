@@ -569,7 +569,16 @@ pub fn render_into(
         worker.stats
     };
     let outs: Vec<WarnockStats> = if config.parallel {
-        tasks.into_par_iter().zip(segments).map(run).collect()
+        // One rayon job per task: the tasks' costs differ by 100× and the costly ones lie
+        // together (where the model is), so rayon's default split into runs of tasks left one
+        // thread idle for the last ones (the tasks' time summed to 1.45–1.63× the phase's wall
+        // time on 2 threads; one job each, 1.75–1.85×).
+        tasks
+            .into_par_iter()
+            .zip(segments)
+            .with_max_len(1)
+            .map(run)
+            .collect()
     } else {
         tasks.into_iter().zip(segments).map(run).collect()
     };
