@@ -491,6 +491,7 @@ pub fn render_into(
         tris,
         prims,
         boxes,
+        zlo: &tables.zlo,
         bvh: bvh.as_deref(),
         config,
     };
@@ -624,21 +625,16 @@ fn pixels(r: &PixelRect) -> u64 {
 /// A selected triangle ready for classification: the z-buffer's compact setup of it
 /// ([`bin::setup_tri`]) — the shared setup's exact edge functions divided by the sub-pixel scale
 /// with the fill rule folded in (a centre is covered when all three are `≥ 0`), in `i32` relative
-/// to the box origin, the depth plane with the bits of [`DepthPlane::at`], the box and the row —
-/// and a lower bound on its depths. `tri.wide` is [`Tri::NONE`] when the `i32` edges are exact
-/// over the box; otherwise the exact `i64` edges are recomputed from the row when needed
-/// ([`Prim::edges`]): such triangles are few (wider than [`bin::SPAN_MIN_WIDTH`] pixels, or
-/// huge), so 68 bytes a triangle stay in cache where the shared setup's 160 would not.
+/// to the box origin, the depth plane with the bits of [`DepthPlane::at`], the box and the row:
+/// the record itself, so a pixel-level window draws a list of prims in one call of the
+/// z-buffer's kernels ([`raster::draw_tris`]). `wide` is [`Tri::NONE`] when the `i32` edges are
+/// exact over the box; otherwise (0) the exact `i64` edges are recomputed from the row when
+/// needed ([`Prim::edges`]): such triangles are few (wider than [`bin::SPAN_MIN_WIDTH`] pixels,
+/// or huge), so 64 bytes a triangle stay in cache where the shared setup's 160 would not. Its
+/// lower depth bound ([`Prim::bound`]) is kept in a table of its own ([`Ctx::zlo`]).
 ///
 /// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
-#[derive(Clone, Copy, Debug)]
-struct Prim {
-    tri: Tri,
-    /// A lower bound on `tri.depth_at(x, y)` at every pixel centre the triangle covers: the
-    /// smallest of the computed depths at the four corner pixels of its box, which is the exact
-    /// minimum over the box (see the module docs on monotonicity); `-∞` if the plane gives NaN.
-    zlo: f32,
-}
+type Prim = Tri;
 
 /// The exact scaled edges of a triangle over pixel coordinates relative to an origin: edge `i` at
 /// `(x, y)` is `c[i] + a[i]·(x − ox) + b[i]·(y − oy)`, and the centre is covered when all three
@@ -667,46 +663,42 @@ impl Prim {
                 ..tri
             },
         };
-        Some(Prim::from_tri(tri))
+        Some(tri)
     }
 
-    /// The entry of a set-up triangle: `tri` and its depth bound.
+    /// A lower bound on `depth_at(x, y)` at every pixel centre the triangle covers: the
+    /// smallest of the computed depths at the four corner pixels of its box, which is the exact
+    /// minimum over the box (see the module docs on monotonicity); `-∞` if the plane gives NaN,
+    /// `+∞` for a dead entry (an empty box).
     #[inline(always)]
-    fn from_tri(tri: Tri) -> Prim {
-        let b = tri.bbox();
-        let zlo = corner_depths(&tri, &b).map_or(f32::NEG_INFINITY, min4);
-        Prim { tri, zlo }
+    fn bound(&self) -> f32 {
+        let b = self.bbox();
+        if b.is_empty() {
+            return f32::INFINITY;
+        }
+        corner_depths(self, &b).map_or(f32::NEG_INFINITY, min4)
     }
 
     /// An entry for a row that covers no pixel centre: empty box, outside every window.
     fn dead(row: u32) -> Prim {
-        Prim {
-            tri: Tri {
-                a: [0; 3],
-                b: [0; 3],
-                c: [-1; 3],
-                rect: [0; 4],
-                z0: 1.0,
-                dzdx: 0.0,
-                dzdy: 0.0,
-                row,
-                wide: Tri::NONE,
-            },
-            zlo: f32::INFINITY,
+        Tri {
+            a: [0; 3],
+            b: [0; 3],
+            c: [-1; 3],
+            rect: [0; 4],
+            z0: 1.0,
+            dzdx: 0.0,
+            dzdy: 0.0,
+            row,
+            wide: Tri::NONE,
         }
-    }
-
-    /// The box (empty for a dead entry).
-    #[inline]
-    fn bbox(&self) -> PixelRect {
-        self.tri.bbox()
     }
 
     /// The exact scaled edges: the `i32` ones relative to the box origin, or the `i64` ones of
     /// a wide triangle recomputed from its row (relative to the frame origin).
     #[inline]
     fn edges(&self, tris: &ScreenTriangles) -> Edges {
-        let t = &self.tri;
+        let t = self;
         if t.wide == Tri::NONE {
             Edges {
                 a: t.a.map(i64::from),
@@ -767,17 +759,18 @@ impl Prim {
     /// the plane gives NaN.
     #[inline]
     fn max_depth(&self, w: &PixelRect) -> f32 {
-        corner_depths(&self.tri, w).map_or(f32::INFINITY, |c| c[0].max(c[1]).max(c[2]).max(c[3]))
+        corner_depths(self, w).map_or(f32::INFINITY, |c| c[0].max(c[1]).max(c[2]).max(c[3]))
     }
 
-    /// A lower bound of `depth_at` over the pixels of `w` the triangle covers.
+    /// A lower bound of `depth_at` over the pixels of `w` the triangle covers (`zlo` is its
+    /// [`bound`](Self::bound)).
     #[inline]
-    fn min_depth(&self, w: &PixelRect) -> f32 {
+    fn min_depth(&self, w: &PixelRect, zlo: f32) -> f32 {
         let r = intersect(&self.bbox(), w);
         if r.is_empty() {
             return f32::INFINITY;
         }
-        corner_depths(&self.tri, &r).map_or(self.zlo, |c| min4(c).max(self.zlo))
+        corner_depths(self, &r).map_or(zlo, |c| min4(c).max(zlo))
     }
 }
 
@@ -1128,7 +1121,7 @@ struct Tables {
     prims: Vec<Prim>,
     /// `prims[i].bbox()`, packed (see [`Ctx::boxes`]).
     boxes: Vec<PixelRect>,
-    /// `prims[i].zlo`, packed (for [`refit`]).
+    /// `prims[i].bound()` (see [`Ctx::zlo`]).
     zlo: Vec<f32>,
 }
 
@@ -1138,7 +1131,7 @@ impl Tables {
         while !self.prims.len().is_multiple_of(group) {
             let dead = Prim::dead(VisibilityBuffer::NONE);
             self.boxes.push(dead.bbox());
-            self.zlo.push(dead.zlo);
+            self.zlo.push(dead.bound());
             self.prims.push(dead);
         }
     }
@@ -1154,7 +1147,7 @@ impl Tables {
         let dead = Prim::dead(VisibilityBuffer::NONE);
         self.prims.resize(n, dead);
         self.boxes.resize(n, dead.bbox());
-        self.zlo.resize(n, dead.zlo);
+        self.zlo.resize(n, dead.bound());
         if parallel {
             self.prims
                 .par_chunks_mut(FILL_CHUNK)
@@ -1221,7 +1214,7 @@ impl PrimSink<'_> {
         let i = self.base + k;
         self.prims[i] = p;
         self.boxes[i] = p.bbox();
-        self.zlo[i] = p.zlo;
+        self.zlo[i] = p.bound();
     }
 }
 
@@ -1238,7 +1231,7 @@ impl SetupSink for PrimSink<'_> {
 
     #[inline(always)]
     fn tri(&mut self, k: usize, tri: Tri) {
-        self.put(k, Prim::from_tri(tri));
+        self.put(k, tri);
     }
 
     #[inline(always)]
@@ -1324,6 +1317,9 @@ struct Ctx<'a> {
     /// `prims[i].bbox()`, packed: most candidates of a window are rejected by their bbox
     /// alone, and 16 bytes a triangle stay in cache where the whole setup would not.
     boxes: &'a [PixelRect],
+    /// `prims[i].bound()`, packed: read to cull hidden candidates and to order a pixel-level
+    /// window's draws.
+    zlo: &'a [f32],
     bvh: Option<&'a [Node]>,
     config: &'a WarnockConfig,
 }
@@ -1423,6 +1419,8 @@ struct Worker<'a> {
     order: Vec<u64>,
     /// Scratch: the depth and id tile a pixel-level or single window is drawn into.
     tile: (Vec<f32>, Vec<u32>),
+    /// Scratch: the prims a pixel-level window draws in one call.
+    batch: Vec<u32>,
 }
 
 impl<'a> Worker<'a> {
@@ -1447,6 +1445,7 @@ impl<'a> Worker<'a> {
                 stack: Vec::new(),
                 order: Vec::new(),
                 tile: (Vec::new(), Vec::new()),
+                batch: Vec::new(),
             },
             from,
         )
@@ -1575,7 +1574,8 @@ impl<'a> Worker<'a> {
         let mut keep = start;
         for j in start..self.arena.len() {
             let e = self.arena[j];
-            if *best < f32::INFINITY && *best < prims[e.prim as usize].min_depth(w) {
+            let p = e.prim as usize;
+            if *best < f32::INFINITY && *best < prims[p].min_depth(w, self.ctx.zlo[p]) {
                 self.stats.hidden += 1;
                 continue;
             }
@@ -1662,7 +1662,7 @@ impl<'a> Worker<'a> {
                         _ => self.stats.intersecting += 1,
                     }
                     found += 1;
-                    if best < f32::INFINITY && best < prim.min_depth(w) {
+                    if best < f32::INFINITY && best < prim.min_depth(w, self.ctx.zlo[k]) {
                         self.stats.hidden += 1;
                         continue;
                     }
@@ -1721,11 +1721,12 @@ impl<'a> Worker<'a> {
         // Sorted by one integer key: `zlo` in `total_cmp` order (its bits mapped to an
         // order-preserving `u32`), then the prim.
         order.extend(self.arena[survivors].iter().map(|e| {
-            let zlo = self.ctx.prims[e.prim as usize].zlo;
+            let zlo = self.ctx.zlo[e.prim as usize];
             u64::from(ordered_bits(zlo)) << 32 | u64::from(e.prim)
         }));
         order.sort_unstable();
         let (mut depth, mut id) = std::mem::take(&mut self.tile);
+        let mut batch = std::mem::take(&mut self.batch);
         let ww = region.width() as usize;
         let strip = (TILE_PIXELS / ww.max(1)).max(1) as i32;
         let mut y0 = region.y0;
@@ -1759,11 +1760,19 @@ impl<'a> Worker<'a> {
             // candidate's depth at any pixel it covers is at least its bound, strictly more
             // than the depth there, so it would lose `closer` (no tie on equal depths) — the
             // result is the same as scanning everything.
+            //
+            // The candidates between two refreshes are drawn as one list ([`raster::draw_tris`]:
+            // one call of the kernels, each record prefetched ahead), in the scan's order; a
+            // wide one is drawn on its own, with its exact edges recomputed.
             let (mut far, mut dirty) = (f32::INFINITY, 0u64);
             let refresh = (pixels(&s) / 2).max(1);
+            let (prims, boxes) = (self.ctx.prims, self.ctx.boxes);
+            batch.clear();
             for (k, &key) in order.iter().enumerate() {
                 let zlo = from_ordered_bits((key >> 32) as u32);
                 if dirty >= refresh {
+                    tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
+                    batch.clear();
                     far = row_max(band.depth);
                     dirty = 0;
                 }
@@ -1772,17 +1781,20 @@ impl<'a> Worker<'a> {
                     self.stats.pixel_skipped += (order.len() - k) as u64;
                     break;
                 }
-                let prim = &self.ctx.prims[key as u32 as usize];
-                dirty += pixels(&intersect(&prim.bbox(), &s));
-                tests += if prim.tri.wide == Tri::NONE {
-                    raster::draw_tri(&prim.tri, &[], &mut band)
+                let p = key as u32;
+                dirty += pixels(&intersect(&boxes[p as usize], &s));
+                let prim = &prims[p as usize];
+                if prim.wide == Tri::NONE {
+                    batch.push(p);
                 } else {
-                    // `tri.wide` is 0 for a wide prim: its edges, recomputed, are the only
-                    // entry.
-                    let wide = bin::wide_edges(self.ctx.tris.xy[prim.tri.row as usize]);
-                    raster::draw_tri(&prim.tri, std::slice::from_ref(&wide), &mut band)
-                } as u64;
+                    tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
+                    batch.clear();
+                    // `wide` is 0 for a wide prim: its edges, recomputed, are the only entry.
+                    let wide = bin::wide_edges(self.ctx.tris.xy[prim.row as usize]);
+                    tests += raster::draw_tri(prim, std::slice::from_ref(&wide), &mut band) as u64;
+                }
             }
+            tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
             let rows = depth.chunks_exact(ww).zip(id.chunks_exact(ww));
             for (y, (d, i)) in (y0..y1).zip(rows) {
                 let (ids, depths) = canvas.row(y, s.x0, s.x1);
@@ -1793,6 +1805,7 @@ impl<'a> Worker<'a> {
         }
         self.tile = (depth, id);
         self.order = order;
+        self.batch = batch;
         tests
     }
 
@@ -1838,7 +1851,8 @@ impl<'a> Worker<'a> {
             keep = start;
             for j in start..end {
                 let e = self.arena[j];
-                if best < self.ctx.prims[e.prim as usize].min_depth(&w) {
+                let p = e.prim as usize;
+                if best < self.ctx.prims[p].min_depth(&w, self.ctx.zlo[p]) {
                     self.stats.hidden += 1;
                     continue;
                 }
@@ -1854,7 +1868,7 @@ impl<'a> Worker<'a> {
             let e = self.arena[start];
             let prim = self.ctx.prims[e.prim as usize];
             if e.surround {
-                let (tri, row) = (&prim.tri, prim.tri.row);
+                let (tri, row) = (&prim, prim.row);
                 for y in w.y0..w.y1 {
                     let (ids, depths) = canvas.row(y, w.x0, w.x1);
                     let depths = &mut depths[..ids.len()];
@@ -1949,14 +1963,11 @@ mod tests {
     use prism_core::{FrameSize, TriangleId};
     use std::time::Duration;
 
-    /// A primitive is a z-buffer record and its bound, packed: the tables of a large scene are
-    /// read from memory, so padding would cost time.
+    /// A primitive is a z-buffer record, 64 bytes: the tables of a large scene are read from
+    /// memory, so padding would cost time.
     #[test]
-    fn a_primitive_is_packed() {
-        assert_eq!(
-            std::mem::size_of::<Prim>(),
-            std::mem::size_of::<Tri>() + std::mem::size_of::<f32>()
-        );
+    fn a_primitive_is_a_record() {
+        assert_eq!(std::mem::size_of::<Prim>(), 64);
     }
 
     /// The tables [`Tables::fill`] writes (with the lane setup, sequentially and in parallel)
@@ -1968,7 +1979,7 @@ mod tests {
         let t = crate::zbuffer::bin::tests::table(6000, 11);
         let all: Vec<u32> = (0..t.len() as u32).collect();
         let bits = |p: &Prim| {
-            let r = &p.tri;
+            let r = p;
             (
                 r.a,
                 r.b,
@@ -1976,7 +1987,7 @@ mod tests {
                 r.rect,
                 r.row,
                 r.wide,
-                [r.z0, r.dzdx, r.dzdy, p.zlo].map(f32::to_bits),
+                [r.z0, r.dzdx, r.dzdy, p.bound()].map(f32::to_bits),
             )
         };
         let mut live = 0;
@@ -1995,7 +2006,7 @@ mod tests {
                     let got = &tables.prims[i];
                     assert_eq!(bits(got), bits(&want), "row {row}");
                     assert_eq!(tables.boxes[i], want.bbox());
-                    assert_eq!(tables.zlo[i].to_bits(), want.zlo.to_bits());
+                    assert_eq!(tables.zlo[i].to_bits(), want.bound().to_bits());
                     live += usize::from(!want.bbox().is_empty());
                 }
             }

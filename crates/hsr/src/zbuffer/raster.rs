@@ -250,6 +250,26 @@ pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> us
     total.fragments
 }
 
+/// Draws the triangles of `tris` listed in `order`, in that order, into `band` (clipped to it)
+/// with the kernels of the z-buffer, each record prefetched a few entries ahead as in a band's
+/// list; returns the fragments tested, as [`draw_tri`] one after another would.
+pub(crate) fn draw_tris(
+    tris: &[Tri],
+    order: &[u32],
+    wide: &[WideEdges],
+    band: &mut Band<'_>,
+) -> usize {
+    let mut total = Totals::default();
+    let work = Work {
+        tris,
+        order: Some(order),
+        wide,
+    };
+    draw_list(work, band, &mut total);
+    total.flush();
+    total.fragments
+}
+
 /// Draws `work` into `band` with its block width: [`draw_auto`] for [`BlockWidth::Auto`], else
 /// [`draw_fixed`]. Returns what [`draw_all`] returns.
 #[inline]
