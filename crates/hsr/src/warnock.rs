@@ -72,18 +72,17 @@
 //! [`Candidates::List`] is the classic algorithm: a window's candidates are its parent's survivors,
 //! all classified, since the children need the whole list.
 //!
-//! [`Candidates::Bvh`] builds a BVH per frame with obvhs over *groups* of `GROUP` (4)
+//! [`Candidates::Bvh`] builds a BVH per frame with obvhs over *groups* of `GROUP` (16)
 //! consecutive selected rows: each group's screen-space box (x, y the pixel bboxes, z the depth
-//! ranges, united) is one obvhs primitive, so the build handles a quarter of the triangles (rows
-//! that follow each other in a mesh are mostly neighbours on screen, so a group's box is barely
-//! larger than a leaf of four triangles would be). Not every file lists its triangles so: a
-//! sample of groups is checked first (`coherent`), and a selection in no spatial order (the
-//! Stanford bunny's scan: its groups' boxes are 460 times their triangles', and the queries
-//! visited 12 times the nodes FlightHelmet's do) is reordered along a Morton curve of the rows'
-//! box centres before the setup (`spatial_order`, a two-pass counting sort; 2.4× faster on
-//! the bunny at 1080p). The picture does not depend on the order of the rows, only the work
-//! does. obvhs runs with its cheapest settings
-//! (`fastest_build`: PLOC with the minimum search radius, no reinsertion, no collapse; its
+//! ranges, united) is one obvhs primitive, so the build handles a sixteenth of the triangles
+//! (rows that follow each other in a mesh are mostly neighbours on screen, so a group's box is
+//! not much larger than a leaf of sixteen triangles would be). Not every file lists its
+//! triangles so: a sample of groups is checked first (`coherent`), and a selection in no spatial
+//! order (the Stanford bunny's scan: its groups of four had boxes 460 times their triangles',
+//! and the queries visited 12 times the nodes FlightHelmet's do) is reordered along a Morton
+//! curve of the rows' box centres before the setup (`spatial_order`, a two-pass counting sort;
+//! 2.4× faster on the bunny at 1080p). The picture does not depend on the order of the rows,
+//! only the work does. obvhs runs with its cheapest settings (`fastest_build`: PLOC with the minimum search radius, no reinsertion, no collapse; its
 //! buffers are kept between frames, see `BUILDER`), on one thread while the triangles are set
 //! up on the others, in selection order. The tree is laid out depth first in 16-byte nodes (a
 //! leaf is one group: contiguous prims), each holding an `i16` rect refitted from the set-up
@@ -112,7 +111,7 @@
 //!
 //! # Parallelism and bounds
 //! Triangle setup runs on rayon, alongside the obvhs build (`rayon::join`; the build itself is
-//! sequential: over a quarter of the rows it is a few per cent of a frame's work and hidden
+//! sequential: over a sixteenth of the rows it is a few per cent of a frame's work and hidden
 //! behind the setup, so obvhs's `parallel` feature, which below 100k primitives parallelises
 //! only its sort, is left off). Windows with more than [`WarnockConfig::task_pixels`] pixels
 //! are processed sequentially from the viewport down; smaller windows become tasks that rayon
@@ -1018,9 +1017,10 @@ fn subpixel_box(tris: &ScreenTriangles, row: u32) -> (glam::IVec2, glam::IVec2) 
 /// Whether groups of [`GROUP`] consecutive rows of `selection` are compact on screen: the
 /// boxes of a sample of groups cover at most [`COHERENCE_LIMIT`] times the area of their rows'
 /// boxes (both summed over the sample, so weighted by area). Rows that follow each other in a
-/// mesh are usually neighbours (FlightHelmet: 1.9×, BrainStem 3.5×), but not in every file: the
-/// Stanford bunny's scan lists its triangles in no spatial order (460×), and grouping them as
-/// they come gives boxes spanning most of the model, which every window's query then visits.
+/// mesh are usually neighbours (FlightHelmet: 3.0×, BrainStem 4.4×, DamagedHelmet 3.6×), but not
+/// in every file: the Stanford bunny's scan lists its triangles in no spatial order (374×), and
+/// grouping them as they come gives boxes spanning most of the model, which every window's
+/// query then visits.
 fn coherent(tris: &ScreenTriangles, selection: &[u32]) -> bool {
     let area = |(lo, hi): (glam::IVec2, glam::IVec2)| {
         let d = (hi.as_i64vec2() - lo.as_i64vec2()).as_dvec2() + 1.0;
@@ -1108,10 +1108,15 @@ fn counting_pass(
 }
 
 /// Consecutive selected rows per obvhs primitive (and per flat leaf). Rows that follow each other
-/// in a mesh are mostly neighbours on screen, so a group's box is barely larger than its
-/// triangles', and the build handles a quarter of the primitives (when they are not, the
-/// selection is reordered first: [`coherent`], [`spatial_order`]).
-const GROUP: usize = 4;
+/// in a mesh are mostly neighbours on screen, so a group's box is not much larger than its
+/// triangles' (when they are not, the selection is reordered first: [`coherent`],
+/// [`spatial_order`]). Sixteen rather than four: the obvhs build, which runs on one thread, and
+/// the flattening and refit handle a quarter as many primitives and nodes, while a query scans
+/// a leaf's 16 boxes as one contiguous run (its prims prefetched together). In `prism bench` at
+/// 1080p on 2 threads Warnock got 1.05–1.46× faster on every scene of 16k triangles or more
+/// (FlightHelmet 1.17×, BrainStem 1.09×, cloud-64 1.46×, sphere-640000 1.30×); groups of 32
+/// were level with 16 on FlightHelmet and slower on the clouds and spheres.
+const GROUP: usize = 16;
 
 /// The per-triangle tables of a frame, in the order of the rows given to the setup (the
 /// selection's, or its spatial reordering for the BVH). Kept between frames on each thread
