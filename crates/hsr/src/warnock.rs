@@ -82,12 +82,12 @@
 //! and the queries visited 12 times the nodes FlightHelmet's do) is reordered along a Morton
 //! curve of the rows' box centres before the setup (`spatial_order`, a two-pass counting sort;
 //! 2.4× faster on the bunny at 1080p). The picture does not depend on the order of the rows,
-//! only the work does. obvhs runs with its cheapest settings (`fastest_build`: PLOC with the minimum search radius, no reinsertion, no collapse; its
-//! buffers are kept between frames, see `BUILDER`), on one thread while the triangles are set
-//! up on the others, in selection order. The tree is laid out depth first in 16-byte nodes (a
-//! leaf is one group: contiguous prims), each holding an `i16` rect refitted from the set-up
-//! bboxes and the smallest depth bound below it. Its advantage is that a window
-//! need not look at everything:
+//! only the work does. obvhs runs with its cheapest settings (`fastest_build`: PLOC with the
+//! minimum search radius, no reinsertion, no collapse; its buffers are kept between frames, see
+//! `BUILDER`), on one thread while the triangles are set up on the others, in selection order.
+//! The tree is laid out depth first in 16-byte nodes (a leaf is one group: contiguous prims),
+//! each holding an `i16` rect refitted from the set-up bboxes and the smallest depth bound below
+//! it. Its advantage is that a window need not look at everything:
 //! - *phase A*: only a triangle whose bbox contains the window can surround it, and then every
 //!   ancestor's box contains the window too, so walking the few nodes that contain the window
 //!   finds every surrounding triangle and the exact nearest surrounding depth first;
