@@ -431,13 +431,7 @@ pub fn render_into(
             // obvhs leaf (one group) becomes a flat leaf over its contiguous rows.
             let build = || {
                 let groups = selection.chunks(GROUP);
-                let aabb = |rows: &[u32]| {
-                    let mut b = screen_aabb(tris, rows[0]);
-                    for &row in &rows[1..] {
-                        b = b.union(&screen_aabb(tris, row));
-                    }
-                    b
-                };
+                let aabb = |rows: &[u32]| group_aabb(tris, rows);
                 let aabbs: Vec<Aabb> = if config.parallel {
                     selection
                         .par_chunks(GROUP)
@@ -831,25 +825,31 @@ thread_local! {
         RefCell::new((PlocBuilder::new(), Bvh2::default()));
 }
 
-/// A row's screen-space box for the obvhs build: x and y span its pixel bbox (whole pixels, the
-/// same rounding as [`TriangleSetup`](prism_core::raster::TriangleSetup), unclamped), z its
-/// depth range. Every extent is made positive (obvhs normalises each axis by the scene's
-/// extent, which must not be zero) and non-finite values are replaced, so the build never sees
-/// NaN. The box only shapes the tree: the flat nodes are refitted from the set-up triangles
-/// ([`flatten`], [`refit`]).
-fn screen_aabb(tris: &ScreenTriangles, row: u32) -> Aabb {
-    let xy = &tris.xy[row as usize];
-    let (mut lo, mut hi) = (xy[0], xy[0]);
-    for v in &xy[1..] {
-        lo = lo.min(*v);
-        hi = hi.max(*v);
+/// A group's screen-space box for the obvhs build: x and y span the pixel bbox of its rows'
+/// vertices (whole pixels, the same rounding as
+/// [`TriangleSetup`](prism_core::raster::TriangleSetup), unclamped), z their depth range.
+/// Every extent is made positive (obvhs normalises each axis by the scene's extent, which must
+/// not be zero) and non-finite values are replaced, so the build never sees NaN. The box only
+/// shapes the tree: the flat nodes are refitted from the set-up triangles ([`flatten`],
+/// [`refit`]). The vertices are reduced first and rounded once (rather than each row's box
+/// rounded and the boxes united, which took 0.5 ms of a FlightHelmet frame).
+fn group_aabb(tris: &ScreenTriangles, rows: &[u32]) -> Aabb {
+    let (mut lo, mut hi) = (glam::IVec2::MAX, glam::IVec2::MIN);
+    let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
+    for &row in rows {
+        let [a, b, c] = tris.xy[row as usize];
+        lo = lo.min(a.min(b).min(c));
+        hi = hi.max(a.max(b).max(c));
+        let [a, b, c] = tris.z[row as usize];
+        // (`min` and `max` pass over a NaN; a group of NaN depths is caught below.)
+        z0 = z0.min(a.min(b).min(c));
+        z1 = z1.max(a.max(b).max(c));
     }
     let one = 1i64 << SUBPIXEL_BITS;
     let first = |m: i32| (i64::from(m) - one / 2 + one - 1).div_euclid(one) as f32;
     let last = |m: i32| ((i64::from(m) - one / 2).div_euclid(one) + 1) as f32;
     let (x0, y0) = (first(lo.x), first(lo.y));
     let (x1, y1) = (last(hi.x).max(x0 + 1.0), last(hi.y).max(y0 + 1.0));
-    let (z0, z1) = tris.depth_range(row as usize);
     let (z0, z1) = if z0.is_finite() && z1.is_finite() {
         (z0, z1)
     } else {
