@@ -850,7 +850,10 @@ fn group_aabb(tris: &ScreenTriangles, rows: &[u32]) -> Aabb {
     let last = |m: i32| ((i64::from(m) - one / 2).div_euclid(one) + 1) as f32;
     let (x0, y0) = (first(lo.x), first(lo.y));
     let (x1, y1) = (last(hi.x).max(x0 + 1.0), last(hi.y).max(y0 + 1.0));
-    let (z0, z1) = if z0.is_finite() && z1.is_finite() {
+    // (Depths far beyond [0, 1] — hand-made tables; the geometry stage clamps — would make the
+    // padded top or the scene's extent overflow.)
+    const HUGE: f32 = 1e30;
+    let (z0, z1) = if z0.abs() <= HUGE && z1.abs() <= HUGE {
         (z0, z1)
     } else {
         (0.0, 1.0)
@@ -1004,7 +1007,8 @@ thread_local! {
 const COHERENCE_SAMPLE: usize = 8;
 
 /// How much larger than its rows' boxes together the sampled groups' boxes may be for the
-/// selection order to be kept ([`coherent`]).
+/// selection order to be kept ([`coherent`]); checked with groups of 16 ([`GROUP`]): the
+/// models in mesh order come to 2.9–4.4×, the bunny's scan to 374×.
 const COHERENCE_LIMIT: f64 = 16.0;
 
 /// A row's box in sub-pixel units: `(min, max)` of its vertices.
@@ -1705,10 +1709,11 @@ impl<'a> Worker<'a> {
     /// The pixel-level rule at every pixel of `region` (a pixel-level window, or a single
     /// candidate's box within its window): each pixel takes the nearest survivor covering its
     /// centre ([`VisibilityBuffer::closer`], against the cleared background), exactly as a
-    /// one-pixel window would. The survivors are drawn one after another into a cleared tile
+    /// one-pixel window would. The survivors are drawn in the scan's order into a cleared tile
     /// of the region (in strips of at most [`TILE_PIXELS`]) with the z-buffer's kernels (exact
-    /// integer coverage, the depth expression of [`DepthPlane::at`], the same `closer` test;
-    /// [`raster::draw_tri`]), and the tile is copied into the canvas; `closer` is a strict total
+    /// integer coverage, the depth expression of [`DepthPlane::at`], the same `closer` test):
+    /// the runs between two far refreshes as one list ([`raster::draw_tris`]), a wide one alone
+    /// ([`raster::draw_tri`]); the tile is then copied into the canvas. `closer` is a strict total
     /// order on the candidates that can win, so the order of the scan does not matter. Returns
     /// the fragments (covered pixel centres) tested.
     ///
@@ -1752,7 +1757,7 @@ impl<'a> Worker<'a> {
                 blocks: BlockWidth::Auto,
                 // (Candidates are drawn nearest bound first with the far test above; the
                 // z-buffer's occlusion test measured level here, and off, every candidate drawn
-                // counts in `pixel_depth_tests`.)
+                // counts in `pixel_depth_tests`, whether drawn alone or in a list.)
                 occlusion: false,
             };
             // The largest depth now in the strip (background counts as 1.0): a candidate
@@ -2012,6 +2017,12 @@ mod tests {
                     assert_eq!(bits(got), bits(&want), "row {row}");
                     assert_eq!(tables.boxes[i], want.bbox());
                     assert_eq!(tables.zlo[i].to_bits(), want.bound().to_bits());
+                    // The bound is the smallest corner depth of the box (-∞ for a NaN plane).
+                    if !want.bbox().is_empty() {
+                        let corners = corner_depths(&want, &want.bbox());
+                        let z = corners.map_or(f32::NEG_INFINITY, min4);
+                        assert_eq!(tables.zlo[i].to_bits(), z.to_bits(), "row {row}");
+                    }
                     live += usize::from(!want.bbox().is_empty());
                 }
             }
@@ -2126,6 +2137,58 @@ mod tests {
         let mut sorted = order.rows.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..t.len() as u32).collect::<Vec<_>>());
+    }
+
+    /// A group's box for obvhs is finite with positive extents whatever its rows hold: NaN,
+    /// infinite or huge depths, `i32` extreme coordinates; and it spans its rows' pixel boxes.
+    #[test]
+    fn group_boxes_are_finite_and_positive() {
+        let mut t = grid(64, 64, 0);
+        let (lo, hi) = (glam::IVec2::splat(i32::MIN), glam::IVec2::splat(i32::MAX));
+        let depths = [
+            [f32::NAN; 3],
+            [f32::NAN, 0.5, f32::NAN],
+            [f32::INFINITY, 0.5, 0.25],
+            [f32::NEG_INFINITY; 3],
+            [-f32::MAX, f32::MAX, 0.0],
+            [0.5; 3],
+        ];
+        let first = t.len() as u32;
+        for z in depths {
+            for xy in [[lo, hi, glam::IVec2::new(i32::MIN, i32::MAX)], [hi, hi, hi]] {
+                t.source.push(TriangleId(t.xy.len() as u32));
+                t.xy.push(xy);
+                t.z.push(z);
+                t.inv_w.push([1.0; 3]);
+                t.bary.push([glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z]);
+            }
+        }
+        let extra: Vec<u32> = (first..t.len() as u32).collect();
+        let mixed = [0, first];
+        let groups = extra
+            .chunks(1)
+            .chain(extra.chunks(2))
+            .chain(extra.chunks(5))
+            .chain([&[0, 1, 2][..], &mixed[..]]);
+        for rows in groups {
+            let b = group_aabb(&t, rows);
+            for (l, h) in b.min.to_array().into_iter().zip(b.max.to_array()) {
+                assert!(l.is_finite() && h.is_finite() && h > l, "{rows:?}: {b:?}");
+            }
+        }
+        // The grid's first rows: the box holds each row's pixel box.
+        let b = group_aabb(&t, &[0, 1, 2]);
+        for row in 0..3 {
+            let p = Prim::new(&t, row).expect("a grid triangle has area").bbox();
+            assert!(
+                b.min.x <= p.x0 as f32 && b.min.y <= p.y0 as f32,
+                "{b:?} {p:?}"
+            );
+            assert!(
+                b.max.x >= p.x1 as f32 && b.max.y >= p.y1 as f32,
+                "{b:?} {p:?}"
+            );
+        }
     }
 
     /// The sort key of the pixel-level scan orders depths as `total_cmp` does and gives them

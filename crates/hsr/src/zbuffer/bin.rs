@@ -85,8 +85,8 @@ impl Bands {
 /// form is only used when every value over the box fits ([`Tri::wide`] is `NONE` then);
 /// otherwise the exact `i64` form in [`Chunk::wide`] is used.
 ///
-/// A record is 64 bytes, at most two cache lines (not aligned to one: Warnock's primitives hold
-/// a `Tri` and a bound, which a 64-byte alignment would round up to 128 bytes).
+/// A record is 64 bytes, at most two cache lines (not aligned to one: a 64-byte alignment
+/// measured level for the z-buffer and for Warnock, whose primitives are these records).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tri {
     /// x gradients of the three edges.

@@ -252,7 +252,9 @@ pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> us
 
 /// Draws the triangles of `tris` listed in `order`, in that order, into `band` (clipped to it)
 /// with the kernels of the z-buffer, each record prefetched a few entries ahead as in a band's
-/// list; returns the fragments tested, as [`draw_tri`] one after another would.
+/// list; returns the fragments tested, as [`draw_tri`] one after another would when
+/// [`Band::occlusion`] is off (with it on, the list shares one occlusion back-off, so which
+/// triangles are tested, and the count, may differ; the picture does not).
 pub(crate) fn draw_tris(
     tris: &[Tri],
     order: &[u32],
