@@ -1121,6 +1121,8 @@ fn counting_pass(
 /// (FlightHelmet 1.17×, BrainStem 1.09×, cloud-64 1.46×, sphere-640000 1.30×); groups of 32
 /// were level with 16 on FlightHelmet and slower on the clouds and spheres.
 const GROUP: usize = 16;
+// (A leaf's rows are tested as bits of a `u32`.)
+const _: () = assert!(GROUP <= 32);
 
 /// The per-triangle tables of a frame, in the order of the rows given to the setup (the
 /// selection's, or its spatial reordering for the BVH). Kept between frames on each thread
@@ -1649,15 +1651,28 @@ impl<'a> Worker<'a> {
                 self.frontier.push(n);
             }
             if leaf {
-                for k in node.rows() {
-                    let b = &boxes[k];
-                    if bbox_contains(b) {
-                        continue; // phase A's
-                    }
-                    if intersect(b, w).is_empty() {
-                        self.stats.outside += 1;
-                        continue;
-                    }
+                // The leaf's boxes tested first, without branches (whether a box meets the
+                // window follows no pattern a predictor could learn): which rows to classify
+                // (meeting the window, and not phase A's, whose boxes contain it), and how many
+                // the boxes alone put outside. Branching on each box instead cost the window and
+                // classification functions 16.3 % of a one-thread FlightHelmet frame's samples,
+                // against 14.5 % (4 runs each).
+                let rows = node.rows();
+                let first = rows.start;
+                let group: &[PixelRect; GROUP] = boxes[rows].try_into().expect("a group");
+                let (mut todo, mut outside) = (0u32, 0u32);
+                for (j, b) in group.iter().enumerate() {
+                    let contains =
+                        (b.x0 <= w.x0) & (b.y0 <= w.y0) & (b.x1 >= w.x1) & (b.y1 >= w.y1);
+                    let meets =
+                        (b.x0.max(w.x0) < b.x1.min(w.x1)) & (b.y0.max(w.y0) < b.y1.min(w.y1));
+                    todo |= u32::from(meets & !contains) << j;
+                    outside |= u32::from(!meets & !contains) << j;
+                }
+                self.stats.outside += u64::from(outside.count_ones());
+                while todo != 0 {
+                    let k = first + todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
                     let prim = &prims[k];
                     let class = prim.classify(w, self.ctx.tris);
                     // Only a triangle whose bbox contains the window can surround it.
