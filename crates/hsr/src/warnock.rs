@@ -1180,9 +1180,11 @@ const _: () = assert!(FILL_CHUNK.is_multiple_of(bin::SETUP_LANES));
 /// Sets up `rows` into the same entries of `prims`, `boxes` and `zlo` (each as long as
 /// `rows`): blocks of [`bin::SETUP_LANES`] with the z-buffer's lane setup
 /// ([`bin::setup_block`], each record the one [`Prim::new`] makes), the rest one by one.
-/// Compiled twice with `multiversion`, for the baseline target and for AVX2, like the
-/// z-buffer's [`bin::setup_chunk`].
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// Compiled three times with `multiversion`, for the baseline target, AVX2 and AVX-512, like the
+/// z-buffer's [`bin::setup_chunk`]. The AVX-512 copy measured level while a prim was a record
+/// and a bound (68 bytes); since prims are the 64-byte records themselves it took this
+/// function from 8.0 % to 6.3 % of a one-thread FlightHelmet frame's samples (4 runs each).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
 fn fill_rows(
     tris: &ScreenTriangles,
     rows: &[u32],

@@ -402,7 +402,7 @@ const _: () = assert!(
 /// (for the baseline target, for AVX2, where four of a block's `f64` lanes are one register, and
 /// for AVX-512, where eight are: the setup's share of a one-thread FlightHelmet frame's samples
 /// went from 11.3 % to 10.1 % with it, AMD EPYC Zen 5, 5 runs each; Warnock's table fill, which
-/// uses the same block setup, measured level and keeps two copies): blocks of [`SETUP_LANES`]
+/// uses the same block setup, has the same three copies): blocks of [`SETUP_LANES`]
 /// rows with [`setup_block`], the remainder with [`setup`]. Returns the number of triangles
 /// with area.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512vl+avx512dq", "x86_64+avx2"))]
