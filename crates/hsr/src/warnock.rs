@@ -712,8 +712,10 @@ impl Prim {
         }
     }
 
-    /// Exact class against window `w` (non-empty).
-    #[inline]
+    /// Exact class against window `w` (non-empty). Inlined into its callers (the compiler kept
+    /// it a call: Warnock's samples per sample of the frame's fixed work went from 1.70 to 1.67,
+    /// one-thread FlightHelmet frames, 8 runs each).
+    #[inline(always)]
     fn classify(&self, w: &PixelRect, tris: &ScreenTriangles) -> Class {
         let b = self.bbox();
         let r = intersect(&b, w);
