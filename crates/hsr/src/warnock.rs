@@ -833,19 +833,18 @@ thread_local! {
 /// Every extent is made positive (obvhs normalises each axis by the scene's extent, which must
 /// not be zero) and non-finite values are replaced, so the build never sees NaN. The box only
 /// shapes the tree: the flat nodes are refitted from the set-up triangles ([`flatten`],
-/// [`refit`]). The vertices are reduced first and rounded once (rather than each row's box
-/// rounded and the boxes united, which took 0.5 ms of a FlightHelmet frame).
+/// [`refit`]). The rows' sub-pixel boxes and depth ranges are united first and rounded once
+/// (rounding each row's box and uniting the `Aabb`s took 1.68 % of a one-thread FlightHelmet
+/// frame's samples, this 1.51 %).
 fn group_aabb(tris: &ScreenTriangles, rows: &[u32]) -> Aabb {
     let (mut lo, mut hi) = (glam::IVec2::MAX, glam::IVec2::MIN);
     let (mut z0, mut z1) = (f32::INFINITY, f32::NEG_INFINITY);
     for &row in rows {
-        let [a, b, c] = tris.xy[row as usize];
-        lo = lo.min(a.min(b).min(c));
-        hi = hi.max(a.max(b).max(c));
-        let [a, b, c] = tris.z[row as usize];
+        let (l, h) = subpixel_box(tris, row);
+        (lo, hi) = (lo.min(l), hi.max(h));
         // (`min` and `max` pass over a NaN; a group of NaN depths is caught below.)
-        z0 = z0.min(a.min(b).min(c));
-        z1 = z1.max(a.max(b).max(c));
+        let (a, b) = tris.depth_range(row as usize);
+        (z0, z1) = (z0.min(a), z1.max(b));
     }
     let one = 1i64 << SUBPIXEL_BITS;
     let first = |m: i32| (i64::from(m) - one / 2 + one - 1).div_euclid(one) as f32;
@@ -1541,8 +1540,9 @@ impl<'a> Worker<'a> {
         let (wx0, wx1, wy0, wy1) = (w.x0, w.x1 - 1, w.y0, w.y1 - 1);
         let (ww, wh) = (w.width(), w.height());
         let (prims, boxes) = (self.ctx.prims, self.ctx.boxes);
+        // (`&`, not `&&`: phase B's leaf masks use it without branches.)
         let bbox_contains =
-            |b: &PixelRect| b.x0 <= w.x0 && b.y0 <= w.y0 && b.x1 >= w.x1 && b.y1 >= w.y1;
+            |b: &PixelRect| (b.x0 <= w.x0) & (b.y0 <= w.y0) & (b.x1 >= w.x1) & (b.y1 >= w.y1);
         let start = self.arena.len();
         let mut visited = 0u64;
         let mut stack = std::mem::take(&mut self.stack);
@@ -1666,10 +1666,8 @@ impl<'a> Worker<'a> {
                 let group: &[PixelRect; GROUP] = boxes[rows].try_into().expect("a group");
                 let (mut todo, mut outside) = (0u32, 0u32);
                 for (j, b) in group.iter().enumerate() {
-                    let contains =
-                        (b.x0 <= w.x0) & (b.y0 <= w.y0) & (b.x1 >= w.x1) & (b.y1 >= w.y1);
-                    let meets =
-                        (b.x0.max(w.x0) < b.x1.min(w.x1)) & (b.y0.max(w.y0) < b.y1.min(w.y1));
+                    let contains = bbox_contains(b);
+                    let meets = !intersect(b, w).is_empty();
                     todo |= u32::from(meets & !contains) << j;
                     outside |= u32::from(!meets & !contains) << j;
                 }
@@ -1796,12 +1794,17 @@ impl<'a> Worker<'a> {
             let (mut far, mut dirty) = (f32::INFINITY, 0u64);
             let refresh = (pixels(&s) / 2).max(1);
             let (prims, boxes) = (self.ctx.prims, self.ctx.boxes);
+            // Draws the listed prims and empties the list; returns the fragments tested.
+            let draw_batch = |batch: &mut Vec<u32>, band: &mut Band<'_>| {
+                let tests = raster::draw_tris(prims, batch, &[], band) as u64;
+                batch.clear();
+                tests
+            };
             batch.clear();
             for (k, &key) in order.iter().enumerate() {
                 let zlo = from_ordered_bits((key >> 32) as u32);
                 if dirty >= refresh {
-                    tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
-                    batch.clear();
+                    tests += draw_batch(&mut batch, &mut band);
                     far = row_max(band.depth);
                     dirty = 0;
                 }
@@ -1816,14 +1819,13 @@ impl<'a> Worker<'a> {
                 if prim.wide == Tri::NONE {
                     batch.push(p);
                 } else {
-                    tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
-                    batch.clear();
+                    tests += draw_batch(&mut batch, &mut band);
                     // `wide` is 0 for a wide prim: its edges, recomputed, are the only entry.
                     let wide = bin::wide_edges(self.ctx.tris.xy[prim.row as usize]);
                     tests += raster::draw_tri(prim, std::slice::from_ref(&wide), &mut band) as u64;
                 }
             }
-            tests += raster::draw_tris(prims, &batch, &[], &mut band) as u64;
+            tests += draw_batch(&mut batch, &mut band);
             let rows = depth.chunks_exact(ww).zip(id.chunks_exact(ww));
             for (y, (d, i)) in (y0..y1).zip(rows) {
                 let (ids, depths) = canvas.row(y, s.x0, s.x1);
