@@ -3,7 +3,8 @@
 //! culled, one directional light (`--light dir:-0.3,-1,-0.5`), per-pixel Blinn-Phong and the sRGB
 //! encode — the whole frame, the visibility pass alone (z-buffer and Warnock, depths kept; and
 //! the z-buffer as the frame runs it, ids only: `visibility-zbuffer-ids`) and the shading pass
-//! alone, on 2 threads and on 1 (the scaling target), and the frame at 3840×2160.
+//! alone, each on 2 threads and right after on 1 (the scaling target), and the frame at
+//! 3840×2160.
 //!
 //! `cargo bench --bench targets` (needs `../shared`; skips with a message without it). The same
 //! frame from the command line: `prism render FlightHelmet.gltf --size 1920x1080 --lighting blinn
@@ -51,32 +52,37 @@ fn targets(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(500))
             .measurement_time(Duration::from_secs(2));
         let mut frame = Frame::new(&camera);
-        for threads in [2, 1] {
-            let pool = common::pool(threads);
+        // Each measurement on 2 threads and then at once on 1, so that the scaling target reads
+        // two runs seconds apart (this machine's speed drifts over a bench's minutes).
+        let pools = [2, 1].map(|threads| (threads, common::pool(threads)));
+        for (threads, pool) in &pools {
             group.bench_function(format!("frame/{threads}-threads"), |b| {
                 pool.install(|| {
                     b.iter(|| black_box(pipeline::render(&scene, &camera, &config, &mut frame)));
                 });
             });
-            if w != 1920 {
-                continue;
-            }
-            // The visibility benches time the pass alone on the prepared frame (prepared here,
-            // not left by the frame bench, which a filter may skip), filling the whole
-            // visibility buffer (depths included, which the frame, like `prism render`, does
-            // not keep) — and the z-buffer once more as the frame runs it, ids only (`-ids`).
-            pool.install(|| pipeline::prepare(&scene, &camera, &config, &mut frame));
-            let runs = [
-                (HsrAlgorithm::ZBuffer, true, ""),
-                (HsrAlgorithm::ZBuffer, false, "-ids"),
-                (HsrAlgorithm::Warnock, true, ""),
-            ];
-            for (hsr, keep_depth, suffix) in runs {
-                let config = FrameConfig {
-                    hsr,
-                    keep_depth,
-                    ..config
-                };
+        }
+        if w != 1920 {
+            group.finish();
+            continue;
+        }
+        // The visibility benches time the pass alone on the prepared frame (prepared here, not
+        // left by the frame bench, which a filter may skip), filling the whole visibility
+        // buffer (depths included, which the frame, like `prism render`, does not keep) — and
+        // the z-buffer once more as the frame runs it, ids only (`-ids`).
+        pipeline::prepare(&scene, &camera, &config, &mut frame);
+        let runs = [
+            (HsrAlgorithm::ZBuffer, true, ""),
+            (HsrAlgorithm::ZBuffer, false, "-ids"),
+            (HsrAlgorithm::Warnock, true, ""),
+        ];
+        for (hsr, keep_depth, suffix) in runs {
+            let config = FrameConfig {
+                hsr,
+                keep_depth,
+                ..config
+            };
+            for (threads, pool) in &pools {
                 group.bench_function(
                     format!("visibility-{}{suffix}/{threads}-threads", hsr.name()),
                     |b| {
@@ -90,8 +96,10 @@ fn targets(c: &mut Criterion) {
                     },
                 );
             }
-            // The z-buffer's visibility again, for the shading bench.
-            pool.install(|| pipeline::render(&scene, &camera, &config, &mut frame));
+        }
+        // The z-buffer's visibility again, for the shading bench.
+        pipeline::render(&scene, &camera, &config, &mut frame);
+        for (threads, pool) in &pools {
             group.bench_function(format!("shade/{threads}-threads"), |b| {
                 pool.install(|| {
                     b.iter(|| {
