@@ -17,11 +17,13 @@ mod common;
 
 use std::time::Duration;
 
-use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, black_box, criterion_group, criterion_main};
 use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
 use prism::shade::Target;
 use prism::{Camera, FrameSize, Lights, Projection};
+use rayon::ThreadPool;
 
 fn targets(c: &mut Criterion) {
     let Some(case) = common::flight_helmet() else {
@@ -52,70 +54,62 @@ fn targets(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(500))
             .measurement_time(Duration::from_secs(2));
         let mut frame = Frame::new(&camera);
-        // Each measurement on 2 threads and then at once on 1, so that the scaling target reads
-        // two runs seconds apart (this machine's speed drifts over a bench's minutes).
+        // Each measurement on 2 threads and then at once on 1 (`on_pools`).
         let pools = [2, 1].map(|threads| (threads, common::pool(threads)));
-        for (threads, pool) in &pools {
-            group.bench_function(format!("frame/{threads}-threads"), |b| {
-                pool.install(|| {
-                    b.iter(|| black_box(pipeline::render(&scene, &camera, &config, &mut frame)));
+        on_pools(&mut group, &pools, "frame", || {
+            pipeline::render(&scene, &camera, &config, &mut frame)
+        });
+        if w == 1920 {
+            // The visibility benches time the pass alone on the prepared frame (prepared here,
+            // not left by the frame bench, which a filter may skip), filling the whole
+            // visibility buffer (depths included, which the frame, like `prism render`, does
+            // not keep) — and the z-buffer once more as the frame runs it, ids only (`-ids`).
+            pipeline::prepare(&scene, &camera, &config, &mut frame);
+            let runs = [
+                (HsrAlgorithm::ZBuffer, true, ""),
+                (HsrAlgorithm::ZBuffer, false, "-ids"),
+                (HsrAlgorithm::Warnock, true, ""),
+            ];
+            for (hsr, keep_depth, suffix) in runs {
+                let config = FrameConfig {
+                    hsr,
+                    keep_depth,
+                    ..config
+                };
+                let name = format!("visibility-{}{suffix}", hsr.name());
+                on_pools(&mut group, &pools, &name, || {
+                    pipeline::visibility(&scene, &camera, &config, &mut frame)
                 });
-            });
-        }
-        if w != 1920 {
-            group.finish();
-            continue;
-        }
-        // The visibility benches time the pass alone on the prepared frame (prepared here, not
-        // left by the frame bench, which a filter may skip), filling the whole visibility
-        // buffer (depths included, which the frame, like `prism render`, does not keep) — and
-        // the z-buffer once more as the frame runs it, ids only (`-ids`).
-        pipeline::prepare(&scene, &camera, &config, &mut frame);
-        let runs = [
-            (HsrAlgorithm::ZBuffer, true, ""),
-            (HsrAlgorithm::ZBuffer, false, "-ids"),
-            (HsrAlgorithm::Warnock, true, ""),
-        ];
-        for (hsr, keep_depth, suffix) in runs {
-            let config = FrameConfig {
-                hsr,
-                keep_depth,
-                ..config
-            };
-            for (threads, pool) in &pools {
-                group.bench_function(
-                    format!("visibility-{}{suffix}/{threads}-threads", hsr.name()),
-                    |b| {
-                        pool.install(|| {
-                            b.iter(|| {
-                                black_box(pipeline::visibility(
-                                    &scene, &camera, &config, &mut frame,
-                                ))
-                            });
-                        });
-                    },
-                );
             }
-        }
-        // The z-buffer's visibility again, for the shading bench.
-        pipeline::render(&scene, &camera, &config, &mut frame);
-        for (threads, pool) in &pools {
-            group.bench_function(format!("shade/{threads}-threads"), |b| {
-                pool.install(|| {
-                    b.iter(|| {
-                        black_box(prism::shade::shade_to(
-                            &scene,
-                            &frame.screen,
-                            &frame.vis,
-                            &camera,
-                            &config.shade,
-                            Target::Srgb8(&mut frame.rgb8),
-                        ))
-                    });
-                });
+            // The z-buffer's visibility again, for the shading bench.
+            pipeline::render(&scene, &camera, &config, &mut frame);
+            on_pools(&mut group, &pools, "shade", || {
+                prism::shade::shade_to(
+                    &scene,
+                    &frame.screen,
+                    &frame.vis,
+                    &camera,
+                    &config.shade,
+                    Target::Srgb8(&mut frame.rgb8),
+                )
             });
         }
         group.finish();
+    }
+}
+
+/// Benches `f` as `{name}/{threads}-threads` on each pool in turn, so that the runs the scaling
+/// target compares are seconds apart (this machine's speed drifts over a bench's minutes).
+fn on_pools<R: Send>(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    pools: &[(usize, ThreadPool)],
+    name: &str,
+    mut f: impl FnMut() -> R + Send,
+) {
+    for (threads, pool) in pools {
+        group.bench_function(format!("{name}/{threads}-threads"), |b| {
+            pool.install(|| b.iter(|| black_box(f())));
+        });
     }
 }
 
