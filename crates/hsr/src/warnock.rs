@@ -621,10 +621,10 @@ fn pixels(r: &PixelRect) -> u64 {
 /// to the box origin, the depth plane with the bits of [`DepthPlane::at`], the box and the row:
 /// the record itself, so a pixel-level window draws a list of prims in one call of the
 /// z-buffer's kernels ([`raster::draw_tris`]). `wide` is [`Tri::NONE`] when the `i32` edges are
-/// exact over the box; otherwise (0) the exact `i64` edges are recomputed from the row when
-/// needed ([`Prim::edges`]): such triangles are few (wider than [`bin::SPAN_MIN_WIDTH`] pixels,
-/// or huge), so 64 bytes a triangle stay in cache where the shared setup's 160 would not. Its
-/// lower depth bound ([`Prim::bound`]) is kept in a table of its own ([`Ctx::zlo`]).
+/// exact over the box; otherwise it is 0 and the exact `i64` edges are recomputed from the
+/// row when needed ([`Prim::edges`]): such triangles are few (wider than
+/// [`bin::SPAN_MIN_WIDTH`] pixels, or huge), so 64 bytes a triangle stay in cache where the
+/// shared setup's 160 would not. Its lower depth bound ([`Prim::bound`]) is kept in a table of its own ([`Ctx::zlo`]).
 ///
 /// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
 type Prim = Tri;
@@ -691,17 +691,16 @@ impl Prim {
     /// a wide triangle recomputed from its row (relative to the frame origin).
     #[inline]
     fn edges(&self, tris: &ScreenTriangles) -> Edges {
-        let t = self;
-        if t.wide == Tri::NONE {
+        if self.wide == Tri::NONE {
             Edges {
-                a: t.a.map(i64::from),
-                b: t.b.map(i64::from),
-                c: t.c.map(i64::from),
-                ox: i32::from(t.rect[0]),
-                oy: i32::from(t.rect[1]),
+                a: self.a.map(i64::from),
+                b: self.b.map(i64::from),
+                c: self.c.map(i64::from),
+                ox: i32::from(self.rect[0]),
+                oy: i32::from(self.rect[1]),
             }
         } else {
-            let w = bin::wide_edges(tris.xy[t.row as usize]);
+            let w = bin::wide_edges(tris.xy[self.row as usize]);
             Edges {
                 a: w.a,
                 b: w.b,
@@ -2010,15 +2009,14 @@ mod tests {
         let t = crate::zbuffer::bin::tests::table(6000, 11);
         let all: Vec<u32> = (0..t.len() as u32).collect();
         let bits = |p: &Prim| {
-            let r = p;
             (
-                r.a,
-                r.b,
-                r.c,
-                r.rect,
-                r.row,
-                r.wide,
-                [r.z0, r.dzdx, r.dzdy, p.bound()].map(f32::to_bits),
+                p.a,
+                p.b,
+                p.c,
+                p.rect,
+                p.row,
+                p.wide,
+                [p.z0, p.dzdx, p.dzdy, p.bound()].map(f32::to_bits),
             )
         };
         let mut live = 0;

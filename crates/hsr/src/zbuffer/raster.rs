@@ -239,15 +239,14 @@ struct Work<'t> {
 /// fragments (covered pixel centres inside the band) it tested: none where the occlusion test
 /// ([`occluded`]) finds the triangle behind every depth of its box.
 pub(crate) fn draw_tri(tri: &Tri, wide: &[WideEdges], band: &mut Band<'_>) -> usize {
-    let mut total = Totals::default();
-    let work = Work {
-        tris: std::slice::from_ref(tri),
-        order: None,
-        wide,
-    };
-    draw_list(work, band, &mut total);
-    total.flush();
-    total.fragments
+    draw_counted(
+        Work {
+            tris: std::slice::from_ref(tri),
+            order: None,
+            wide,
+        },
+        band,
+    )
 }
 
 /// Draws the triangles of `tris` listed in `order`, in that order, into `band` (clipped to it)
@@ -261,12 +260,19 @@ pub(crate) fn draw_tris(
     wide: &[WideEdges],
     band: &mut Band<'_>,
 ) -> usize {
+    draw_counted(
+        Work {
+            tris,
+            order: Some(order),
+            wide,
+        },
+        band,
+    )
+}
+
+/// Draws `work` into `band` with totals of its own ([`draw_list`]); returns the fragments tested.
+fn draw_counted(work: Work<'_>, band: &mut Band<'_>) -> usize {
     let mut total = Totals::default();
-    let work = Work {
-        tris,
-        order: Some(order),
-        wide,
-    };
     draw_list(work, band, &mut total);
     total.flush();
     total.fragments
