@@ -624,7 +624,8 @@ fn pixels(r: &PixelRect) -> u64 {
 /// exact over the box; otherwise it is 0 and the exact `i64` edges are recomputed from the
 /// row when needed ([`Prim::edges`]): such triangles are few (wider than
 /// [`bin::SPAN_MIN_WIDTH`] pixels, or huge), so 64 bytes a triangle stay in cache where the
-/// shared setup's 160 would not. Its lower depth bound ([`Prim::bound`]) is kept in a table of its own ([`Ctx::zlo`]).
+/// shared setup's 160 would not. Its lower depth bound ([`Prim::bound`]) is kept in a table of
+/// its own ([`Ctx::zlo`]).
 ///
 /// [`DepthPlane::at`]: prism_core::raster::DepthPlane::at
 type Prim = Tri;
@@ -1668,7 +1669,8 @@ impl<'a> Worker<'a> {
                     let contains = bbox_contains(b);
                     let meets = !intersect(b, w).is_empty();
                     todo |= u32::from(meets & !contains) << j;
-                    outside |= u32::from(!meets & !contains) << j;
+                    // (A box that contains the window meets it.)
+                    outside |= u32::from(!meets) << j;
                 }
                 self.stats.outside += u64::from(outside.count_ones());
                 while todo != 0 {
