@@ -8,6 +8,9 @@
 //! `euc`. Every Prism frame ends with the exact 8-bit sRGB encode; euc's fragment shader clamps
 //! and packs its colour. Throughput is pixels. Scenes: the procedural matrix and the real
 //! models of `../shared/models` ([`common::REAL_MODELS`], skipped with a message without it).
+//! Every scene has exactly one light, and euc's shader sums that same light: the procedural
+//! scenes' point light, and for the real models the targets' directional light
+//! ([`common::one_directional_light`], which replaces a model's own).
 //! Run: `cargo bench --bench frame` (`PRISM_BENCH_FULL=1` for the huge cases).
 #![allow(missing_docs)]
 
@@ -21,6 +24,7 @@ use euc::rasterizer::{BackfaceCullingEnabled, Triangles};
 use euc::{Interpolate, Pipeline};
 use glam::{Mat4, Vec3};
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
+use prism::{LightKind, Lights};
 
 /// World position and normal, interpolated by euc.
 #[derive(Clone, Copy)]
@@ -39,13 +43,37 @@ impl Interpolate for Varyings {
     }
 }
 
-/// Blinn-Phong with one point light, as in the common scenes.
+/// The one light of a bench scene, as euc's shader sums it.
+#[derive(Clone, Copy)]
+enum EucLight {
+    /// A point light at this position (no attenuation, as the common scenes' one).
+    Point(Vec3),
+    /// A directional light: the unit direction towards it.
+    Towards(Vec3),
+}
+
+impl EucLight {
+    /// The scene's light.
+    ///
+    /// # Panics
+    /// Unless the scene has exactly one light, a point or a directional one: a bench scene.
+    fn of(lights: &Lights) -> Self {
+        assert_eq!(lights.len(), 1, "euc's shader matches one light");
+        match lights.kind[0] {
+            LightKind::Point => EucLight::Point(lights.position[0]),
+            LightKind::Directional => EucLight::Towards(-lights.direction[0]),
+            LightKind::Spot => panic!("euc's shader has no spot light"),
+        }
+    }
+}
+
+/// Blinn-Phong with the scene's one light.
 struct EucBlinn<'a> {
     view_projection: Mat4,
     positions: &'a [Vec3],
     normals: &'a [Vec3],
     eye: Vec3,
-    light: Vec3,
+    light: EucLight,
 }
 
 impl Pipeline for EucBlinn<'_> {
@@ -65,7 +93,10 @@ impl Pipeline for EucBlinn<'_> {
     fn frag(&self, v: &Varyings) -> u32 {
         let p = Vec3::new(v.0[0], v.0[1], v.0[2]);
         let n = Vec3::new(v.0[3], v.0[4], v.0[5]).normalize_or_zero();
-        let l = (self.light - p).normalize_or_zero();
+        let l = match self.light {
+            EucLight::Point(q) => (q - p).normalize_or_zero(),
+            EucLight::Towards(l) => l,
+        };
         let h = (l + (self.eye - p).normalize_or_zero()).normalize_or_zero();
         let c = Vec3::new(0.1, 0.1, 0.12)
             + Vec3::new(0.7, 0.5, 0.3) * n.dot(l).max(0.0)
@@ -77,7 +108,10 @@ impl Pipeline for EucBlinn<'_> {
 
 fn frame_benches(c: &mut Criterion) {
     let mut cases = common::procedural_cases();
-    cases.extend(common::real_models());
+    cases.extend(common::real_models().into_iter().map(|mut case| {
+        common::one_directional_light(&mut case.scene);
+        case
+    }));
     for case in &cases {
         let scene = &case.scene;
         let indices: Vec<u32> = scene.triangles.vertices.iter().flatten().copied().collect();
@@ -117,7 +151,7 @@ fn frame_benches(c: &mut Criterion) {
                 positions: &scene.vertices.position,
                 normals: &scene.vertices.normal,
                 eye: camera.eye(),
-                light: Vec3::new(-4.0, 6.0, 8.0),
+                light: EucLight::of(&scene.lights),
             };
             let (w, h) = (res.0 as usize, res.1 as usize);
             let mut color = Buffer2d::new([w, h], 0u32);

@@ -22,7 +22,7 @@ use criterion::{BenchmarkGroup, Criterion, black_box, criterion_group, criterion
 use glam::Vec3;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
 use prism::shade::Target;
-use prism::{Camera, FrameSize, Lights, Projection};
+use prism::{Camera, FrameSize, Projection};
 use rayon::ThreadPool;
 
 fn targets(c: &mut Criterion) {
@@ -30,18 +30,7 @@ fn targets(c: &mut Criterion) {
         return;
     };
     let mut scene = case.scene;
-    let ambient = if scene.lights.ambient == Vec3::ZERO {
-        Vec3::splat(0.1)
-    } else {
-        scene.lights.ambient
-    };
-    scene.lights = Lights {
-        ambient,
-        ..Lights::default()
-    };
-    scene
-        .lights
-        .push_directional(Vec3::new(-0.3, -1.0, -0.5), Vec3::ONE);
+    common::one_directional_light(&mut scene);
     let bounds = scene.bounds().expect("FlightHelmet has bounds");
     let config = common::blinn_phong_frame();
     for (w, h) in [(1920, 1080), (3840, 2160)] {
