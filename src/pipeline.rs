@@ -520,11 +520,16 @@ pub fn render(
     config: &FrameConfig,
     frame: &mut Frame,
 ) -> FrameStats {
-    if config.keep_awake {
-        crate::awake::keep_awake(|| render_frame(scene, camera, config, frame))
-    } else {
-        render_frame(scene, camera, config, frame)
-    }
+    // The frame runs on a worker of the current pool (`rayon::scope` moves it there when called
+    // from outside one, and runs it in place on a worker): from another thread, each of the
+    // frame's parallel steps would be handed to the pool and waited for on its own.
+    rayon::scope(|_| {
+        if config.keep_awake {
+            crate::awake::keep_awake(|| render_frame(scene, camera, config, frame))
+        } else {
+            render_frame(scene, camera, config, frame)
+        }
+    })
 }
 
 /// [`render`] without [`FrameConfig::keep_awake`].
@@ -751,6 +756,40 @@ mod tests {
                 assert_eq!(frame.rgb8, reference.rgb8, "{hsr:?}, {threads} threads");
                 assert_eq!(frame.vis, reference.vis, "{hsr:?}, {threads} threads");
             }
+        }
+    }
+
+    /// A frame rendered from a thread outside every pool (as `prism render` calls it), with the
+    /// workers held awake and without, is the frame rendered inside a pool of one.
+    #[test]
+    fn rendering_from_outside_a_pool_changes_no_pixel() {
+        let scene = scene();
+        let size = FrameSize::new(173, 111).unwrap();
+        let camera = &cameras(&scene, size)[1];
+        let config = FrameConfig {
+            keep_depth: true,
+            ..FrameConfig::new()
+        };
+        let mut reference = Frame::new(camera);
+        pool(1).install(|| render(&scene, camera, &config, &mut reference));
+        assert!(reference.vis.covered() > 0);
+        for keep_awake in [false, true] {
+            let config = FrameConfig {
+                keep_awake,
+                ..config
+            };
+            let frame = std::thread::scope(|s| {
+                s.spawn(|| {
+                    assert!(rayon::current_thread_index().is_none());
+                    let mut frame = Frame::new(camera);
+                    render(&scene, camera, &config, &mut frame);
+                    frame
+                })
+                .join()
+                .unwrap()
+            });
+            assert_eq!(frame.rgb8, reference.rgb8, "keep_awake {keep_awake}");
+            assert_eq!(frame.vis, reference.vis, "keep_awake {keep_awake}");
         }
     }
 
