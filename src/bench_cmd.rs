@@ -125,12 +125,16 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     ];
     let mut scenes = scenes(args.quick);
     for path in &args.models {
-        let loaded =
+        let mut loaded =
             prism::io::load(path).with_context(|| format!("loading {}", path.display()))?;
         // Checked now, not after minutes of timing the scenes before it.
-        if loaded.scene.bounds().is_none() {
+        let Some(bounds) = loaded.scene.bounds() else {
             anyhow::bail!("{}: the model has no triangles to time", path.display());
-        }
+        };
+        // Lit as `prism render` lights it: a model that brings no lights (FlightHelmet brings
+        // none) would be shaded black, with no light to sum.
+        let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
+        crate::light_scene(&mut loaded.scene, &camera, None);
         // Rows are matched by scene name: a repeated name gets a suffix, and a `|` would
         // break the Markdown tables.
         let stem = path
