@@ -513,7 +513,8 @@ pub fn visibility(
     }
 }
 
-/// Renders one frame of a validated scene into `frame`.
+/// Renders one frame of a validated scene into `frame`, on rayon's current pool (the global
+/// one when called from outside every pool; the frame then runs on one of its workers).
 pub fn render(
     scene: &Scene,
     camera: &Camera,
