@@ -134,7 +134,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         // Lit as `prism render` lights it: a model that brings no lights (FlightHelmet brings
         // none) would be shaded black, with no light to sum.
         let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
-        crate::light_scene(&mut loaded.scene, &camera, None);
+        prism::lighting::light_scene(&mut loaded.scene, &camera, None);
         // Rows are matched by scene name: a repeated name gets a suffix, and a `|` would
         // break the Markdown tables.
         let stem = path

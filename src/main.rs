@@ -365,27 +365,6 @@ fn choose_camera(scene: &Scene, args: &RenderArgs, size: FrameSize) -> Camera {
     }
 }
 
-/// Gives a scene without lights a light to see by: a key light from over the viewer's shoulder.
-fn light_scene(scene: &mut Scene, camera: &Camera, light: Option<Vec3>) {
-    if let Some(dir) = light {
-        let ambient = scene.lights.ambient;
-        scene.lights = prism::Lights {
-            ambient,
-            ..Default::default()
-        };
-        scene.lights.push_directional(dir, Vec3::ONE);
-    } else if scene.lights.is_empty() {
-        let f = camera.forward();
-        let right = f.cross(Vec3::Y).normalize_or(Vec3::X);
-        scene
-            .lights
-            .push_directional(f - Vec3::Y * 0.9 + right * 0.7, Vec3::splat(0.9));
-    }
-    if scene.lights.ambient == Vec3::ZERO {
-        scene.lights.ambient = Vec3::splat(0.1);
-    }
-}
-
 fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     let n = values.len();
@@ -428,7 +407,7 @@ fn setup(args: &RenderArgs) -> Result<(Scene, Camera, f64)> {
     if !camera.is_valid() {
         bail!("the camera is degenerate (check --eye, --target, --up and --fov)");
     }
-    light_scene(&mut scene, &camera, args.light);
+    prism::lighting::light_scene(&mut scene, &camera, args.light);
     if args.exposure != 0.0 {
         scene.lights.scale(args.exposure.exp2());
     }

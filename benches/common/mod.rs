@@ -173,21 +173,12 @@ pub fn screen(scene: &Scene, camera: &Camera) -> (ScreenTriangles, Vec<u32>) {
 /// directional light travelling along this.
 pub const TARGET_LIGHT: Vec3 = Vec3::new(-0.3, -1.0, -0.5);
 
-/// Replaces the lights of `scene` by one white directional light along [`TARGET_LIGHT`],
-/// keeping its ambient light (0.1 where it has none): the lighting of the speed targets, and
-/// one light that a peer renderer can match. A model that brings no lights (FlightHelmet
-/// brings none) would otherwise be shaded black, with no light to sum.
+/// Replaces the lights of `scene` by one white directional light along [`TARGET_LIGHT`], as
+/// `prism render --light` does ([`prism::lighting::light_along`]): the lighting of the speed
+/// targets, and one light that a peer renderer can match. A model that brings no lights
+/// (FlightHelmet brings none) would otherwise be shaded black, with no light to sum.
 pub fn one_directional_light(scene: &mut Scene) {
-    let ambient = if scene.lights.ambient == Vec3::ZERO {
-        Vec3::splat(0.1)
-    } else {
-        scene.lights.ambient
-    };
-    scene.lights = prism::Lights {
-        ambient,
-        ..prism::Lights::default()
-    };
-    scene.lights.push_directional(TARGET_LIGHT, Vec3::ONE);
+    prism::lighting::light_along(scene, TARGET_LIGHT);
 }
 
 /// The frame the frame benches time: per-pixel (Phong) shading with Blinn-Phong lighting, the
