@@ -123,6 +123,8 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         (Shading::Gouraud, "gouraud"),
         (Shading::Phong, "phong"),
     ];
+    // Every scene is timed, and a model lit, with the camera fitted to its bounds.
+    let fit = |bounds: &_| Camera::fit(bounds, Projection::perspective_default(), size);
     let mut scenes = scenes(args.quick);
     for path in &args.models {
         let mut loaded =
@@ -133,8 +135,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         };
         // Lit as `prism render` lights it: a model that brings no lights (FlightHelmet brings
         // none) would be shaded black, with no light to sum.
-        let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
-        prism::lighting::light_scene(&mut loaded.scene, &camera, None);
+        prism::lighting::light_scene(&mut loaded.scene, &fit(&bounds), None);
         // Rows are matched by scene name: a repeated name gets a suffix, and a `|` would
         // break the Markdown tables.
         let stem = path
@@ -159,7 +160,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     let mut done = 0;
     for bs in &scenes {
         let bounds = bs.scene.bounds().context("empty bench scene")?;
-        let camera = Camera::fit(&bounds, Projection::perspective_default(), size);
+        let camera = fit(&bounds);
         let mut frame = Frame::new(&camera);
         let runs: Vec<(HsrAlgorithm, &'static str, FrameConfig)> = HsrAlgorithm::ALL
             .iter()

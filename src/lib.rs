@@ -2,8 +2,8 @@
 //! from a textbook made into fast software.
 //!
 //! This root crate re-exports the workspace's crates and holds the frame pipeline that chains
-//! their passes ([`pipeline`]), the built-in scene ([`builtin`]), the lighting `prism render` gives a
-//! scene ([`lighting`]) and the `prism` command.
+//! their passes ([`pipeline`]), the built-in scene ([`builtin`]), the lighting `prism render`
+//! gives a scene ([`lighting`]) and the `prism` command.
 //!
 //! ```
 //! use prism::pipeline::{self, Frame, FrameConfig};
