@@ -35,6 +35,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(r) => r.parse().map_err(|e| format!("ROUNDS {r:?}: {e}"))?,
         None => 200,
     };
+    if rounds == 0 {
+        return Err("ROUNDS must be at least 1".into());
+    }
     let path = args.next().map_or_else(
         || PathBuf::from("../shared/models/FlightHelmet/glTF/FlightHelmet.gltf"),
         PathBuf::from,
