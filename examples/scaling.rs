@@ -94,16 +94,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---:|---:|---:|---:|");
     for (name, of) in PASSES {
-        let one: Vec<f64> = times[0].iter().map(of).collect();
-        let two: Vec<f64> = times[1].iter().map(of).collect();
+        let mut one: Vec<f64> = times[0].iter().map(of).collect();
+        let mut two: Vec<f64> = times[1].iter().map(of).collect();
         let mut ratio: Vec<f64> = one.iter().zip(&two).map(|(a, b)| a / b).collect();
-        ratio.sort_by(f64::total_cmp);
+        // (`median` sorts: the ratios' quartiles are then read from the same order.)
+        let mid = median(&mut ratio);
         let q = ratio.len() / 4;
         println!(
-            "| {name} | {:.3} ms | {:.3} ms | {:.3}× | {:.3}–{:.3}× |",
-            median(one),
-            median(two),
-            median(ratio.clone()),
+            "| {name} | {:.3} ms | {:.3} ms | {mid:.3}× | {:.3}–{:.3}× |",
+            median(&mut one),
+            median(&mut two),
             ratio[q],
             ratio[ratio.len() - 1 - q],
         );
@@ -111,8 +111,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// The median of `v` (the mean of the middle two for an even count).
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median of the non-empty `v` (the mean of the middle two for an even count), sorting it.
+fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {
