@@ -5,6 +5,8 @@
 
 #![allow(dead_code)]
 
+pub mod peer;
+
 use std::path::PathBuf;
 
 use glam::Vec3;
