@@ -97,7 +97,10 @@ pub struct EucFrame<'a> {
 }
 
 impl<'a> EucFrame<'a> {
-    /// The scene's triangles seen by `camera`, lit by its one light ([`EucLight::of`]).
+    /// The scene's triangles seen by `camera`, lit by its one light.
+    ///
+    /// # Panics
+    /// Unless the scene has exactly one light, a point or a directional one ([`EucLight::of`]).
     pub fn new(scene: &'a Scene, camera: &Camera) -> Self {
         let size = [camera.size.width() as usize, camera.size.height() as usize];
         EucFrame {
