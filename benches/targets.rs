@@ -19,10 +19,9 @@ use std::time::Duration;
 
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion, black_box, criterion_group, criterion_main};
-use glam::Vec3;
+use prism::FrameSize;
 use prism::pipeline::{self, Frame, FrameConfig, HsrAlgorithm};
 use prism::shade::Target;
-use prism::{Camera, FrameSize, Projection};
 use rayon::ThreadPool;
 
 fn targets(c: &mut Criterion) {
@@ -35,8 +34,7 @@ fn targets(c: &mut Criterion) {
     let config = common::blinn_phong_frame();
     for (w, h) in [(1920, 1080), (3840, 2160)] {
         let size = FrameSize::new(w, h).expect("a valid size");
-        let projection = Projection::perspective_default();
-        let camera = Camera::fit_from(&bounds, Vec3::new(0.45, 0.35, 1.0), projection, size);
+        let camera = common::target_camera(&bounds, size);
         let mut group = c.benchmark_group(format!("targets/FlightHelmet/{w}x{h}"));
         group
             .sample_size(30)

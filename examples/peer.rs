@@ -19,20 +19,10 @@ use std::time::Instant;
 use common::peer::EucFrame;
 use prism::pipeline::{self, Frame};
 
-/// The `q`-quantile (0 to 1) of sorted values, by the nearest rank.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
-
 /// Sorts `values` and prints their median and interquartile range.
 fn report(name: &str, unit: &str, values: &mut [f64]) {
-    values.sort_by(f64::total_cmp);
-    println!(
-        "{name:34} median {:8.3}{unit}  (IQR {:.3}–{:.3})",
-        quantile(values, 0.5),
-        quantile(values, 0.25),
-        quantile(values, 0.75)
-    );
+    let (median, low, high) = common::median_and_quartiles(values);
+    println!("{name:34} median {median:8.3}{unit}  (IQR {low:.3}–{high:.3})");
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

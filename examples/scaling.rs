@@ -9,12 +9,14 @@
 //! `cargo run --release --example scaling [ROUNDS] [MODEL.gltf]` (200 rounds and
 //! `../shared/models/FlightHelmet/glTF/FlightHelmet.gltf` by default).
 
+// The benches' shared set-ups: the targets' light, camera, frame configuration and pools.
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::path::PathBuf;
 
-use glam::Vec3;
-use prism::pipeline::{self, Frame, FrameConfig, PassTimes};
-use prism::shade::{Lighting, ShadeConfig, Shading};
-use prism::{Camera, FrameSize, Projection};
+use prism::FrameSize;
+use prism::pipeline::{self, Frame, PassTimes};
 
 /// A pass's time in a frame's statistics.
 type PassTime = fn(&PassTimes) -> f64;
@@ -45,29 +47,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut scene = prism::io::load(&path)
         .map_err(|e| format!("{}: {e}", path.display()))?
         .scene;
-    prism::lighting::light_along(&mut scene, Vec3::new(-0.3, -1.0, -0.5));
+    common::one_directional_light(&mut scene);
     let bounds = scene.bounds().ok_or("the model has no triangles")?;
-    let size = FrameSize::new(1920, 1080)?;
-    let camera = Camera::fit_from(
-        &bounds,
-        Vec3::new(0.45, 0.35, 1.0),
-        Projection::perspective_default(),
-        size,
-    );
-    let config = FrameConfig {
-        shade: ShadeConfig {
-            shading: Shading::Phong,
-            lighting: Lighting::Blinn,
-            ..ShadeConfig::default()
-        },
-        ..FrameConfig::new()
-    };
-    let pools = [1, 2].map(|threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("a thread pool")
-    });
+    let camera = common::target_camera(&bounds, FrameSize::new(1920, 1080)?);
+    let config = common::blinn_phong_frame();
+    let pools = [1, 2].map(common::pool);
     // One frame buffer per pool, so each pool's frame finds its buffers as its last left them.
     let mut frames = [Frame::new(&camera), Frame::new(&camera)];
     let mut times: [Vec<PassTimes>; 2] = [Vec::new(), Vec::new()];
@@ -97,27 +81,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut one: Vec<f64> = times[0].iter().map(of).collect();
         let mut two: Vec<f64> = times[1].iter().map(of).collect();
         let mut ratio: Vec<f64> = one.iter().zip(&two).map(|(a, b)| a / b).collect();
-        // (`median` sorts: the ratios' quartiles are then read from the same order.)
-        let mid = median(&mut ratio);
-        let q = ratio.len() / 4;
+        let (mid, low, high) = common::median_and_quartiles(&mut ratio);
         println!(
-            "| {name} | {:.3} ms | {:.3} ms | {mid:.3}× | {:.3}–{:.3}× |",
-            median(&mut one),
-            median(&mut two),
-            ratio[q],
-            ratio[ratio.len() - 1 - q],
+            "| {name} | {:.3} ms | {:.3} ms | {mid:.3}× | {low:.3}–{high:.3}× |",
+            common::median_and_quartiles(&mut one).0,
+            common::median_and_quartiles(&mut two).0,
         );
     }
     Ok(())
-}
-
-/// The median of the non-empty `v` (the mean of the middle two for an even count), sorting it.
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
 }

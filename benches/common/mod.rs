@@ -10,7 +10,7 @@ pub mod peer;
 use std::path::PathBuf;
 
 use glam::Vec3;
-use prism::{Camera, FrameSize, Projection, Scene, ScreenTriangles, geometry, procedural};
+use prism::{Aabb, Camera, FrameSize, Projection, Scene, ScreenTriangles, geometry, procedural};
 
 /// True when the huge cases are asked for (`PRISM_BENCH_FULL=1`).
 pub fn full() -> bool {
@@ -156,6 +156,29 @@ pub fn camera(scene: &Scene, (w, h): (u32, u32)) -> Camera {
     let size = FrameSize::new(w, h).expect("bench sizes are valid");
     let bounds = scene.bounds().expect("bench scenes are not empty");
     Camera::fit(&bounds, Projection::perspective_default(), size)
+}
+
+/// The direction `prism render` fits its camera from, looking at the model: the speed
+/// targets' view.
+pub const TARGET_VIEW: Vec3 = Vec3::new(0.45, 0.35, 1.0);
+
+/// The speed targets' camera: `bounds` fitted in the default perspective view from
+/// [`TARGET_VIEW`], as `prism render` frames a model.
+pub fn target_camera(bounds: &Aabb, size: FrameSize) -> Camera {
+    Camera::fit_from(bounds, TARGET_VIEW, Projection::perspective_default(), size)
+}
+
+/// Sorts the non-empty `v` and returns its median (the mean of the middle two for an even
+/// count) and its quartiles (the values a quarter of the way in from each end).
+pub fn median_and_quartiles(v: &mut [f64]) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    };
+    (median, v[n / 4], v[n - 1 - n / 4])
 }
 
 /// The screen table and the front-facing selection (counter-clockwise on screen), as the
