@@ -459,3 +459,61 @@ fn obj_from_memory_reads_no_mtl() {
     let err = prism_io::obj::load_slice(b"v 0 0 0\nf 1 2 9\n", None).unwrap_err();
     assert!(err.to_string().contains("<memory>"), "{err}");
 }
+
+/// One triangle with a texture coordinate and a normal, for the OBJ index tests.
+const OBJ_TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+
+/// An OBJ text loaded from memory (no `.mtl` read).
+fn load_obj(text: &str) -> Result<prism_io::Loaded, prism_io::IoError> {
+    prism_io::obj::load_slice(text.as_bytes(), None)
+}
+
+/// Indices that made `tobj` overflow or index past its arrays are refused with an error
+/// that names the line and the index (the first was found by the `obj_load` fuzz target).
+#[test]
+fn huge_or_wrapping_attribute_indices_are_errors() {
+    for (face, line) in [
+        // `vn * 3 + 2` wraps to 1: tobj indexed its normals at `usize::MAX`.
+        (
+            "f 1//6148914691236517206 2//1 3//1",
+            "line 6: face normal: index 6148914691236517206 is",
+        ),
+        (
+            "f 1/9223372036854775807/1 2/1/1 3/1/1",
+            "face texture coordinate: index 9223372036854775807 is",
+        ),
+        // Relative indices past the elements read so far wrap around.
+        (
+            "f 1//-52 2//1 3//1",
+            "face normal (relative index -52): index 52 is",
+        ),
+        ("f 1/-2/1 2/1/1 3/1/1", "(relative index -2): index 2 is"),
+        ("f 1/2/1 2/1/1 3/1/1", "face texture coordinate: index 2 is"),
+        (
+            "f 1/1/1 2/1/1\nf 1/1/1 2/1/1 3/1/2",
+            "line 7: face normal: index 2 is",
+        ),
+    ] {
+        let text = format!("{OBJ_TRIANGLE}{face}\n");
+        let err = load_obj(&text).expect_err(face).to_string();
+        assert!(err.contains(line), "{face}: {err}");
+        assert!(err.contains("out of range"), "{face}: {err}");
+    }
+}
+
+/// In-range indices, relative ones, forward references and indices of kinds the file has
+/// none of (which tobj ignores) still load, and points and lines are not checked.
+#[test]
+fn valid_attribute_indices_still_load() {
+    for text in [
+        format!("{OBJ_TRIANGLE}f 1/1/1 2/1/1 3/1/1\n"),
+        format!("{OBJ_TRIANGLE}f -3/-1/-1 -2/-1/-1 -1/-1/-1\n"),
+        format!("{OBJ_TRIANGLE}f 1//1 2//1 3//1\nvn 0 1 0\nf 1//2 2//2 3//-1\n"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/7/9 2/7/9 3/7/9\n".to_owned(),
+        format!("{OBJ_TRIANGLE}l 1/1/99 2/1/99\nf 1 2 3\n"),
+        format!("{OBJ_TRIANGLE}f 1//1 2//1 3//1\r\n"),
+    ] {
+        let loaded = load_obj(&text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+        assert!(!loaded.scene.triangles.is_empty(), "{text:?}");
+    }
+}

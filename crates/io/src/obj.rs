@@ -25,7 +25,8 @@ const DEFAULT_GREY: Vec3 = Vec3::splat(0.8);
 ///
 /// # Errors
 /// [`IoError::Read`] when the file cannot be read, [`IoError::Obj`] when it cannot be parsed,
-/// [`IoError::IndexOutOfRange`] for faces naming missing vertices.
+/// [`IoError::IndexOutOfRange`] for faces naming missing vertices, texture coordinates or
+/// normals.
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
     let file = path.to_path_buf();
     let bytes = std::fs::read(path).map_err(|source| IoError::Read {
@@ -55,6 +56,7 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Loaded, IoErr
 }
 
 fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded, IoError> {
+    check_attribute_indices(bytes, &file)?;
     // The update stays: tobj's `merging`/`reordering` features (which another crate may enable)
     // add fields.
     #[allow(clippy::needless_update)]
@@ -207,4 +209,94 @@ fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded,
         .validate()
         .map_err(|source| IoError::InvalidScene { file, source })?;
     Ok(Loaded { scene, stats })
+}
+
+/// Rejects faces whose texture-coordinate or normal indices lie outside the file's elements,
+/// before `tobj` sees them: its bounds checks (`vt * 2 + 1`, `vn * 3 + 2`) overflow for huge
+/// indices, and a relative index past the elements read so far wraps to a huge one, so a
+/// hostile file could make it panic (`f 1//6148914691236517206` indexes past the normals once
+/// `vn * 3 + 2` wraps to 1) instead of returning its out-of-bounds error. The scan reads the
+/// lines as `tobj` does (`BufRead::lines`, words split on whitespace, `f` and `l` statements,
+/// `v/vt/vn` parts); statements of fewer than 3 elements (points and lines, which the loader
+/// ignores) and kinds the file has none of (whose indices `tobj` ignores) are not checked. A
+/// positive index must name one of the file's elements of its kind, a relative one one of
+/// those before it. Where a line would not parse, the scan stops: `tobj` fails there.
+fn check_attribute_indices(bytes: &[u8], file: &Path) -> Result<(), IoError> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let lines = || {
+        bytes.split(|&b| b == b'\n').map_while(|l| {
+            let l = l.strip_suffix(b"\r").unwrap_or(l);
+            std::str::from_utf8(l).ok()
+        })
+    };
+    let kind = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut total = [0u64; 3];
+    for line in lines() {
+        if let Some(k) = kind(line.split_whitespace().next()) {
+            total[k] += 1;
+        }
+    }
+    if total[1] == 0 && total[2] == 0 {
+        return Ok(());
+    }
+    let mut seen = [0u64; 3];
+    let mut parts: Vec<[Option<i64>; 3]> = Vec::new();
+    for (n, line) in lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind(first) {
+            seen[k] += 1;
+            continue;
+        }
+        if !matches!(first, Some("f" | "l")) {
+            continue;
+        }
+        parts.clear();
+        for word in words {
+            let mut element = [None; 3];
+            for (i, part) in word.split('/').enumerate() {
+                if part.is_empty() {
+                    continue;
+                }
+                match (element.get_mut(i), part.parse::<isize>()) {
+                    (Some(slot), Ok(x)) => *slot = Some(x as i64),
+                    // tobj refuses the line: nothing after it is read.
+                    _ => return Ok(()),
+                }
+            }
+            parts.push(element);
+        }
+        if parts.len() < 3 {
+            continue;
+        }
+        for element in &parts {
+            for k in 1..3 {
+                let Some(x) = element[k] else { continue };
+                let (ok, count) = match x {
+                    _ if total[k] == 0 => (true, 0),
+                    x if x < 0 => (x.unsigned_abs() <= seen[k], seen[k]),
+                    x => (x.unsigned_abs() <= total[k], total[k]),
+                };
+                if !ok {
+                    let relative = if x < 0 {
+                        format!(" (relative index {x})")
+                    } else {
+                        String::new()
+                    };
+                    return Err(IoError::IndexOutOfRange {
+                        file: file.to_path_buf(),
+                        context: format!("line {}: face {}{relative}", n + 1, KINDS[k]),
+                        index: x.unsigned_abs(),
+                        count,
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
