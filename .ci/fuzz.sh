@@ -41,6 +41,12 @@ for shared in "$root/shared/models" "$root/../shared/models"; do
     fi
 done
 
+# The model patches have positions only: one more OBJ seed with texture coordinates, normals,
+# relative indices and groups, the paths where tobj's index checks once overflowed.
+[ -e fuzz/corpus/obj_load/attributes.obj ] || printf '%s\n' 'v 0 0 0' 'v 1 0 0' 'v 1 1 0' 'v 0 1 0' \
+    'vt 0 0' 'vt 1 0' 'vt 1 1' 'vn 0 0 1' 'f 1/1/1 2/2/1 3/3/1' 'f -4/-3/-1 -2/-1/-1 -1/-2/-1' \
+    'o b' 'f 1//1 2//1 3//1 4//1' > fuzz/corpus/obj_load/attributes.obj
+
 # Each target for the given time: the glTF and OBJ loaders, then the renderer on scenes built
 # from the bytes (every hidden-surface algorithm against the z-buffer's contract).
 # The glTF target mutates with a dictionary of glTF's JSON names and values (fuzz/gltf.dict).

@@ -1,8 +1,9 @@
-//! A bounded, deterministic stand-in for the `gltf_load` fuzz target (fuzz/): thousands of
-//! seeded mutations of real models (truncations, bit flips, byte overwrites, chunk edits, JSON
-//! number and token edits) and of small built documents, plus proptest-generated accessors and
-//! raw bytes. The loader must never panic, must return within a time bound, and every scene it
-//! returns must pass `Scene::validate`.
+//! A bounded, deterministic stand-in for the `gltf_load` and `obj_load` fuzz targets (fuzz/):
+//! thousands of seeded mutations of real models (truncations, bit flips, byte overwrites, chunk
+//! edits, JSON number and token edits) and of small built documents, plus proptest-generated
+//! accessors and raw bytes; and seeded mutations of small OBJ documents with texture
+//! coordinates, normals and relative indices. The loaders must never panic, must return within
+//! a time bound, and every scene they return must pass `Scene::validate`.
 
 use super::common;
 
@@ -14,8 +15,16 @@ use proptest::prelude::*;
 const LIMIT: Duration = Duration::from_secs(5);
 
 fn check(bytes: &[u8], what: &str) {
+    check_with(bytes, what, |b| prism_io::gltf::load_slice(b, None));
+}
+
+fn check_with(
+    bytes: &[u8],
+    what: &str,
+    load: impl Fn(&[u8]) -> Result<prism_io::Loaded, prism_io::IoError>,
+) {
     let start = Instant::now();
-    let result = prism_io::gltf::load_slice(bytes, None);
+    let result = load(bytes);
     let took = start.elapsed();
     assert!(took < LIMIT, "{what}: took {took:?}");
     if let Ok(loaded) = result
@@ -78,6 +87,11 @@ const TOKENS: &[&str] = &[
 ];
 
 fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
+    mutate_with(seed, rng, NUMBERS)
+}
+
+/// [`mutate`] with its number edits drawn from `numbers`.
+fn mutate_with(seed: &[u8], rng: &mut Rng, numbers: &[&str]) -> Vec<u8> {
     let mut b = seed.to_vec();
     let edits = 1 + rng.below(4);
     for _ in 0..edits {
@@ -123,7 +137,7 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
                 while e < b.len() && (b[e].is_ascii_digit() || b".eE+-".contains(&b[e])) {
                     e += 1;
                 }
-                let with = NUMBERS[rng.below(NUMBERS.len())].as_bytes().to_vec();
+                let with = numbers[rng.below(numbers.len())].as_bytes().to_vec();
                 b.splice(s..e, with);
             }
             6 => {
@@ -233,6 +247,75 @@ fn seeded_mutations_never_panic() {
     println!("{cases} mutated cases: {kinds:?}");
     // Sanity: the mutations are not all fatal, and not all harmless.
     assert!(ok > 0 && ok < cases, "{ok} of {cases} mutated files loaded");
+}
+
+/// Numbers for the OBJ mutations: indices just past the elements, relative ones before the
+/// first, the value whose `3·n + 2` wraps to 1 in `usize` (`(2⁶⁴ − 1) / 3 + 1`, as a 1-based
+/// index), the `isize` limits, and values that are no float.
+const OBJ_NUMBERS: &[&str] = &[
+    "0",
+    "1",
+    "2",
+    "3",
+    "5",
+    "9",
+    "-1",
+    "-2",
+    "-4",
+    "-9",
+    "4294967296",
+    "6148914691236517206",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "1e39",
+    "nan",
+    "inf",
+];
+
+/// Small OBJ documents that use what the model patches do not: texture coordinates, normals,
+/// relative indices, `v//vn`, polygons, groups, lines, points, a `w` and vertex colours.
+const OBJ_SEEDS: &[&str] = &[
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n\
+     f 1/1/1 2/2/1 3/3/1\nf -4/-3/-1 -2/-1/-1 -1/-2/-1\n",
+    "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 1 0\nf 1//1 2//2 3//1\n\
+     g b\nv 0 0 1 2\nv 1 0 1\nv 0 1 1\nv 1 1 1\nv 2 1 1\nf 4//-1 5//-2 6//2 7//1 8//1\n\
+     l 1 2\np 3\n",
+    "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nvt 0.5 0.5 0\nvn 1 1 1\n\
+     f 1/1/1 2/1/1 3/1/1\r\nf 3/-1/-1 2/-1/-1 1/-1/-1\n",
+];
+
+/// The `obj_load` target's stand-in: every seed loads as is; its mutations never panic, return
+/// in time and give valid scenes. (A relative normal index past the normals read so far, and
+/// a normal index whose bounds check wrapped, once made `tobj` panic.)
+#[test]
+fn seeded_obj_mutations_never_panic() {
+    let load = |b: &[u8]| prism_io::obj::load_slice(b, None);
+    for (i, s) in OBJ_SEEDS.iter().enumerate() {
+        if let Err(e) = load(s.as_bytes()) {
+            panic!("OBJ seed {i} must load unmutated: {e}");
+        }
+    }
+    let cases: usize = std::env::var("PRISM_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000);
+    let mut rng = Rng(0x5EED_0B1E_C7ED_0002);
+    let mut ok = 0;
+    for case in 0..cases {
+        let seed = OBJ_SEEDS[case % OBJ_SEEDS.len()].as_bytes();
+        let bytes = mutate_with(seed, &mut rng, OBJ_NUMBERS);
+        check_with(
+            &bytes,
+            &format!("OBJ case {case}: {:?}", String::from_utf8_lossy(&bytes)),
+            load,
+        );
+        ok += usize::from(load(&bytes).is_ok());
+    }
+    println!("{cases} mutated OBJ cases, {ok} loaded");
+    assert!(
+        ok > 0 && ok < cases,
+        "{ok} of {cases} mutated OBJ files loaded"
+    );
 }
 
 #[test]
