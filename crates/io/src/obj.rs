@@ -7,7 +7,9 @@
 //! default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`. OBJ has no notion of back faces, so
 //! nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
 //! are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
-//! that use them are dropped and counted).
+//! that use them are dropped and counted). Faces' texture-coordinate and normal indices are
+//! checked against the file's elements before `tobj` reads them, since its own checks overflow
+//! on huge or wrapped indices (an error naming the line, not a panic).
 
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
