@@ -668,3 +668,104 @@ fn fragments_beyond_the_far_plane_stay_background() {
     let (vis, _) = painter::render(&tris, &rows, &PainterConfig::default());
     assert_eq!(vis.id, reference.id);
 }
+
+/// Found by the `render` fuzz target (the scene as the fuzzer made it: double-sided triangles
+/// cut by the near plane of a parallel camera). Three of its triangles share a vertex, and the
+/// lines where two of them meet the third's depth plane pass within rounding of each other, so a
+/// split left a piece with two near-duplicate vertices. The edge between them (1e-15 pixels long,
+/// its direction rounding noise) once counted as a separating axis against a farther piece
+/// that shared a strip of pixels with it, and the farther piece was painted on top: 24 pixels
+/// outside the contract. Split pieces are now separated only where both projections are
+/// measured apart (`painter::polygons_separated`).
+#[test]
+fn a_piece_with_near_duplicate_vertices_is_not_separated_by_noise() {
+    use prism_hsr::agreement::{ContractKind, check_contract, compare};
+    let positions = [
+        [-4.0, -1.84375, 0.3125],
+        [0.0, -0.21875, 2.84375],
+        [-0.21875, 0.96875, -0.03125],
+        [-0.03125, -0.03125, -0.03125],
+        [-0.03125, -0.03125, -0.03125],
+        [-3.125, -3.21875, 0.0],
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [3.34375, 3.34375, 3.34375],
+        [3.34375, -3.15625, -1.5625],
+        [0.0, 3.34375, 3.34375],
+        [3.34375, 3.34375, -3.15625],
+        [-1.5625, 1.34375, -0.28125],
+        [3.34375, 1.0, 0.0],
+        [0.0, -3.34375, 0.3125],
+        [1.875, 0.96875, 0.0],
+        [2.84375, -0.3125, 0.84375],
+        [-2.875, 0.1875, -0.21875],
+    ]
+    .map(Vec3::from)
+    .to_vec();
+    let indices = vec![
+        [3, 10, 15],
+        [15, 8, 17],
+        [10, 0, 9],
+        [17, 10, 0],
+        [12, 2, 15],
+        [15, 4, 15],
+        [12, 7, 9],
+        [17, 0, 0],
+        [15, 15, 15],
+        [8, 0, 12],
+        [8, 8, 11],
+        [10, 8, 11],
+        [9, 8, 0],
+        [9, 17, 10],
+        [9, 11, 11],
+        [5, 17, 9],
+        [12, 1, 8],
+        [11, 10, 0],
+        [9, 17, 14],
+        [15, 15, 15],
+        [15, 15, 15],
+        [13, 8, 1],
+        [16, 0, 0],
+        [8, 3, 7],
+        [7, 12, 0],
+        [0, 9, 10],
+        [0, 11, 0],
+        [11, 6, 7],
+        [4, 6, 9],
+        [17, 3, 10],
+        [15, 15, 8],
+        [17, 10, 0],
+        [9, 17, 10],
+        [0, 12, 2],
+        [15, 15, 4],
+        [7, 12, 7],
+        [9, 17, 13],
+        [0, 15, 15],
+    ];
+    let mut b = SceneBuilder::new();
+    let m = b.material_diffuse(Vec3::ONE);
+    b.add_mesh(&procedural::Mesh { positions, indices }, m, true);
+    let scene = b.build().unwrap();
+    let camera = Camera::look_at(
+        Vec3::new(0.3125, -0.875, 2.84375),
+        Vec3::new(1.34375, -4.0, 0.0),
+        Vec3::Y,
+        Projection::Parallel {
+            height: 5.6875,
+            near: -2.0,
+            far: 4.0,
+        },
+        FrameSize::new(64, 37).unwrap(),
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let sel = backface::select(&scene, &camera, &tris, &BackfaceConfig::default());
+    let reference = zbuffer::render(&tris, &sel.rows);
+    let (vis, stats) = painter::render(&tris, &sel.rows, &PainterConfig::default());
+    assert!(
+        stats.splits > 0 && stats.cycles > 0,
+        "the case no longer arises: {}",
+        stats.json()
+    );
+    assert!(!stats.budget_exhausted, "{}", stats.json());
+    check_contract(ContractKind::Painter, &compare(&tris, &reference, &vis)).unwrap();
+}

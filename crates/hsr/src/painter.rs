@@ -44,7 +44,9 @@
 //! sample moved by a fixed infinitesimal offset lies in the open interior; two triangles with
 //! disjoint interiors therefore never share a pixel centre. When either polygon is a split piece and
 //! the originals overlap, an `f64` separating-axis test on the pieces' polygons follows, which only
-//! claims separation with a gap of at least 1e-7 pixels.
+//! claims separation where both polygons' projections on an edge normal are measured at least
+//! 1e-7 pixels apart (an edge is not assumed to support its polygon: a piece's near-duplicate
+//! vertices make edges whose direction is rounding noise).
 //!
 //! # Pieces cover their triangle's pixels exactly once
 //! A piece is not re-rasterised from its own (re-snapped) vertices. It is the original row plus a
@@ -1251,8 +1253,22 @@ fn triangles_overlap(a: [glam::IVec2; 3], b: [glam::IVec2; 3]) -> bool {
 
 /// Whether two convex polygons are separated by a gap of at least 1e-7 pixels along one of their
 /// edge normals (conservative: `false` when in doubt).
+///
+/// An axis separates when the far side of one polygon's projection on it lies at least the gap
+/// before the near side of the other's, both measured: an edge's line is not taken to support its
+/// own polygon. For a true edge the two are the same, but split pieces can carry near-duplicate
+/// vertices (a clip line passing within rounding of a vertex), and the direction of an edge of
+/// such a pair, some 1e-15 pixels long, is rounding noise: its line may cut through the polygon,
+/// and it once "separated" two pieces that shared pixels, so depth sort painted the farther one
+/// on top (a strip of pixels against the z-buffer, found by the `render` fuzz target).
 fn polygons_separated(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
     const GAP: f64 = 1e-7;
+    if a.iter()
+        .chain(b)
+        .any(|w| !(w[0].is_finite() && w[1].is_finite()))
+    {
+        return false;
+    }
     let separates = |t: &[[f64; 3]], o: &[[f64; 3]]| {
         let n = t.len();
         let mut area = 0.0;
@@ -1268,9 +1284,11 @@ fn polygons_separated(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
             let (p, q) = (t[i], t[(i + 1) % n]);
             let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
             let len = (ex * ex + ey * ey).sqrt();
-            len > 0.0
-                && o.iter()
-                    .all(|w| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s < -GAP * len)
+            // Signed distance from the edge's line times `len`, positive on `t`'s inner side.
+            let at = |w: &[f64; 3]| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s;
+            let near = t.iter().map(at).fold(f64::INFINITY, f64::min);
+            let far = o.iter().map(at).fold(f64::NEG_INFINITY, f64::max);
+            len > 0.0 && far < near - GAP * len
         })
     };
     separates(a, b) || separates(b, a)
@@ -1381,5 +1399,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Two split pieces from the `render` fuzz target's scene that share pixels, one with a pair
+    /// of near-duplicate vertices: the edge between them, 1e-15 pixels long, must not count as a
+    /// separating axis (it did, and depth sort painted the farther piece over the nearer one).
+    #[test]
+    fn a_rounding_noise_edge_separates_nothing() {
+        let thin = [
+            [42.828125, -0.19921875, 0.0],
+            [-0.48828125, 18.1328125, 0.5547628998756409],
+            [-0.48828124999999906, 18.1328125, 0.5547628998756409],
+            [38.9212754467624, -0.5390787242763854, 0.04390710977053203],
+        ];
+        let other = [
+            [22.30681790885349, 7.4385436686697854, 0.28289470707240527],
+            [29.58984375, 15.52734375, 0.24239641427993774],
+            [44.5625, 2.15625, 0.0],
+            [36.119548287237244, 0.8301593721573275, 0.08965520327969817],
+        ];
+        // Pixel centre (30, 4) lies in both.
+        assert!(!polygons_separated(&thin, &other));
+        assert!(!polygons_separated(&other, &thin));
+        // True separations still count: the thin piece moved away, and squares 1e-6 pixels
+        // apart (touching ones are not separated).
+        let moved = |d: f64| thin.map(|[u, v, z]| [u + d, v + 2.0 * d, z]);
+        assert!(polygons_separated(&moved(-30.0), &other));
+        let square = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        let beside = square.map(|[u, v, z]| [u + 1.0 + 1e-6, v, z]);
+        let touching = square.map(|[u, v, z]| [u + 1.0, v, z]);
+        assert!(polygons_separated(&square, &beside));
+        assert!(!polygons_separated(&square, &touching));
+        let nan = [[f64::NAN, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
+        assert!(!polygons_separated(&nan, &beside));
     }
 }
