@@ -34,6 +34,14 @@ fn check_with(
     }
 }
 
+/// Mutated cases per seeded test: `PRISM_FUZZ_CASES`, 20,000 by default.
+fn fuzz_cases() -> usize {
+    std::env::var("PRISM_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000)
+}
+
 /// xorshift64*: small, seeded, reproducible.
 struct Rng(u64);
 
@@ -217,10 +225,7 @@ fn seeded_mutations_never_panic() {
             "seed {i} must load unmutated"
         );
     }
-    let cases: usize = std::env::var("PRISM_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(20_000);
+    let cases = fuzz_cases();
     let mut rng = Rng(0x5EED_1234_ABCD_0001);
     let mut ok = 0;
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
@@ -295,10 +300,7 @@ fn seeded_obj_mutations_never_panic() {
             panic!("OBJ seed {i} must load unmutated: {e}");
         }
     }
-    let cases: usize = std::env::var("PRISM_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(20_000);
+    let cases = fuzz_cases();
     let mut rng = Rng(0x5EED_0B1E_C7ED_0002);
     let mut ok = 0;
     for case in 0..cases {
