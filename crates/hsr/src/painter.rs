@@ -1284,11 +1284,14 @@ fn polygons_separated(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
             let (p, q) = (t[i], t[(i + 1) % n]);
             let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
             let len = (ex * ex + ey * ey).sqrt();
+            if len == 0.0 {
+                return false;
+            }
             // Signed distance from the edge's line times `len`, positive on `t`'s inner side.
             let at = |w: &[f64; 3]| (ex * (w[1] - p[1]) - ey * (w[0] - p[0])) * s;
             let near = t.iter().map(at).fold(f64::INFINITY, f64::min);
             let far = o.iter().map(at).fold(f64::NEG_INFINITY, f64::max);
-            len > 0.0 && far < near - GAP * len
+            far < near - GAP * len
         })
     };
     separates(a, b) || separates(b, a)

@@ -224,6 +224,7 @@ fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded,
 /// positive index must name one of the file's elements of its kind, a relative one one of
 /// those before it. Where a line would not parse, the scan stops: `tobj` fails there.
 fn check_attribute_indices(bytes: &[u8], file: &Path) -> Result<(), IoError> {
+    // By a face element's part: `v/vt/vn` (vertex indices are tobj's to check).
     const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
     let lines = || {
         bytes.split(|&b| b == b'\n').map_while(|l| {
@@ -232,7 +233,6 @@ fn check_attribute_indices(bytes: &[u8], file: &Path) -> Result<(), IoError> {
         })
     };
     let kind = |word: Option<&str>| match word {
-        Some("v") => Some(0),
         Some("vt") => Some(1),
         Some("vn") => Some(2),
         _ => None,
@@ -278,13 +278,11 @@ fn check_attribute_indices(bytes: &[u8], file: &Path) -> Result<(), IoError> {
         }
         for element in &parts {
             for k in 1..3 {
-                let Some(x) = element[k] else { continue };
-                let (ok, count) = match x {
-                    _ if total[k] == 0 => (true, 0),
-                    x if x < 0 => (x.unsigned_abs() <= seen[k], seen[k]),
-                    x => (x.unsigned_abs() <= total[k], total[k]),
+                let Some(x) = element[k].filter(|_| total[k] > 0) else {
+                    continue;
                 };
-                if !ok {
+                let count = if x < 0 { seen[k] } else { total[k] };
+                if x.unsigned_abs() > count {
                     let relative = if x < 0 {
                         format!(" (relative index {x})")
                     } else {
