@@ -46,6 +46,9 @@ done
 [ -e fuzz/corpus/obj_load/attributes.obj ] || printf '%s\n' 'v 0 0 0' 'v 1 0 0' 'v 1 1 0' 'v 0 1 0' \
     'vt 0 0' 'vt 1 0' 'vt 1 1' 'vn 0 0 1' 'f 1/1/1 2/2/1 3/3/1' 'f -4/-3/-1 -2/-1/-1 -1/-2/-1' \
     'o b' 'f 1//1 2//1 3//1 4//1' > fuzz/corpus/obj_load/attributes.obj
+# And one with a material library: the target reads the bytes after the first NUL as the .mtl.
+[ -e fuzz/corpus/obj_load/materials.obj ] || printf 'mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n\0newmtl a\nKa 0.1 0.1 0.1\nKd 0.5 0.2 0.2\nKs 1 1 1\nNs 64\nnewmtl b\nKd 0.7\n' \
+    > fuzz/corpus/obj_load/materials.obj
 
 # Each target for the given time: the glTF and OBJ loaders, then the renderer on scenes built
 # from the bytes (every hidden-surface algorithm against the z-buffer's contract).

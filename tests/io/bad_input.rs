@@ -456,8 +456,196 @@ fn obj_from_memory_reads_no_mtl() {
         loaded.scene.triangles.vertices
     );
     assert_eq!(from_file.scene.materials.name, vec!["red".to_owned()]);
+    assert_eq!(loaded.stats.material_libraries_unread, 1, "named, not read");
+    assert_eq!(from_file.stats.material_libraries_unread, 0);
     let err = prism_io::obj::load_slice(b"v 0 0 0\nf 1 2 9\n", None).unwrap_err();
     assert!(err.to_string().contains("<memory>"), "{err}");
+}
+
+/// A triangle using material `m` from the library `lib`.
+fn obj_using(lib: &str) -> String {
+    format!("mtllib {lib}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n")
+}
+
+/// Loads [`obj_using`] `m.mtl`, with `mtl` as that library's text.
+fn load_with_mtl(mtl: &str) -> prism_io::Loaded {
+    let mtl = mtl.to_owned();
+    prism_io::obj::load_slice_with(obj_using("m.mtl").as_bytes(), move |name| {
+        assert_eq!(name, Path::new("m.mtl"));
+        Ok(mtl.clone().into_bytes())
+    })
+    .unwrap()
+}
+
+/// `tobj`'s own `.mtl` reader panics on a colour of one or two values (an `unwrap` on a short
+/// array); Prism reads the libraries itself. One value is all three channels, as the format
+/// allows; two are skipped and counted, the rest of the material kept.
+#[test]
+fn mtl_colours_of_one_or_two_values_load() {
+    let one = load_with_mtl("newmtl m\nKd 0.5\nKs 0.25 0.5 0.75\n");
+    let m = &one.scene.materials;
+    assert_eq!(m.name, ["m"]);
+    assert_eq!(m.diffuse[0], glam::Vec3::splat(0.5));
+    assert_eq!(m.ambient[0], glam::Vec3::splat(0.5), "no Ka: Ka = Kd");
+    assert_eq!(m.specular[0], glam::Vec3::new(0.25, 0.5, 0.75));
+    assert_eq!(one.stats.material_statements_skipped, 0);
+
+    let two = load_with_mtl("newmtl m\nKd 0.5 0.5\nKs 0.25 0.5 0.75\nNs 8\n");
+    let m = &two.scene.materials;
+    assert_eq!(m.diffuse[0], glam::Vec3::splat(0.8), "the default grey");
+    assert_eq!(m.specular[0], glam::Vec3::new(0.25, 0.5, 0.75));
+    assert_eq!(m.shininess[0], 8.0);
+    assert_eq!(two.stats.material_statements_skipped, 1);
+    assert_eq!(
+        two.scene.triangles.material[0].0, 0,
+        "the triangle uses `m`"
+    );
+}
+
+/// Statements the loader cannot read are skipped one by one (where `tobj` dropped the whole
+/// library); statements it does not use are ignored; non-finite colours fall back to the
+/// defaults, a missing `Ka` to the repaired `Kd`.
+#[test]
+fn mtl_statements_that_cannot_be_read_are_skipped_one_by_one() {
+    let loaded = load_with_mtl(concat!(
+        "Kd 1 0 0\n",             // before any material: ignored
+        "newmtl\n",               // no name: skipped
+        "Kd 0 1 0\n",             // for the unnamed material: ignored
+        "newmtl m\r\n",           // CRLF
+        "Ka spectral ka.rfl\n",   // skipped
+        "Kd xyz 0.2 0.3 0.4\n",   // skipped
+        "Ks 0.1 0.2 0.3 extra\n", // read, the extra word ignored
+        "Ns shiny\n",             // skipped
+        "illum x\n",              // not used: ignored
+        "d -halo 0.5\n",          // not used
+        "map_Kd\n",               // not used
+        "# Kd 0 0 1\n",
+        "#Kd 0 0 1\n",
+        "\u{fffd}\u{0} Kd \x7f\n",
+    ));
+    let m = &loaded.scene.materials;
+    assert_eq!(m.name, ["m"]);
+    assert_eq!(m.diffuse[0], glam::Vec3::splat(0.8));
+    assert_eq!(m.ambient[0], glam::Vec3::splat(0.8));
+    assert_eq!(m.specular[0], glam::Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(m.shininess[0], 32.0);
+    assert_eq!(loaded.stats.material_statements_skipped, 4);
+
+    let nan = load_with_mtl("newmtl m\nKd nan 0.5 0.5\nKs inf inf inf\nNs -inf\n");
+    let m = &nan.scene.materials;
+    assert_eq!(
+        m.diffuse[0],
+        glam::Vec3::splat(0.8),
+        "non-finite Kd: the default"
+    );
+    assert_eq!(m.ambient[0], m.diffuse[0], "Ka from the repaired Kd");
+    assert_eq!(m.specular[0], glam::Vec3::splat(0.04));
+    assert_eq!(m.shininess[0], 32.0);
+    assert!(nan.scene.validate().is_ok());
+
+    // Invalid UTF-8 in a library is read lossily: its other lines still count.
+    let bytes = b"newmtl m\n\xff\xfe Kd\nKd 0.1 0.2 0.3\n".to_vec();
+    let loaded =
+        prism_io::obj::load_slice_with(obj_using("m.mtl").as_bytes(), move |_| Ok(bytes.clone()))
+            .unwrap();
+    assert_eq!(
+        loaded.scene.materials.diffuse[0],
+        glam::Vec3::new(0.1, 0.2, 0.3)
+    );
+}
+
+/// `mtllib` may name several libraries; a library named again is read once; a later material
+/// of the same name wins, as in `tobj`.
+#[test]
+fn mtl_libraries_are_read_once_each() {
+    let reads = std::cell::RefCell::new(Vec::new());
+    let obj = concat!(
+        "mtllib a.mtl b.mtl\nmtllib a.mtl\nmtllib gone.mtl\n",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+        "usemtl a\nf 1 2 3\nusemtl both\nf 1 3 2\n",
+    );
+    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |name| {
+        reads.borrow_mut().push(name.to_path_buf());
+        match name.to_str() {
+            Some("a.mtl") => Ok(b"newmtl a\nKd 1 0 0\nnewmtl both\nKd 0 1 0\n".to_vec()),
+            Some("b.mtl") => Ok(b"newmtl both\nKd 0 0 1\n".to_vec()),
+            _ => Err(std::io::ErrorKind::NotFound.into()),
+        }
+    })
+    .unwrap();
+    let reads = reads.into_inner();
+    let names: Vec<&str> = reads.iter().map(|p| p.to_str().unwrap()).collect();
+    assert_eq!(names, ["a.mtl b.mtl", "a.mtl", "b.mtl", "gone.mtl"]);
+    assert_eq!(loaded.stats.material_libraries_unread, 1, "gone.mtl");
+    let m = &loaded.scene.materials;
+    let colour = |t: usize| m.diffuse[loaded.scene.triangles.material[t].0 as usize];
+    assert_eq!(colour(0), glam::Vec3::X);
+    assert_eq!(colour(1), glam::Vec3::Z, "b.mtl's `both` wins");
+}
+
+/// Libraries past the loader's byte budget are not read (a hostile OBJ could name one big file
+/// under a thousand names).
+#[test]
+fn mtl_libraries_past_the_byte_budget_are_unread() {
+    const SIZE: usize = 4 << 20;
+    let count = (prism_io::obj::MAX_MTL_BYTES as usize).div_ceil(SIZE) + 2;
+    let obj: String = (0..count).map(|i| format!("mtllib m{i}.mtl\n")).collect();
+    let mut library = vec![b'#'; SIZE];
+    library[..10].copy_from_slice(b"newmtl m\n#");
+    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |_| Ok(library.clone())).unwrap();
+    let read = (prism_io::obj::MAX_MTL_BYTES as usize) / SIZE;
+    assert_eq!(loaded.stats.material_libraries_unread, count - read);
+    let m = &loaded.scene.materials.name;
+    assert_eq!(m.iter().filter(|n| *n == "m").count(), read);
+}
+
+/// A file named inside a model that is not a regular file is refused before it is opened:
+/// `/dev/zero` would be read until memory runs out, and opening a FIFO blocks until something
+/// writes to it. A directory is refused the same way.
+#[cfg(unix)]
+#[test]
+fn devices_fifos_and_directories_are_not_read() {
+    // A glTF buffer: an error naming the buffer.
+    let json = one_triangle(&TRIANGLE, "", "");
+    let start = json.find("data:").unwrap();
+    let end = start + json[start..].find('"').unwrap();
+    let path = tmp("device-buffer.gltf");
+    let depth = path.ancestors().count();
+    let zero = format!("{}dev/zero", "../".repeat(depth));
+    std::fs::write(&path, format!("{}{zero}{}", &json[..start], &json[end..])).unwrap();
+    let e = prism_io::load(&path).unwrap_err();
+    assert!(matches!(e, IoError::Buffer { .. }), "{e:?}");
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+
+    // The model itself, through a link.
+    let link = tmp("zero.obj");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+    let e = prism_io::load(&link).unwrap_err();
+    assert!(matches!(e, IoError::Read { .. }), "{e:?}");
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+
+    // Material libraries: a device, a directory and (where `mkfifo` exists) a FIFO are unread.
+    let fifo = tmp("fifo.mtl");
+    let _ = std::fs::remove_file(&fifo);
+    let have_fifo = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !have_fifo {
+        eprintln!("skipping the FIFO case: mkfifo is not available");
+    }
+    let dir = tmp("");
+    for lib in ["/dev/zero", dir.to_str().unwrap(), "fifo.mtl"] {
+        if lib == "fifo.mtl" && !have_fifo {
+            continue;
+        }
+        let path = tmp("device-mtl.obj");
+        std::fs::write(&path, obj_using(lib)).unwrap();
+        let loaded = prism_io::load(&path).unwrap();
+        assert_eq!(loaded.stats.material_libraries_unread, 1, "{lib}");
+        assert_eq!(loaded.scene.materials.name, ["OBJ default"], "{lib}");
+    }
 }
 
 /// One triangle with a texture coordinate and a normal, for the OBJ index tests.

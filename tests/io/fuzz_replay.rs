@@ -2,7 +2,7 @@
 //! thousands of seeded mutations of real models (truncations, bit flips, byte overwrites, chunk
 //! edits, JSON number and token edits) and of small built documents, plus proptest-generated
 //! accessors and raw bytes; and seeded mutations of small OBJ documents with texture
-//! coordinates, normals and relative indices. The loaders must never panic, must return within
+//! coordinates, normals and relative indices, and of small `.mtl` libraries. The loaders must never panic, must return within
 //! a time bound, and every scene they return must pass `Scene::validate`.
 
 use super::common;
@@ -318,6 +318,45 @@ fn seeded_obj_mutations_never_panic() {
         ok > 0 && ok < cases,
         "{ok} of {cases} mutated OBJ files loaded"
     );
+}
+
+/// Numbers for the `.mtl` mutations: in and out of range, non-finite, and no numbers at all.
+const MTL_NUMBERS: &[&str] = &[
+    "0", "1", "0.5", "-1", "1e39", "-1e39", "nan", "inf", "-inf", "spectral", "xyz", "",
+];
+
+/// Small `.mtl` libraries: colours of one, two and three values, a `spectral` and an `xyz`
+/// colour, statements Prism does not use, names with spaces, a material named twice.
+const MTL_SEEDS: &[&str] = &[
+    "newmtl a\nKa 0.1 0.1 0.1\nKd 0.5 0.2 0.2\nKs 1 1 1\nNs 64\nnewmtl b\nKd 0.7\n",
+    "# c\nnewmtl b\r\nKd 0.2 0.4\r\nKs spectral s.rfl 1\nKa xyz 0.1 0.2 0.3\nillum 2\nd 0.5\n",
+    "newmtl a b\nmap_Kd t.png\nNs\nnewmtl a\nKd 1 0 0\nnewmtl\nKd 0 1 0\nnewmtl b\nNs 1e3\n",
+];
+
+/// An OBJ using materials `a` and `b` of the library `m.mtl`.
+const MTL_OBJ: &str =
+    "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n";
+
+/// The `obj_load` target's `.mtl` half: a mutated library never makes the OBJ fail, nor panics
+/// (`tobj`'s own reader panicked on a colour of one or two values), and the scene validates.
+#[test]
+fn seeded_mtl_mutations_never_panic() {
+    let cases = fuzz_cases();
+    let mut rng = Rng(0x5EED_0B1E_C7ED_0003);
+    let mut skipped = 0;
+    for case in 0..cases {
+        let seed = MTL_SEEDS[case % MTL_SEEDS.len()].as_bytes();
+        let mtl = mutate_with(seed, &mut rng, MTL_NUMBERS);
+        let what = format!("MTL case {case}: {:?}", String::from_utf8_lossy(&mtl));
+        let load = |obj: &[u8]| prism_io::obj::load_slice_with(obj, |_| Ok(mtl.clone()));
+        check_with(MTL_OBJ.as_bytes(), &what, load);
+        match load(MTL_OBJ.as_bytes()) {
+            Ok(loaded) => skipped += usize::from(loaded.stats.material_statements_skipped > 0),
+            Err(e) => panic!("{what}: a library made the OBJ fail: {e}"),
+        }
+    }
+    println!("{cases} mutated MTL cases, {skipped} with statements skipped");
+    assert!(skipped > 0 && skipped < cases, "{skipped} of {cases}");
 }
 
 #[test]

@@ -82,6 +82,49 @@ pub struct LoadStats {
     pub lights_skipped: usize,
     /// True when the file placed a camera whose numbers were unusable (it was dropped).
     pub camera_rejected: bool,
+    /// OBJ: `.mtl` libraries named by `mtllib` that could not be read (missing, not a regular
+    /// file, past the loader's byte budget, or loaded from memory with nothing to read them
+    /// from). The models that use their materials get the default grey.
+    pub material_libraries_unread: usize,
+    /// OBJ: `newmtl`, `Ka`, `Kd`, `Ks` and `Ns` statements in `.mtl` libraries that could not be
+    /// read (no name, missing or non-numeric values, `spectral` and `xyz` colours); the
+    /// material keeps its default for that value.
+    pub material_statements_skipped: usize,
+}
+
+/// Reads at most `limit` bytes of a file, refusing anything but a regular file: a device such
+/// as `/dev/zero` never ends, and opening a FIFO blocks until something writes to it. A file
+/// named inside a model is input from outside like the model itself.
+pub(crate) fn read_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    // `metadata` follows symbolic links, so a link to a device is refused too.
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file"
+        };
+        return Err(Error::new(ErrorKind::InvalidInput, what));
+    }
+    if meta.len() > limit {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("{} bytes, more than the limit of {limit}", meta.len()),
+        ));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(1 << 30)).unwrap_or(0));
+    // A file that grows while it is read stops at the limit as well.
+    std::fs::File::open(path)?
+        .take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("more than the limit of {limit} bytes"),
+        ));
+    }
+    Ok(bytes)
 }
 
 /// Loads a model, choosing the format by the extension: `.gltf`/`.glb` ([`gltf::load`]) or

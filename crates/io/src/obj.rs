@@ -1,17 +1,23 @@
 //! Wavefront OBJ → [`Scene`] through `tobj` (polygons triangulated, one index per vertex).
 //!
 //! Each OBJ model (`o`/`g` group) becomes a run of triangles whose `node` is the model's index.
-//! Materials come from the `.mtl` files the OBJ names (resolved next to it): `Ka`, `Kd`, `Ks`
-//! and `Ns` map straight to the Phong table (a missing `Ka` takes `Kd`, a missing `Ks` is 0.04
-//! grey, a missing `Ns` is 32). Models without a material, or whose `.mtl` cannot be read, get the
-//! default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`. OBJ has no notion of back faces, so
+//! Materials come from the `.mtl` libraries the OBJ names (resolved next to it, or through
+//! [`load_slice_with`]'s reader; several on one `mtllib` line, each read once, at most
+//! [`MAX_MTL_BYTES`] in all): `Ka`, `Kd`, `Ks` and `Ns` map straight to the Phong table (a
+//! missing `Ka` takes `Kd`, a missing `Ks` is 0.04 grey, a missing `Ns` is 32). Prism reads the
+//! libraries itself, since `tobj`'s reader panics on a colour of one or two values; a statement
+//! it cannot read is skipped and counted ([`LoadStats::material_statements_skipped`]), a library
+//! it cannot read too ([`LoadStats::material_libraries_unread`]). Models without a material, or
+//! whose library cannot be read, get the default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`. OBJ has no notion of back faces, so
 //! nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
 //! are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
 //! that use them are dropped and counted). Faces' texture-coordinate and normal indices are
 //! checked against the file's elements before `tobj` reads them, since its own checks overflow
 //! on huge or wrapped indices (an error naming the line, not a panic).
 
-use std::io::BufReader;
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::io::{BufReader, ErrorKind};
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
@@ -23,20 +29,29 @@ use crate::{IoError, LoadStats, Loaded};
 
 const DEFAULT_GREY: Vec3 = Vec3::splat(0.8);
 
-/// Loads an OBJ file and the `.mtl` files it names.
+/// The most bytes of `.mtl` libraries one OBJ load reads, all libraries together. Real libraries
+/// are kilobytes; a hostile OBJ could name one huge file a million times over.
+pub const MAX_MTL_BYTES: u64 = 1 << 28;
+
+/// Loads an OBJ file and the `.mtl` files it names (next to it).
 ///
 /// # Errors
 /// [`IoError::Read`] when the file cannot be read, [`IoError::Obj`] when it cannot be parsed,
 /// [`IoError::IndexOutOfRange`] for faces naming missing vertices, texture coordinates or
-/// normals.
+/// normals. A `.mtl` library that cannot be read is no error: see
+/// [`LoadStats::material_libraries_unread`].
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
     let file = path.to_path_buf();
-    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+    let bytes = crate::read_file(path, u64::MAX).map_err(|source| IoError::Read {
         file: file.clone(),
         source,
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
-    load_impl(&bytes, Some(base), file)
+    load_impl(
+        &bytes,
+        &mut |name, limit| read_next_to(base, name, limit),
+        file,
+    )
 }
 
 /// Loads OBJ text from memory. The `.mtl` files it names are read relative to `base_dir`; with
@@ -54,10 +69,177 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
 /// As [`load`], less the read error.
 pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Loaded, IoError> {
     let file = base_dir.map_or_else(|| PathBuf::from("<memory>"), |b| b.join("<memory>"));
-    load_impl(bytes, base_dir, file)
+    match base_dir {
+        Some(base) => load_impl(
+            bytes,
+            &mut |name, limit| read_next_to(base, name, limit),
+            file,
+        ),
+        None => load_impl(bytes, &mut |_, _| Err(ErrorKind::NotFound.into()), file),
+    }
 }
 
-fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded, IoError> {
+/// Loads OBJ text from memory, asking `read_mtl` for the bytes of each `.mtl` library it names
+/// (by the name as written after `mtllib`): for models kept in an archive, in memory or behind
+/// some other store. A library `read_mtl` fails for counts in
+/// [`LoadStats::material_libraries_unread`]. Errors name the file `<memory>`.
+///
+/// ```
+/// use std::path::Path;
+/// let obj = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+/// let loaded = prism_io::obj::load_slice_with(obj, |name: &Path| {
+///     assert_eq!(name, Path::new("m.mtl"));
+///     Ok(b"newmtl red\nKd 1 0 0\n".to_vec())
+/// })
+/// .unwrap();
+/// assert_eq!(loaded.scene.materials.name, ["red"]);
+/// ```
+///
+/// # Errors
+/// As [`load`], less the read error.
+pub fn load_slice_with(
+    bytes: &[u8],
+    mut read_mtl: impl FnMut(&Path) -> std::io::Result<Vec<u8>>,
+) -> Result<Loaded, IoError> {
+    load_impl(
+        bytes,
+        &mut |name, _| read_mtl(name),
+        PathBuf::from("<memory>"),
+    )
+}
+
+/// Reads a `.mtl` library named `name` next to the OBJ, in `base`.
+fn read_next_to(base: &Path, name: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    crate::read_file(&base.join(name), limit)
+}
+
+/// Reads `.mtl` libraries for one OBJ load: each once, within [`MAX_MTL_BYTES`] in all.
+struct Libraries<'r> {
+    read: &'r mut dyn FnMut(&Path, u64) -> std::io::Result<Vec<u8>>,
+    seen: std::collections::HashSet<PathBuf>,
+    budget: u64,
+    unread: usize,
+    skipped: usize,
+}
+
+impl Libraries<'_> {
+    /// The materials of the library (or libraries) an `mtllib` statement names, as `tobj`
+    /// merges them: the materials, and their names' indices among them.
+    fn load(&mut self, name: &Path) -> tobj::MTLLoadResult {
+        let mut materials = Vec::new();
+        let mut names = HashMap::new();
+        // `tobj` hands over the whole rest of the line, since a name may hold spaces; the
+        // format also allows several names on one line. The whole first, then word by word.
+        if !self.read_into(name, &mut materials, &mut names) {
+            let words: Vec<&str> = name
+                .to_str()
+                .map_or(Vec::new(), |s| s.split_whitespace().collect());
+            if words.len() > 1 {
+                for word in words {
+                    if !self.read_into(Path::new(word), &mut materials, &mut names) {
+                        self.unread += 1;
+                    }
+                }
+            } else {
+                self.unread += 1;
+            }
+        }
+        Ok((materials, names.into_iter().collect()))
+    }
+
+    /// Reads and parses one library; false when it cannot be read. A library named again adds
+    /// nothing: its materials and names are already merged.
+    fn read_into(
+        &mut self,
+        name: &Path,
+        materials: &mut Vec<tobj::Material>,
+        names: &mut HashMap<String, usize>,
+    ) -> bool {
+        if self.seen.contains(name) {
+            return true;
+        }
+        match (self.read)(name, self.budget) {
+            Ok(bytes) if bytes.len() as u64 <= self.budget => {
+                self.budget -= bytes.len() as u64;
+                self.seen.insert(name.to_path_buf());
+                self.skipped += parse_mtl(&bytes, materials, names);
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+/// Parses a `.mtl` library into `materials` (and each name's index into `names`, a later
+/// material of the same name winning, as in `tobj`), returning how many statements it could
+/// not read. Only the statements the Phong table uses are read: `newmtl`, `Ka`, `Kd`, `Ks`
+/// (`r g b`, or one value for all three, as the format allows) and `Ns`. This replaces
+/// `tobj::load_mtl_buf`, which panics on a colour of one or two values and drops the whole
+/// library for any statement it cannot read. Statements outside a named material are ignored,
+/// as in `tobj`.
+fn parse_mtl(
+    bytes: &[u8],
+    materials: &mut Vec<tobj::Material>,
+    names: &mut HashMap<String, usize>,
+) -> usize {
+    fn number(word: Option<&str>) -> Option<f32> {
+        word?.parse().ok()
+    }
+    fn colour<'a>(mut words: impl Iterator<Item = &'a str>) -> Option<[f32; 3]> {
+        let r = number(words.next())?;
+        match words.next() {
+            None => Some([r; 3]),
+            g => Some([r, number(g)?, number(words.next())?]),
+        }
+    }
+    let mut skipped = 0;
+    // The material being read: an index into `materials`, none before the first `newmtl` or
+    // after one without a name.
+    let mut current: Option<usize> = None;
+    for line in bytes.split(|&b| b == b'\n') {
+        let line = String::from_utf8_lossy(line);
+        let line = line.trim();
+        let mut words = line.split_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        if keyword == "newmtl" {
+            let name = line["newmtl".len()..].trim();
+            current = None;
+            if name.is_empty() {
+                skipped += 1;
+                continue;
+            }
+            names.insert(name.to_owned(), materials.len());
+            current = Some(materials.len());
+            materials.push(tobj::Material {
+                name: name.to_owned(),
+                ..Default::default()
+            });
+            continue;
+        }
+        let Some(m) = current.map(|i| &mut materials[i]) else {
+            continue;
+        };
+        let read = match keyword {
+            "Ka" => colour(words).map(|c| m.ambient = Some(c)),
+            "Kd" => colour(words).map(|c| m.diffuse = Some(c)),
+            "Ks" => colour(words).map(|c| m.specular = Some(c)),
+            "Ns" => number(words.next()).map(|n| m.shininess = Some(n)),
+            _ => Some(()),
+        };
+        if read.is_none() {
+            skipped += 1;
+        }
+    }
+    skipped
+}
+
+fn load_impl(
+    bytes: &[u8],
+    read_mtl: &mut dyn FnMut(&Path, u64) -> std::io::Result<Vec<u8>>,
+    file: PathBuf,
+) -> Result<Loaded, IoError> {
     check_attribute_indices(bytes, &file)?;
     // The update stays: tobj's `merging`/`reordering` features (which another crate may enable)
     // add fields.
@@ -69,38 +251,45 @@ fn load_impl(bytes: &[u8], base: Option<&Path>, file: PathBuf) -> Result<Loaded,
         ignore_lines: true,
         ..Default::default()
     };
-    let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(bytes), &options, |mtl| match base {
-            Some(base) => tobj::load_mtl(base.join(mtl)),
-            None => Err(tobj::LoadError::OpenFileFailed),
-        })
-        .map_err(|e| IoError::Obj {
-            file: file.clone(),
-            reason: e.to_string(),
-        })?;
-    // A missing or broken .mtl is not fatal: the models fall back to the default grey.
+    let libraries = RefCell::new(Libraries {
+        read: read_mtl,
+        seen: Default::default(),
+        budget: MAX_MTL_BYTES,
+        unread: 0,
+        skipped: 0,
+    });
+    let (models, materials) = tobj::load_obj_buf(&mut BufReader::new(bytes), &options, |name| {
+        libraries.borrow_mut().load(name)
+    })
+    .map_err(|e| IoError::Obj {
+        file: file.clone(),
+        reason: e.to_string(),
+    })?;
+    let libraries = libraries.into_inner();
+    // A library that cannot be read is not fatal: the models fall back to the default grey.
     let materials = materials.unwrap_or_default();
 
     let mut scene = Scene::default();
-    let mut stats = LoadStats::default();
+    let mut stats = LoadStats {
+        material_libraries_unread: libraries.unread,
+        material_statements_skipped: libraries.skipped,
+        ..LoadStats::default()
+    };
     for m in &materials {
-        let kd = m.diffuse.map_or(DEFAULT_GREY, Vec3::from);
-        let ka = m.ambient.map_or(kd, Vec3::from);
-        let ks = m.specular.map_or(Vec3::splat(0.04), Vec3::from);
-        let n = m.shininess.unwrap_or(32.0);
         let fix = |v: Vec3, d: Vec3| if v.is_finite() { v.max(Vec3::ZERO) } else { d };
+        let kd = fix(m.diffuse.map_or(DEFAULT_GREY, Vec3::from), DEFAULT_GREY);
+        let ka = fix(m.ambient.map_or(kd, Vec3::from), kd);
+        let ks = fix(
+            m.specular.map_or(Vec3::splat(0.04), Vec3::from),
+            Vec3::splat(0.04),
+        );
+        let n = m.shininess.unwrap_or(32.0);
         let n = if n.is_finite() {
             n.clamp(1.0, 1024.0)
         } else {
             32.0
         };
-        scene.materials.push(
-            fix(ka, kd),
-            fix(kd, DEFAULT_GREY),
-            fix(ks, Vec3::splat(0.04)),
-            n,
-            &m.name,
-        );
+        scene.materials.push(ka, kd, ks, n, &m.name);
     }
     let mut default_material: Option<MaterialId> = None;
 

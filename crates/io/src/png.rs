@@ -73,11 +73,11 @@ pub fn write_rgb8(path: &Path, width: u32, height: u32, data: &[u8]) -> Result<(
 /// [`IoError::Read`] when the file cannot be opened, [`IoError::PngRead`] when it cannot be
 /// decoded.
 pub fn read_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), IoError> {
-    let reader = image::ImageReader::open(path).map_err(|source| IoError::Read {
+    let bytes = crate::read_file(path, u64::MAX).map_err(|source| IoError::Read {
         file: path.to_path_buf(),
         source,
     })?;
-    let reader = reader
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| IoError::Read {
             file: path.to_path_buf(),

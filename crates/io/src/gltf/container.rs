@@ -143,7 +143,7 @@ pub(crate) fn load_buffers<'a>(
                     })?;
                     let path: PathBuf = base.join(&rel);
                     Cow::Owned(
-                        std::fs::read(&path)
+                        crate::read_file(&path, u64::MAX)
                             .map_err(|e| err(format!("cannot read {}: {e}", path.display())))?,
                     )
                 }

@@ -79,7 +79,7 @@ pub const MAX_TRIANGLES: usize = 1 << 27;
 /// See [`IoError`]: unreadable file, not glTF, truncated `.glb`, missing or short buffers,
 /// accessors out of bounds or of the wrong type, indices out of range, graphs too deep.
 pub fn load(path: &Path) -> Result<Loaded, IoError> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::Read {
+    let bytes = crate::read_file(path, u64::MAX).map_err(|source| IoError::Read {
         file: path.to_path_buf(),
         source,
     })?;
