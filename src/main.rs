@@ -295,9 +295,51 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
         None => Ok(prism::builtin::scene()),
         Some(path) => {
             let loaded = prism::io::load(path)?;
+            for note in load_notes(&loaded.stats) {
+                eprintln!("prism: {}: {note}", path.display());
+            }
             Ok(loaded.scene)
         }
     }
+}
+
+/// What a loader skipped or repaired that changes the picture, one line each.
+fn load_notes(stats: &prism::io::LoadStats) -> Vec<String> {
+    let count =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let mut notes = Vec::new();
+    if stats.non_finite_dropped > 0 {
+        let n = count(stats.non_finite_dropped, "triangle", "triangles");
+        notes.push(format!("{n} dropped: a vertex position is NaN or infinite"));
+    }
+    if stats.lights_skipped > 0 {
+        let n = count(stats.lights_skipped, "light", "lights");
+        notes.push(format!("{n} skipped: unusable numbers or no direction"));
+    }
+    if stats.camera_rejected {
+        notes.push("the file's camera has unusable numbers: a camera is fitted instead".into());
+    }
+    if stats.material_libraries_unread > 0 {
+        let n = count(
+            stats.material_libraries_unread,
+            "material library",
+            "material libraries",
+        );
+        notes.push(format!(
+            "{n} (mtllib) could not be read: models using their materials are the default grey"
+        ));
+    }
+    if stats.material_statements_skipped > 0 {
+        let n = count(
+            stats.material_statements_skipped,
+            "material statement",
+            "material statements",
+        );
+        notes.push(format!(
+            "{n} (newmtl, Ka, Kd, Ks, Ns) could not be read: those values keep their defaults"
+        ));
+    }
+    notes
 }
 
 /// The camera: `--eye` wins, then the file's camera, then one fitted to the scene's bounds.

@@ -170,6 +170,41 @@ fn missing_and_malformed_files_are_named_in_the_error() {
     assert_clean_failure(&o, "truncated.glb");
 }
 
+/// What the loader repaired is said on stderr, and the picture is still written: an OBJ whose
+/// `.mtl` is missing renders grey, and says why.
+#[test]
+fn load_repairs_are_noted_on_stderr() {
+    let obj = tmp("no-mtl.obj");
+    std::fs::write(
+        &obj,
+        "mtllib not-here.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+    )
+    .unwrap();
+    let out = tmp("no-mtl.png");
+    let _ = std::fs::remove_file(&out);
+    let o = prism(&[
+        "render",
+        obj.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "32x32",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.exists());
+    let err = stderr(&o);
+    assert!(
+        err.contains("no-mtl.obj: 1 material library (mtllib) could not be read"),
+        "{err}"
+    );
+
+    // A file without repairs says nothing but what it wrote.
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let o = prism(&["render", obj.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
 #[test]
 fn a_scene_without_triangles_renders_the_background() {
     let empty = tmp("empty.gltf");
