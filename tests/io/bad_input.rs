@@ -554,13 +554,15 @@ fn mtl_statements_that_cannot_be_read_are_skipped_one_by_one() {
     );
 }
 
-/// `mtllib` may name several libraries; a library named again is read once; a later material
-/// of the same name wins, as in `tobj`.
+/// `mtllib` may name several libraries. A library named again is read once but merged again,
+/// as `tobj` merges it: the last-named library's material of a name wins. A name that cannot
+/// be read counts once however often it is named.
 #[test]
-fn mtl_libraries_are_read_once_each() {
+fn mtl_libraries_are_read_once_and_merged_as_named() {
     let reads = std::cell::RefCell::new(Vec::new());
     let obj = concat!(
-        "mtllib a.mtl b.mtl\nmtllib a.mtl\nmtllib gone.mtl\n",
+        "mtllib a.mtl b.mtl\nmtllib a.mtl\nmtllib gone.mtl\nmtllib gone.mtl\n",
+        "mtllib b.mtl no.mtl\nmtllib my lib.mtl\n",
         "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
         "usemtl a\nf 1 2 3\nusemtl both\nf 1 3 2\n",
     );
@@ -575,16 +577,42 @@ fn mtl_libraries_are_read_once_each() {
     .unwrap();
     let reads = reads.into_inner();
     let names: Vec<&str> = reads.iter().map(|p| p.to_str().unwrap()).collect();
-    assert_eq!(names, ["a.mtl b.mtl", "a.mtl", "b.mtl", "gone.mtl"]);
-    assert_eq!(loaded.stats.material_libraries_unread, 1, "gone.mtl");
+    assert_eq!(
+        names,
+        [
+            "a.mtl b.mtl",
+            "a.mtl",
+            "b.mtl",
+            "gone.mtl",
+            "b.mtl no.mtl",
+            "no.mtl",
+            "my lib.mtl",
+            "my",
+            "lib.mtl"
+        ]
+    );
+    // gone.mtl, no.mtl and "my lib.mtl" (neither word of it could be read either).
+    assert_eq!(loaded.stats.material_libraries_unread, 3);
     let m = &loaded.scene.materials;
     let colour = |t: usize| m.diffuse[loaded.scene.triangles.material[t].0 as usize];
     assert_eq!(colour(0), glam::Vec3::X);
-    assert_eq!(colour(1), glam::Vec3::Z, "b.mtl's `both` wins");
+    assert_eq!(colour(1), glam::Vec3::Z, "b.mtl was named last");
+
+    // Named again after b.mtl, a.mtl's `both` wins.
+    let obj = obj.replace("mtllib b.mtl no.mtl\n", "");
+    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |name| match name.to_str() {
+        Some("a.mtl") => Ok(b"newmtl a\nKd 1 0 0\nnewmtl both\nKd 0 1 0\n".to_vec()),
+        Some("b.mtl") => Ok(b"newmtl both\nKd 0 0 1\n".to_vec()),
+        _ => Err(std::io::ErrorKind::NotFound.into()),
+    })
+    .unwrap();
+    let m = &loaded.scene.materials;
+    let colour = |t: usize| m.diffuse[loaded.scene.triangles.material[t].0 as usize];
+    assert_eq!(colour(1), glam::Vec3::Y, "a.mtl was named last");
 }
 
-/// Libraries past the loader's byte budget are not read (a hostile OBJ could name one big file
-/// under a thousand names).
+/// Libraries past the loader's byte budget are not read, nor asked for (a hostile OBJ could
+/// name one big file under a thousand names).
 #[test]
 fn mtl_libraries_past_the_byte_budget_are_unread() {
     const SIZE: usize = 4 << 20;
@@ -592,16 +620,71 @@ fn mtl_libraries_past_the_byte_budget_are_unread() {
     let obj: String = (0..count).map(|i| format!("mtllib m{i}.mtl\n")).collect();
     let mut library = vec![b'#'; SIZE];
     library[..10].copy_from_slice(b"newmtl m\n#");
-    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |_| Ok(library.clone())).unwrap();
+    let mut calls = 0;
+    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |_| {
+        calls += 1;
+        Ok(library.clone())
+    })
+    .unwrap();
     let read = (prism_io::obj::MAX_MTL_BYTES as usize) / SIZE;
+    assert_eq!(
+        calls, read,
+        "no library is asked for once the budget is spent"
+    );
     assert_eq!(loaded.stats.material_libraries_unread, count - read);
     let m = &loaded.scene.materials.name;
     assert_eq!(m.iter().filter(|n| *n == "m").count(), read);
+
+    // One library over the budget ends the reading.
+    let obj = "mtllib big.mtl\nmtllib small.mtl\n";
+    let mut asked = Vec::new();
+    let loaded = prism_io::obj::load_slice_with(obj.as_bytes(), |name| {
+        asked.push(name.to_path_buf());
+        Ok(if name == Path::new("big.mtl") {
+            vec![b'#'; prism_io::obj::MAX_MTL_BYTES as usize + 1]
+        } else {
+            b"newmtl s\n".to_vec()
+        })
+    })
+    .unwrap();
+    assert_eq!(asked, [Path::new("big.mtl")]);
+    assert_eq!(loaded.stats.material_libraries_unread, 2);
+}
+
+/// At most `MAX_MTL_MATERIALS` materials come from the libraries: past them `newmtl` is skipped,
+/// and a library named again that would pass them is unread. A name repeated within a library
+/// takes its first one's place.
+#[test]
+fn mtl_materials_past_the_limit_are_skipped() {
+    let max = prism_io::obj::MAX_MTL_MATERIALS;
+    let library: String = (0..max + 10)
+        .map(|i| format!("newmtl m{i}\nKd 0.5\n"))
+        .collect();
+    let obj = "mtllib m.mtl\nmtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m3\nf 1 2 3\n";
+    let loaded =
+        prism_io::obj::load_slice_with(obj.as_bytes(), |_| Ok(library.clone().into_bytes()))
+            .unwrap();
+    // Every material is the library's: the one triangle uses m3, so no default grey is added.
+    assert_eq!(loaded.scene.materials.len(), max);
+    assert_eq!(loaded.stats.material_statements_skipped, 10);
+    assert_eq!(
+        loaded.stats.material_libraries_unread, 1,
+        "named again: over the limit"
+    );
+    let t = loaded.scene.triangles.material[0].0 as usize;
+    assert_eq!(loaded.scene.materials.name[t], "m3");
+
+    let loaded = load_with_mtl("newmtl m\nKd 1 0 0\nKs 1 1 1\nnewmtl m\nKd 0 1 0\n");
+    let m = &loaded.scene.materials;
+    assert_eq!(m.name, ["m"]);
+    assert_eq!(m.diffuse[0], glam::Vec3::Y);
+    assert_eq!(m.specular[0], glam::Vec3::splat(0.04), "started over");
 }
 
 /// A file named inside a model that is not a regular file is refused before it is opened:
-/// `/dev/zero` would be read until memory runs out, and opening a FIFO blocks until something
-/// writes to it. A directory is refused the same way.
+/// `/dev/zero` would be read until memory runs out, and opening a FIFO blocks until a writer
+/// opens it. A directory is refused the same way. A pseudo file that reports no length, such
+/// as `/proc/self/pagemap` (terabytes long), reads as empty.
 #[cfg(unix)]
 #[test]
 fn devices_fifos_and_directories_are_not_read() {
@@ -616,6 +699,16 @@ fn devices_fifos_and_directories_are_not_read() {
     let e = prism_io::load(&path).unwrap_err();
     assert!(matches!(e, IoError::Buffer { .. }), "{e:?}");
     assert!(e.to_string().contains("not a regular file"), "{e}");
+    if Path::new("/proc/self/pagemap").exists() {
+        let pagemap = format!("{}proc/self/pagemap", "../".repeat(depth));
+        std::fs::write(
+            &path,
+            format!("{}{pagemap}{}", &json[..start], &json[end..]),
+        )
+        .unwrap();
+        let e = prism_io::load(&path).unwrap_err();
+        assert!(e.to_string().contains("has only 0"), "{e}");
+    }
 
     // The model itself, through a link.
     let link = tmp("zero.obj");

@@ -83,8 +83,9 @@ pub struct LoadStats {
     /// True when the file placed a camera whose numbers were unusable (it was dropped).
     pub camera_rejected: bool,
     /// OBJ: `.mtl` libraries named by `mtllib` that could not be read (missing, not a regular
-    /// file, past the loader's byte budget, or loaded from memory with nothing to read them
-    /// from). The models that use their materials get the default grey.
+    /// file, past [`obj::MAX_MTL_BYTES`] or [`obj::MAX_MTL_MATERIALS`], or loaded from memory
+    /// with nothing to read them from), each name counted once. The models that use their
+    /// materials get the default grey.
     pub material_libraries_unread: usize,
     /// OBJ: `newmtl`, `Ka`, `Kd`, `Ks` and `Ns` statements in `.mtl` libraries that could not be
     /// read (no name, missing or non-numeric values, `spectral` and `xyz` colours); the
@@ -92,10 +93,12 @@ pub struct LoadStats {
     pub material_statements_skipped: usize,
 }
 
-/// Reads at most `limit` bytes of a file, refusing anything but a regular file: a device such
-/// as `/dev/zero` never ends, and opening a FIFO blocks until something writes to it. A file
-/// named inside a model is input from outside like the model itself.
-pub(crate) fn read_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+/// Reads a file's first `max` bytes (all of it when shorter), refusing anything but a regular
+/// file: a device such as `/dev/zero` never ends, and opening a FIFO blocks until a writer opens
+/// it. The read stops at the length the file's metadata reports, so files of the kernel's
+/// pseudo file systems that report 0 (`/proc/self/pagemap` holds terabytes) read as empty. A
+/// file named inside a model is input from outside like the model itself.
+pub(crate) fn read_file(path: &Path, max: u64) -> std::io::Result<Vec<u8>> {
     use std::io::{Error, ErrorKind, Read};
     // `metadata` follows symbolic links, so a link to a device is refused too.
     let meta = std::fs::metadata(path)?;
@@ -107,23 +110,11 @@ pub(crate) fn read_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
         };
         return Err(Error::new(ErrorKind::InvalidInput, what));
     }
-    if meta.len() > limit {
-        return Err(Error::new(
-            ErrorKind::InvalidInput,
-            format!("{} bytes, more than the limit of {limit}", meta.len()),
-        ));
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(1 << 30)).unwrap_or(0));
-    // A file that grows while it is read stops at the limit as well.
+    let len = meta.len().min(max);
+    let mut bytes = Vec::with_capacity(usize::try_from(len.min(1 << 30)).unwrap_or(0));
     std::fs::File::open(path)?
-        .take(limit.saturating_add(1))
+        .take(len)
         .read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(Error::new(
-            ErrorKind::InvalidInput,
-            format!("more than the limit of {limit} bytes"),
-        ));
-    }
     Ok(bytes)
 }
 

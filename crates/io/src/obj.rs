@@ -29,9 +29,16 @@ use crate::{IoError, LoadStats, Loaded};
 
 const DEFAULT_GREY: Vec3 = Vec3::splat(0.8);
 
-/// The most bytes of `.mtl` libraries one OBJ load reads, all libraries together. Real libraries
-/// are kilobytes; a hostile OBJ could name one huge file a million times over.
-pub const MAX_MTL_BYTES: u64 = 1 << 28;
+/// The most bytes of `.mtl` libraries one OBJ load reads, all libraries together (64 MiB). Real
+/// libraries are kilobytes; a hostile OBJ could name one huge file a million times over. Once a
+/// library would pass the budget, no more are read.
+pub const MAX_MTL_BYTES: u64 = 1 << 26;
+
+/// The most materials one OBJ load takes from its libraries, all together (a library named
+/// again adds its materials again, as in `tobj`). Past it, `newmtl` statements are skipped and
+/// libraries named again are unread: a 64 MiB library of `newmtl a` lines would otherwise be
+/// millions of materials.
+pub const MAX_MTL_MATERIALS: usize = 1 << 16;
 
 /// Loads an OBJ file and the `.mtl` files it names (next to it).
 ///
@@ -108,80 +115,141 @@ pub fn load_slice_with(
     )
 }
 
-/// Reads a `.mtl` library named `name` next to the OBJ, in `base`.
-fn read_next_to(base: &Path, name: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    crate::read_file(&base.join(name), limit)
+/// Reads a `.mtl` library named `name` next to the OBJ, in `base`: at most `max` bytes.
+fn read_next_to(base: &Path, name: &Path, max: u64) -> std::io::Result<Vec<u8>> {
+    crate::read_file(&base.join(name), max)
 }
 
-/// Reads `.mtl` libraries for one OBJ load: each once, within [`MAX_MTL_BYTES`] in all.
+/// One parsed `.mtl` library: its materials, and their names' indices among them.
+#[derive(Clone, Default)]
+struct Library {
+    materials: Vec<tobj::Material>,
+    names: HashMap<String, usize>,
+}
+
+impl Library {
+    /// Appends `other` as `tobj` merges libraries: its materials after these, its names (with
+    /// their indices moved along) replacing any of the same name.
+    fn append(&mut self, other: &Library) {
+        let offset = self.materials.len();
+        self.materials.extend_from_slice(&other.materials);
+        for (name, &i) in &other.names {
+            self.names.insert(name.clone(), i + offset);
+        }
+    }
+}
+
+/// Reads `.mtl` libraries for one OBJ load: each name once (a library named again is added
+/// again from memory, as `tobj` would merge it again), within [`MAX_MTL_BYTES`] and
+/// [`MAX_MTL_MATERIALS`] in all.
 struct Libraries<'r> {
     read: &'r mut dyn FnMut(&Path, u64) -> std::io::Result<Vec<u8>>,
-    seen: std::collections::HashSet<PathBuf>,
+    /// Every name tried so far: its library, or `None` where it could not be read.
+    tried: HashMap<PathBuf, Option<Library>>,
+    /// Names counted in `unread`.
+    unread_names: std::collections::HashSet<PathBuf>,
     budget: u64,
+    /// Materials handed to `tobj` so far.
+    materials: usize,
     unread: usize,
     skipped: usize,
 }
 
 impl Libraries<'_> {
+    fn new(read: &mut dyn FnMut(&Path, u64) -> std::io::Result<Vec<u8>>) -> Libraries<'_> {
+        Libraries {
+            read,
+            tried: HashMap::new(),
+            unread_names: Default::default(),
+            budget: MAX_MTL_BYTES,
+            materials: 0,
+            unread: 0,
+            skipped: 0,
+        }
+    }
+
     /// The materials of the library (or libraries) an `mtllib` statement names, as `tobj`
     /// merges them: the materials, and their names' indices among them.
     fn load(&mut self, name: &Path) -> tobj::MTLLoadResult {
-        let mut materials = Vec::new();
-        let mut names = HashMap::new();
+        let mut out = Library::default();
         // `tobj` hands over the whole rest of the line, since a name may hold spaces; the
-        // format also allows several names on one line. The whole first, then word by word.
-        if !self.read_into(name, &mut materials, &mut names) {
+        // format also allows several names on one line. The whole first, then word by word;
+        // where no word can be read either, the whole name is what is unread.
+        if !self.add(name, &mut out) {
             let words: Vec<&str> = name
                 .to_str()
                 .map_or(Vec::new(), |s| s.split_whitespace().collect());
+            let mut failed = Vec::new();
             if words.len() > 1 {
-                for word in words {
-                    if !self.read_into(Path::new(word), &mut materials, &mut names) {
-                        self.unread += 1;
+                for word in &words {
+                    if !self.add(Path::new(word), &mut out) {
+                        failed.push(*word);
                     }
                 }
+            }
+            if words.len() > 1 && failed.len() < words.len() {
+                for word in failed {
+                    self.note_unread(Path::new(word));
+                }
             } else {
-                self.unread += 1;
+                self.note_unread(name);
             }
         }
-        Ok((materials, names.into_iter().collect()))
+        Ok((out.materials, out.names.into_iter().collect()))
     }
 
-    /// Reads and parses one library; false when it cannot be read. A library named again adds
-    /// nothing: its materials and names are already merged.
-    fn read_into(
-        &mut self,
-        name: &Path,
-        materials: &mut Vec<tobj::Material>,
-        names: &mut HashMap<String, usize>,
-    ) -> bool {
-        if self.seen.contains(name) {
-            return true;
+    /// Adds the library `name` to `out`, reading it the first time; false when it cannot be
+    /// read or would pass [`MAX_MTL_MATERIALS`].
+    fn add(&mut self, name: &Path, out: &mut Library) -> bool {
+        if !self.tried.contains_key(name) {
+            let library = self.read_library(name);
+            self.tried.insert(name.to_path_buf(), library);
         }
-        match (self.read)(name, self.budget) {
-            Ok(bytes) if bytes.len() as u64 <= self.budget => {
-                self.budget -= bytes.len() as u64;
-                self.seen.insert(name.to_path_buf());
-                self.skipped += parse_mtl(&bytes, materials, names);
+        match &self.tried[name] {
+            Some(library) if self.materials + library.materials.len() <= MAX_MTL_MATERIALS => {
+                self.materials += library.materials.len();
+                out.append(library);
                 true
             }
             _ => false,
         }
     }
+
+    /// Reads and parses one library, within what is left of the budgets.
+    fn read_library(&mut self, name: &Path) -> Option<Library> {
+        if self.budget == 0 {
+            return None;
+        }
+        let bytes = (self.read)(name, self.budget + 1).ok()?;
+        if bytes.len() as u64 > self.budget {
+            // Past the budget: nothing more is read, so reading stays bounded however many
+            // names point at a big file.
+            self.budget = 0;
+            return None;
+        }
+        self.budget -= bytes.len() as u64;
+        let mut library = Library::default();
+        let room = MAX_MTL_MATERIALS - self.materials.min(MAX_MTL_MATERIALS);
+        self.skipped += parse_mtl(&bytes, &mut library, room);
+        Some(library)
+    }
+
+    /// Counts `name` as unread, once however often it is named.
+    fn note_unread(&mut self, name: &Path) {
+        if self.unread_names.insert(name.to_path_buf()) {
+            self.unread += 1;
+        }
+    }
 }
 
-/// Parses a `.mtl` library into `materials` (and each name's index into `names`, a later
-/// material of the same name winning, as in `tobj`), returning how many statements it could
-/// not read. Only the statements the Phong table uses are read: `newmtl`, `Ka`, `Kd`, `Ks`
-/// (`r g b`, or one value for all three, as the format allows) and `Ns`. This replaces
-/// `tobj::load_mtl_buf`, which panics on a colour of one or two values and drops the whole
-/// library for any statement it cannot read. Statements outside a named material are ignored,
-/// as in `tobj`.
-fn parse_mtl(
-    bytes: &[u8],
-    materials: &mut Vec<tobj::Material>,
-    names: &mut HashMap<String, usize>,
-) -> usize {
+/// Parses a `.mtl` library into `library` (at most `room` materials; a `newmtl` past them is
+/// skipped), returning how many statements it could not read. Only the statements the Phong
+/// table uses are read: `newmtl`, `Ka`, `Kd`, `Ks` (`r g b`, or one value for all three, as the
+/// format allows) and `Ns`. This replaces `tobj::load_mtl_buf`, which panics on a colour of one
+/// or two values and drops the whole library for any statement it cannot read. Statements
+/// outside a named material are ignored, as in `tobj`. A material named again starts over in
+/// its first one's place (in `tobj` the later one wins and the earlier one can never be used).
+fn parse_mtl(bytes: &[u8], library: &mut Library, room: usize) -> usize {
     fn number(word: Option<&str>) -> Option<f32> {
         word?.parse().ok()
     }
@@ -192,9 +260,10 @@ fn parse_mtl(
             g => Some([r, number(g)?, number(words.next())?]),
         }
     }
+    let Library { materials, names } = library;
     let mut skipped = 0;
     // The material being read: an index into `materials`, none before the first `newmtl` or
-    // after one without a name.
+    // after one that was skipped.
     let mut current: Option<usize> = None;
     for line in bytes.split(|&b| b == b'\n') {
         let line = String::from_utf8_lossy(line);
@@ -204,18 +273,26 @@ fn parse_mtl(
             continue;
         };
         if keyword == "newmtl" {
+            // After `trim`, the keyword starts the line: byte 6 is a character boundary.
             let name = line["newmtl".len()..].trim();
-            current = None;
-            if name.is_empty() {
-                skipped += 1;
-                continue;
+            current = match names.get(name) {
+                Some(&i) => Some(i),
+                None if name.is_empty() || materials.len() >= room => None,
+                None => {
+                    names.insert(name.to_owned(), materials.len());
+                    materials.push(tobj::Material::default());
+                    Some(materials.len() - 1)
+                }
+            };
+            match current {
+                Some(i) => {
+                    materials[i] = tobj::Material {
+                        name: name.to_owned(),
+                        ..Default::default()
+                    }
+                }
+                None => skipped += 1,
             }
-            names.insert(name.to_owned(), materials.len());
-            current = Some(materials.len());
-            materials.push(tobj::Material {
-                name: name.to_owned(),
-                ..Default::default()
-            });
             continue;
         }
         let Some(m) = current.map(|i| &mut materials[i]) else {
@@ -251,13 +328,7 @@ fn load_impl(
         ignore_lines: true,
         ..Default::default()
     };
-    let libraries = RefCell::new(Libraries {
-        read: read_mtl,
-        seen: Default::default(),
-        budget: MAX_MTL_BYTES,
-        unread: 0,
-        skipped: 0,
-    });
+    let libraries = RefCell::new(Libraries::new(read_mtl));
     let (models, materials) = tobj::load_obj_buf(&mut BufReader::new(bytes), &options, |name| {
         libraries.borrow_mut().load(name)
     })

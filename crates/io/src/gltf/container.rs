@@ -142,8 +142,9 @@ pub(crate) fn load_buffers<'a>(
                         ))
                     })?;
                     let path: PathBuf = base.join(&rel);
+                    // Only the declared bytes are read: a file may be longer.
                     Cow::Owned(
-                        crate::read_file(&path, u64::MAX)
+                        crate::read_file(&path, buffer.length() as u64)
                             .map_err(|e| err(format!("cannot read {}: {e}", path.display())))?,
                     )
                 }
