@@ -305,39 +305,35 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
 
 /// What a loader skipped or repaired that changes the picture, one line each.
 fn load_notes(stats: &prism::io::LoadStats) -> Vec<String> {
-    let count =
-        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
-    let mut notes = Vec::new();
-    if stats.non_finite_dropped > 0 {
-        let n = count(stats.non_finite_dropped, "triangle", "triangles");
-        notes.push(format!("{n} dropped: a vertex position is NaN or infinite"));
-    }
-    if stats.lights_skipped > 0 {
-        let n = count(stats.lights_skipped, "light", "lights");
-        notes.push(format!("{n} skipped: unusable numbers or no direction"));
-    }
+    let counts = [
+        (
+            stats.non_finite_dropped,
+            ["triangle", "triangles"],
+            "dropped: a vertex position is NaN or infinite",
+        ),
+        (
+            stats.lights_skipped,
+            ["light", "lights"],
+            "skipped: unusable numbers or no direction",
+        ),
+        (
+            stats.material_libraries_unread,
+            ["material library", "material libraries"],
+            "(mtllib) could not be read: models using their materials are the default grey",
+        ),
+        (
+            stats.material_statements_skipped,
+            ["material statement", "material statements"],
+            "(newmtl, Ka, Kd, Ks, Ns) could not be read: those values keep their defaults",
+        ),
+    ];
+    let mut notes: Vec<String> = counts
+        .iter()
+        .filter(|(n, ..)| *n > 0)
+        .map(|&(n, [one, many], what)| format!("{n} {} {what}", if n == 1 { one } else { many }))
+        .collect();
     if stats.camera_rejected {
         notes.push("the file's camera has unusable numbers: a camera is fitted instead".into());
-    }
-    if stats.material_libraries_unread > 0 {
-        let n = count(
-            stats.material_libraries_unread,
-            "material library",
-            "material libraries",
-        );
-        notes.push(format!(
-            "{n} (mtllib) could not be read: models using their materials are the default grey"
-        ));
-    }
-    if stats.material_statements_skipped > 0 {
-        let n = count(
-            stats.material_statements_skipped,
-            "material statement",
-            "material statements",
-        );
-        notes.push(format!(
-            "{n} (newmtl, Ka, Kd, Ks, Ns) could not be read: those values keep their defaults"
-        ));
     }
     notes
 }

@@ -198,6 +198,20 @@ fn load_repairs_are_noted_on_stderr() {
         "{err}"
     );
 
+    // Two triangles with a NaN vertex are dropped, and said so.
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\nf 2 3 4\n",
+    )
+    .unwrap();
+    let o = prism(&["render", obj.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("no-mtl.obj: 2 triangles dropped: a vertex position is NaN"),
+        "{err}"
+    );
+
     // A file without repairs says nothing but what it wrote.
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let o = prism(&["render", obj.to_str().unwrap(), "-o", out.to_str().unwrap()]);
