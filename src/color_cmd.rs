@@ -104,8 +104,9 @@ pub struct CmyArgs {
 }
 
 fn check_size(size: u32) -> Result<()> {
-    if !(64..=8192).contains(&size) {
-        bail!("--size must be between 64 and 8192 pixels, got {size}");
+    let (min, max) = (raster::MIN_PICTURE, raster::MAX_PICTURE);
+    if !(min..=max).contains(&size) {
+        bail!("--size must be between {min} and {max} pixels, got {size}");
     }
     Ok(())
 }

@@ -499,3 +499,27 @@ fn pictures_of_each_method_on_a_gradient() {
         );
     }
 }
+
+/// A phase of any size shifts the threshold array by its remainder (`y + phase` once overflowed),
+/// and a blur too narrow for `2σ²` to be a normal number is the identity (it was all NaN).
+#[test]
+fn huge_phases_and_tiny_blurs_are_well_defined() {
+    let (w, h) = (40, 24);
+    let cov = gradient(w, h);
+    let side = blue_noise::SIDE;
+    let m = blue_noise::thresholds_64();
+    let dither = |phase| {
+        let mut dst = vec![0.0; w * h];
+        ordered::dither_into(&cov, w, m, side, phase, false, &mut dst);
+        dst
+    };
+    let huge = (usize::MAX - 1, usize::MAX - 3);
+    assert_eq!(dither(huge), dither((huge.0 % side, huge.1 % side)));
+
+    for sigma in [1e-30f32, 1e-20, f32::MIN_POSITIVE] {
+        let blurred = quality::gaussian_blur(&cov, w, h, sigma);
+        assert_eq!(blurred, cov, "sigma {sigma}");
+    }
+    let blurred = quality::gaussian_blur(&cov, w, h, 0.5);
+    assert!(blurred.iter().all(|v| v.is_finite()) && blurred != cov);
+}

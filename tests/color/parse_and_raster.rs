@@ -103,7 +103,11 @@ fn every_form_is_finite_for_extreme_inputs() {
         "k:1000000",
         "linear:-5,2,1000000",
         "xyy:0,1,0",
+        "xyy:0.2,0.000001,1",
         "hsv:-720,1,1",
+        // A subnormal chroma: its reciprocal overflowed to a NaN hue.
+        "xyz:1e-45,0,0",
+        "linear:1e-39,0,0",
     ] {
         let c = resolve(text);
         for f in ColorForm::ALL {
@@ -157,6 +161,10 @@ fn malformed_values_are_errors_not_panics() {
             matches!(e, ParseError::OutOfRange { .. })
         }),
         ("xyz:-1,0,0", |e| matches!(e, ParseError::OutOfRange { .. })),
+        // X = x·Y/y would be infinite.
+        ("xyy:0,1e-45,1000000", |e| {
+            matches!(e, ParseError::OutOfRange { what: "Y / y", .. })
+        }),
         ("xyy:0.3,0,1", |e| {
             matches!(e, ParseError::OutOfRange { .. })
         }),
@@ -255,4 +263,56 @@ fn model_pictures_have_the_right_colours() {
     // Corners: white paper, black room.
     assert_eq!(cmy.pixel(5, 5), [255, 255, 255]);
     assert_eq!(cmy.pixel(395, 5), [0, 0, 0]);
+}
+
+/// Gamut primaries far outside the diagram (or not finite) draw only what meets the picture:
+/// the line loops once ran over the segment's whole box, billions of pixels for a primary at
+/// 10⁶. Text placed far off the image (or at infinity) draws nothing.
+#[test]
+fn far_off_primaries_and_text_draw_only_what_meets_the_picture() {
+    let far = prism_color::RgbSpace {
+        name: "far",
+        red: [1e6, 0.3],
+        green: [-1e30, 0.3],
+        blue: [f64::NAN, f64::INFINITY],
+        white: [0.3, 0.3],
+    };
+    let cfg = |gamuts| DiagramConfig {
+        size: 96,
+        gamuts,
+        labels: false,
+        ..DiagramConfig::default()
+    };
+    let with = raster::chromaticity_diagram(&cfg(vec![far]));
+    let without = raster::chromaticity_diagram(&cfg(Vec::new()));
+    assert_eq!((with.width, with.height), (96, 96));
+    // The red–green segment crosses the picture; the segments to the NaN blue are not drawn.
+    assert_ne!(
+        with, without,
+        "the visible part of the red–green segment is drawn"
+    );
+
+    let mut img = raster::Rgb8Image::filled(32, 16, [0, 0, 0]);
+    for at in [
+        Vec2::new(3e9, 0.0),
+        Vec2::new(-3e9, 5.0),
+        Vec2::new(0.0, f32::INFINITY),
+        Vec2::new(f32::NAN, 0.0),
+    ] {
+        img.text("far", at, Vec2::ZERO, 16, [255, 255, 255]);
+    }
+    assert!(img.data.iter().all(|&b| b == 0), "nothing drawn");
+    img.text("A", Vec2::new(1.0, 0.0), Vec2::ZERO, 16, [255, 255, 255]);
+    assert!(
+        img.data.iter().any(|&b| b > 0),
+        "text on the image is drawn"
+    );
+}
+
+/// `from_srgb8` checks the bytes before it allocates the planes: a 10⁵ × 10⁵ size with an empty
+/// slice is the documented panic, not 120 GB asked for first.
+#[test]
+#[should_panic(expected = "plane lengths must match the pixel count")]
+fn from_srgb8_checks_the_length_before_allocating() {
+    let _ = prism_color::RgbPlanes::from_srgb8(100_000, 100_000, &[]);
 }

@@ -32,7 +32,8 @@ fn rgb_to_hsv_scalar(r: f32, g: f32, b: f32) -> (f32, f32, f32) {
     let max = fmax(fmax(r, g), b);
     let min = fmin(fmin(r, g), b);
     let c = max - min;
-    let inv_c = if c > 0.0 { 1.0 / c } else { 0.0 };
+    // A subnormal chroma is grey: its reciprocal would overflow to infinity (a NaN hue).
+    let inv_c = if c >= f32::MIN_POSITIVE { 1.0 / c } else { 0.0 };
     let hr = (g - b) * inv_c;
     let hg = (b - r) * inv_c + 2.0;
     let hb = (r - g) * inv_c + 4.0;

@@ -221,6 +221,9 @@ pub fn parse_color(text: &str) -> Result<ColorValue, ParseError> {
             }
             in_range("xyy", "x + y", x + y, 0.0, 1.0, "at most 1")?;
             in_range("xyy", "Y", big_y, 0.0, MAX_MAGNITUDE, "0 or more")?;
+            // X = x·Y/y and Z = (1 − x − y)·Y/y: both stay within the magnitude limit (and
+            // finite) only if Y/y does.
+            in_range("xyy", "Y / y", big_y / y, 0.0, MAX_MAGNITUDE, "at most 1e6")?;
             Ok(ColorValue::Xyy(Vec3::new(x, y, big_y)))
         }
         "cmy" => {

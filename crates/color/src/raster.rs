@@ -22,6 +22,12 @@ use crate::hsv::hsv_to_rgb;
 use crate::rgb::{RgbSpace, XYZ_TO_SRGB, srgb_encode, unit_to_u8};
 use crate::xyz::{D65_XY, spectral_chromaticity, spectral_locus, xy_to_xyz};
 
+/// The smallest `size` of the pictures of colour models; smaller ones are drawn at this size.
+pub const MIN_PICTURE: u32 = 64;
+/// The largest `size` of the pictures of colour models (an HSV or CMY picture of this size is
+/// 16384 × 8192 pixels, 400 MB); larger ones are drawn at this size.
+pub const MAX_PICTURE: u32 = 8192;
+
 /// An 8-bit sRGB image, rows top to bottom, `width · height · 3` bytes interleaved R, G, B.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rgb8Image {
@@ -35,9 +41,16 @@ pub struct Rgb8Image {
 
 impl Rgb8Image {
     /// An image filled with one colour.
+    ///
+    /// # Panics
+    /// If `width · height · 3` bytes overflow `usize` (an allocation too large for memory aborts,
+    /// as for any `Vec`).
     #[must_use]
     pub fn filled(width: u32, height: u32, rgb: [u8; 3]) -> Self {
-        let n = width as usize * height as usize;
+        let n = (width as usize)
+            .checked_mul(height as usize)
+            .filter(|n| n.checked_mul(3).is_some())
+            .expect("image too large for memory");
         let mut data = Vec::with_capacity(n * 3);
         for _ in 0..n {
             data.extend_from_slice(&rgb);
@@ -108,9 +121,16 @@ fn draw_line(
     rgb: [u8; 3],
     dash: Option<(f32, f32)>,
 ) {
+    if !(p0.is_finite() && p1.is_finite() && width.is_finite()) {
+        return;
+    }
     let half = width * 0.5;
     let pad = half + 1.0;
+    // The pixels near the segment, clipped to the image: a point far outside it (a gamut
+    // primary at 1e6) must not make the loops run over billions of pixels.
     let (lo, hi) = (p0.min(p1) - pad, p0.max(p1) + pad);
+    let size = Vec2::new(img.width as f32, img.height as f32);
+    let (lo, hi) = (lo.max(Vec2::ZERO), hi.min(size));
     let d = p1 - p0;
     let len2 = d.length_squared();
     for y in lo.y.floor() as i32..=hi.y.ceil() as i32 {
@@ -175,6 +195,12 @@ fn draw_text(
 ) -> (Vec2, Vec2) {
     let size = text_size(text, font);
     let origin = (at - size * anchor).round();
+    // A box not wholly within ±2²⁴ pixels (or not finite) meets no pixel of any image this
+    // crate makes, and its pixel coordinates would overflow `i32`.
+    const FAR: f32 = 16_777_216.0;
+    if !(origin.abs().cmple(Vec2::splat(FAR)).all() && size.x <= FAR) {
+        return (origin, origin + size);
+    }
     let advance = get_raster_width(FontWeight::Regular, font) as i32;
     for (i, ch) in text.chars().enumerate() {
         let Some(glyph) = get_raster(ch, FontWeight::Regular, font)
@@ -225,7 +251,8 @@ pub fn chromaticity_display_color(xy: Vec2) -> [u8; 3] {
 /// What to draw in [`chromaticity_diagram`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiagramConfig {
-    /// Width and height of the square picture in pixels (at least 64).
+    /// Width and height of the square picture in pixels (clamped to
+    /// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]).
     pub size: u32,
     /// Gamut triangles to outline, e.g. `vec![SRGB, DISPLAY_P3, REC2020]`.
     pub gamuts: Vec<RgbSpace>,
@@ -274,7 +301,7 @@ const TICKS_NM: [u32; 25] = [
 /// and labels, wavelength ticks and labels, gamut triangles, the D65 white point and points.
 #[must_use]
 pub fn chromaticity_diagram(cfg: &DiagramConfig) -> Rgb8Image {
-    let size = cfg.size.max(64);
+    let size = cfg.size.clamp(MIN_PICTURE, MAX_PICTURE);
     let n = size as f32;
     let font = font_for(size);
     let fh = font.val() as f32;
@@ -572,14 +599,14 @@ fn paint(img: &mut Rgb8Image, x0: u32, x1: u32, f: impl Fn(Vec2) -> Vec3) {
     }
 }
 
-/// The HSV model picture, `2·size × size` pixels (`size` at least 64) on a mid-grey background:
-/// left, the hue wheel at V = 1 (hue is the angle counter-clockwise from red at 3 o'clock, S the
+/// The HSV model picture, `2·size × size` pixels (`size` clamped to
+/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]) on a mid-grey background: left, the hue wheel at V = 1 (hue is the angle counter-clockwise from red at 3 o'clock, S the
 /// distance from the centre); right, the hexcone's vertical section through H = 0° (right half)
 /// and H = 180° (left half), from black at the bottom apex (V = 0) to the top edge at V = 1 with
 /// white in its middle.
 #[must_use]
 pub fn hsv_model_image(size: u32) -> Rgb8Image {
-    let size = size.max(64);
+    let size = size.clamp(MIN_PICTURE, MAX_PICTURE);
     let s = size as f32;
     let font = font_for(size);
     let fh = font.val() as f32;
@@ -692,13 +719,13 @@ pub fn hsv_model_image(size: u32) -> Rgb8Image {
     img
 }
 
-/// The CMY / RGB mixing picture, `2·size × size` pixels (`size` at least 64): left, cyan,
-/// magenta and yellow dyes as overlapping circles on white (each dye removes one primary, so
+/// The CMY / RGB mixing picture, `2·size × size` pixels (`size` clamped to
+/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]): left, cyan, magenta and yellow dyes as overlapping circles on white (each dye removes one primary, so
 /// overlaps are blue, red, green, and black where all three meet); right, red, green and blue
 /// lights overlapping on black (overlaps yellow, cyan, magenta and white).
 #[must_use]
 pub fn cmy_model_image(size: u32) -> Rgb8Image {
-    let size = size.max(64);
+    let size = size.clamp(MIN_PICTURE, MAX_PICTURE);
     let s = size as f32;
     let font = font_for(size);
     let fh = font.val() as f32;

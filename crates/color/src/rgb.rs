@@ -331,6 +331,10 @@ pub struct RgbPlanes {
 
 impl RgbPlanes {
     /// Zero-filled planes of `width × height`.
+    ///
+    /// # Panics
+    /// If a plane's bytes overflow `usize` (an allocation too large for memory aborts, as for
+    /// any `Vec`).
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
         let n = width as usize * height as usize;
@@ -378,6 +382,12 @@ impl RgbPlanes {
     /// If `rgb8.len() != width · height · 3`.
     #[must_use]
     pub fn from_srgb8(width: u32, height: u32, rgb8: &[u8]) -> Self {
+        // Checked before the planes are allocated: a short slice must not cost their memory.
+        let bytes = (width as usize * height as usize).checked_mul(3);
+        assert!(
+            bytes == Some(rgb8.len()),
+            "plane lengths must match the pixel count"
+        );
         let mut p = Self::new(width, height);
         srgb8_to_linear_planes(rgb8, p.planes_mut());
         p

@@ -8,8 +8,8 @@
 //! libraries itself, since `tobj`'s reader panics on a colour of one or two values; a statement
 //! it cannot read is skipped and counted ([`LoadStats::material_statements_skipped`]), a library
 //! it cannot read too ([`LoadStats::material_libraries_unread`]). Models without a material, or
-//! whose library cannot be read, get the default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`. OBJ has no notion of back faces, so
-//! nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
+//! whose library cannot be read, get the default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`.
+//! OBJ has no notion of back faces, so nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
 //! are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
 //! that use them are dropped and counted). Faces' texture-coordinate and normal indices are
 //! checked against the file's elements before `tobj` reads them, since its own checks overflow

@@ -76,11 +76,16 @@ fn build_texture(spot: Spot) -> Vec<f32> {
     tex
 }
 
-/// Thresholds of an axis-aligned `side × side` cell: the spot function's ranks at its pixel
-/// centres, `(rank + ½)/side²`.
+/// The largest side of an [`aligned_thresholds`] cell (16 M thresholds); larger sides are
+/// clamped to it.
+pub const MAX_ALIGNED_SIDE: usize = 4096;
+
+/// Thresholds of an axis-aligned `side × side` cell (`side` clamped to
+/// `1..=`[`MAX_ALIGNED_SIDE`]): the spot function's ranks at its pixel centres,
+/// `(rank + ½)/side²`.
 #[must_use]
 pub fn aligned_thresholds(spot: Spot, side: usize) -> Vec<f32> {
-    let side = side.max(1);
+    let side = side.clamp(1, MAX_ALIGNED_SIDE);
     let coord = |i: usize| (i as f32 + 0.5) / side as f32 * 2.0 - 1.0;
     let values: Vec<f32> = (0..side * side)
         .map(|i| spot.value(coord(i % side), coord(i / side)))

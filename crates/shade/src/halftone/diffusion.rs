@@ -69,7 +69,7 @@ pub fn diffuse_into(
     dst: &mut [f32],
 ) {
     assert!(
-        coverage.len() == width * height && dst.len() == coverage.len(),
+        width.checked_mul(height) == Some(coverage.len()) && dst.len() == coverage.len(),
         "plane lengths differ"
     );
     let (taps, divisor) = kernel.taps();
@@ -82,7 +82,8 @@ pub fn diffuse_into(
     for (d, &c) in dst.iter_mut().zip(coverage) {
         *d = c.clamp(0.0, 1.0);
     }
-    let (w, h) = (width as i32, height as i32);
+    // In `i64`: a plane of more than 2³¹ pixels must not wrap the indices.
+    let (w, h) = (width as i64, height as i64);
     for y in 0..h {
         let reverse = serpentine && y % 2 == 1;
         for k in 0..w {
@@ -93,6 +94,7 @@ pub fn diffuse_into(
             dst[i] = out;
             let err = value - out;
             for &(dx, dy, wt) in &taps {
+                let (dx, dy) = (i64::from(dx), i64::from(dy));
                 let nx = if reverse { x - dx } else { x + dx };
                 let ny = y + dy;
                 if nx >= 0 && nx < w && ny < h {

@@ -341,7 +341,7 @@ pub fn screen_plane_into(
     dst: &mut [f32],
 ) {
     assert!(
-        coverage.len() == width * height && dst.len() == coverage.len(),
+        width.checked_mul(height) == Some(coverage.len()) && dst.len() == coverage.len(),
         "plane lengths differ"
     );
     match *method {

@@ -53,13 +53,13 @@ pub fn dither_into(
     dst: &mut [f32],
 ) {
     assert!(
-        side > 0 && matrix.len() == side * side,
+        side > 0 && side.checked_mul(side) == Some(matrix.len()),
         "threshold array must be side × side"
     );
     assert_eq!(coverage.len(), dst.len(), "plane lengths differ");
     let width = width.max(1);
     let row = |(y, (src, out)): (usize, (&[f32], &mut [f32]))| {
-        let m = &matrix[((y + phase.1) % side) * side..][..side];
+        let m = &matrix[((y % side + phase.1 % side) % side) * side..][..side];
         // The matrix row rotated by the phase, so each run of `side` pixels compares against it
         // element by element (no modulo per pixel; vectorised).
         let shift = phase.0 % side;

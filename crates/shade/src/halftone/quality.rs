@@ -4,14 +4,15 @@
 use rayon::prelude::*;
 
 /// Separable Gaussian blur of a `width × height` plane with standard deviation `sigma` pixels
-/// (kernel radius `⌈3σ⌉`, edges clamped). `sigma ≤ 0` (or not finite) returns a copy.
+/// (kernel radius `⌈3σ⌉`, edges clamped). `sigma ≤ 0`, not finite, or so small that `2σ²`
+/// underflows to zero (the kernel is then a single tap) returns a copy.
 ///
 /// # Panics
 /// If `src.len() != width · height`.
 #[must_use]
 pub fn gaussian_blur(src: &[f32], width: usize, height: usize, sigma: f32) -> Vec<f32> {
-    assert_eq!(src.len(), width * height, "plane length");
-    if !(sigma > 0.0 && sigma.is_finite()) || src.is_empty() {
+    assert_eq!(Some(src.len()), width.checked_mul(height), "plane length");
+    if !(sigma.is_finite() && 2.0 * sigma * sigma > 0.0) || src.is_empty() {
         return src.to_vec();
     }
     let radius = (3.0 * sigma).ceil().min(1024.0) as i32;
