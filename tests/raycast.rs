@@ -294,3 +294,50 @@ fn triangles_on_the_far_plane_are_near_ties_with_the_background() {
     assert!(a.near_tie > 0, "the case no longer arises: {}", a.json());
     agreement::check_contract(ContractKind::Raycast, &a).unwrap();
 }
+
+/// Stacked copies of a triangle (one box) build as one primitive of the tree: PLOC, merging
+/// pairs that choose each other, had merged one pair of a run of equal boxes per pass
+/// (quadratic: 20 000 copies took seconds, 200 000 minutes; in test builds obvhs's recursive
+/// validation overflowed a worker's stack). The picture still agrees with the z-buffer, the
+/// lowest row winning every tie, and another triangle beside the stack is found as before.
+#[test]
+fn stacked_copies_of_a_triangle_build_one_primitive() {
+    const COPIES: u32 = 20_000;
+    let mut positions = vec![
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let mut indices = vec![[0, 1, 2]; COPIES as usize];
+    positions.extend([
+        Vec3::new(1.0, -1.0, 0.5),
+        Vec3::new(2.0, -1.0, 0.5),
+        Vec3::new(1.5, 0.5, 0.5),
+    ]);
+    indices.push([3, 4, 5]);
+    let (scene, camera) = fuzz_case(
+        positions,
+        indices,
+        (Vec3::new(0.5, 0.0, 4.0), Vec3::new(0.5, 0.0, 0.0)),
+        Projection::Perspective {
+            fov_y: 1.0,
+            near: 0.1,
+            far: 10.0,
+        },
+        (24, 16),
+    );
+    let tris = geometry::transform(&scene, &camera);
+    let sel = all_rows(&tris);
+    let (vis, stats) = raycast::render(&scene, &camera, &tris, &sel, &RaycastConfig::default());
+    assert_eq!(stats.triangles, u64::from(COPIES) + 1);
+    assert!(stats.bvh_nodes <= 3, "two primitives: {}", stats.bvh_nodes);
+    let reference = zbuffer::render(&tris, &sel);
+    let a = agreement::compare(&tris, &reference, &vis);
+    agreement::check_contract(ContractKind::Raycast, &a).unwrap();
+    let ids: std::collections::BTreeSet<u32> = vis.id.iter().copied().collect();
+    assert!(ids.contains(&0) && ids.contains(&COPIES), "{ids:?}");
+    assert!(
+        ids.iter().all(|&i| i == 0 || i == COPIES || i == u32::MAX),
+        "{ids:?}"
+    );
+}

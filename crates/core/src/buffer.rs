@@ -37,7 +37,9 @@ impl FrameSize {
             return Err(SizeError::Empty { width, height });
         }
         if width > Self::MAX_SIDE || height > Self::MAX_SIDE {
-            let bytes = u64::from(width) * u64::from(height) * Self::BYTES_PER_PIXEL;
+            // Saturating: u32::MAX² pixels of 24 bytes overflow even u64.
+            let bytes =
+                (u64::from(width) * u64::from(height)).saturating_mul(Self::BYTES_PER_PIXEL);
             return Err(SizeError::TooLarge {
                 width,
                 height,
@@ -269,6 +271,25 @@ impl Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sizes too large are errors that say what they would cost, even where that overflows.
+    #[test]
+    fn absurd_sizes_are_errors_with_their_cost() {
+        for (w, h) in [(u32::MAX, u32::MAX), (1 << 30, 1 << 30), (16385, 1)] {
+            match FrameSize::new(w, h) {
+                Err(SizeError::TooLarge { bytes, .. }) => {
+                    let exact = u128::from(w) * u128::from(h) * 24;
+                    assert_eq!(
+                        u128::from(bytes),
+                        exact.min(u128::from(u64::MAX)),
+                        "{w}x{h}"
+                    );
+                }
+                other => panic!("{w}x{h}: {other:?}"),
+            }
+        }
+        assert!(FrameSize::new(FrameSize::MAX_SIDE, FrameSize::MAX_SIDE).is_ok());
+    }
 
     /// Every value set to 1.0, for lengths around the seed and the doubling steps, from
     /// whatever the buffer held.

@@ -174,8 +174,9 @@ pub fn render_into(
             Aabb::new(lo, hi)
         })
         .collect();
+    let groups = Groups::of(&boxes);
     let bvh = obvhs::bvh2::builder::build_bvh2(
-        &boxes,
+        &groups.boxes,
         obvhs::BvhBuildParams::fast_build(),
         &mut std::time::Duration::default(),
     );
@@ -185,6 +186,7 @@ pub fn render_into(
     let (w, h) = (tris.size.width() as usize, tris.size.height() as usize);
     let ctx = Ctx {
         sources: &sources,
+        groups: &groups,
         bvh: &bvh,
         vp,
         inv,
@@ -245,8 +247,64 @@ fn vis_rows_par<'a>(
         .enumerate()
 }
 
+/// The tree's primitives: the sources grouped by their box. Stacked copies of a triangle (boxes
+/// equal to the bit) are one primitive, since PLOC merges only pairs of nodes that choose each
+/// other and, among equal merge costs, each node chooses its right neighbour: a run of equal
+/// boxes merged one pair a pass, and 200 000 stacked copies built for minutes (quadratic).
+struct Groups {
+    /// One box per group, in order of the groups' first sources.
+    boxes: Vec<Aabb>,
+    /// Group `g`'s sources are `members[start[g]..start[g + 1]]`, ascending.
+    start: Vec<u32>,
+    members: Vec<u32>,
+}
+
+impl Groups {
+    fn of(boxes: &[Aabb]) -> Groups {
+        let key = |b: &Aabb| {
+            let (lo, hi) = (b.min.to_array(), b.max.to_array());
+            [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]].map(f32::to_bits)
+        };
+        let mut first: std::collections::HashMap<[u32; 6], u32> = Default::default();
+        let mut unique = Vec::new();
+        let group_of: Vec<u32> = boxes
+            .iter()
+            .map(|b| {
+                *first.entry(key(b)).or_insert_with(|| {
+                    unique.push(*b);
+                    (unique.len() - 1) as u32
+                })
+            })
+            .collect();
+        // Counting sort of the sources by group.
+        let mut start = vec![0u32; unique.len() + 1];
+        for &g in &group_of {
+            start[g as usize + 1] += 1;
+        }
+        for g in 0..unique.len() {
+            start[g + 1] += start[g];
+        }
+        let mut next = start.clone();
+        let mut members = vec![0u32; boxes.len()];
+        for (s, &g) in group_of.iter().enumerate() {
+            members[next[g as usize] as usize] = s as u32;
+            next[g as usize] += 1;
+        }
+        Groups {
+            boxes: unique,
+            start,
+            members,
+        }
+    }
+
+    fn members(&self, g: usize) -> &[u32] {
+        &self.members[self.start[g] as usize..self.start[g + 1] as usize]
+    }
+}
+
 struct Ctx<'a> {
     sources: &'a [Source],
+    groups: &'a Groups,
     bvh: &'a Bvh2,
     vp: DMat4,
     inv: DMat4,
@@ -293,8 +351,9 @@ impl Ctx<'_> {
             }
             if node.is_leaf() {
                 let first = node.first_index as usize;
-                for k in first..first + node.prim_count as usize {
-                    let s = self.bvh.primitive_indices[k] as usize;
+                let groups = &self.bvh.primitive_indices[first..first + node.prim_count as usize];
+                for s in groups.iter().flat_map(|&g| self.groups.members(g as usize)) {
+                    let s = *s as usize;
                     stats.triangles_tested += 1;
                     let Some(t) = intersect(&self.sources[s].p, o, d) else {
                         continue;
