@@ -212,6 +212,48 @@ fn huge_triangles_are_clipped_without_overflow() {
     );
 }
 
+/// A triangle covering the whole view covers every pixel, up to spans of 10¹⁵. Clipped in
+/// `f32`, an edge 10⁸ viewports long crossed a guard-band plane some ten viewports from where
+/// it should: from 2·10⁸ on, the piece covered half of the frame (1 536 of 3 072 pixels). In
+/// `f64` the same happens only from about 10¹⁶.
+#[test]
+fn covering_triangles_of_any_size_cover_every_pixel() {
+    let size = FrameSize::new(64, 48).unwrap();
+    let camera = Camera::look_at(
+        Vec3::new(0.0, 0.0, 3.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        Projection::Perspective {
+            fov_y: 50f32.to_radians(),
+            near: 0.1,
+            far: 100.0,
+        },
+        size,
+    );
+    for big in [1e3f32, 1e8, 2e8, 5e8, 1e10, 1e12, 1e15] {
+        for z in [-1.0, 0.0, 2.0] {
+            let tri = [
+                Vec3::new(-big, -big, z),
+                Vec3::new(big, -big, z),
+                Vec3::new(0.0, big, z),
+            ];
+            let scene = scene_of(&Mesh {
+                positions: tri.to_vec(),
+                indices: vec![[0, 1, 2]],
+            });
+            let screen = geometry::transform(&scene, &camera);
+            let vis = zbuffer::render(&screen, &all_rows(screen.len()));
+            assert_eq!(vis.covered(), size.pixels(), "span {big:e} at z = {z}");
+            let depth = |i: usize| vis.depth[i];
+            // A plane facing the camera: one depth across the frame, to the rounding.
+            let (lo, hi) = (0..size.pixels()).fold((f32::MAX, f32::MIN), |(lo, hi), i| {
+                (lo.min(depth(i)), hi.max(depth(i)))
+            });
+            assert!(hi - lo < 1e-4, "span {big:e} at z = {z}: depths {lo}..{hi}");
+        }
+    }
+}
+
 #[test]
 fn triangles_behind_the_camera_vanish() {
     let size = FrameSize::new(32, 32).unwrap();

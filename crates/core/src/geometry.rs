@@ -618,6 +618,19 @@ fn plane_distance(p: Vec4, plane: usize) -> f32 {
     }
 }
 
+/// [`plane_distance`] in `f64`, for the crossings of clipped edges.
+fn plane_distance_f64(p: glam::DVec4, plane: usize) -> f64 {
+    let g = f64::from(GUARD_BAND) * p.w;
+    match plane {
+        0 => p.z,
+        1 => p.w - p.z,
+        2 => g + p.x,
+        3 => g - p.x,
+        4 => g + p.y,
+        _ => g - p.y,
+    }
+}
+
 #[inline]
 fn outcode(p: Vec4) -> u8 {
     let mut code = 0;
@@ -658,17 +671,24 @@ fn intersect(a: ClipVertex, b: ClipVertex, plane: usize) -> ClipVertex {
     } else {
         (b, a, true)
     };
-    let dp = plane_distance(p.pos, plane);
-    let dq = plane_distance(q.pos, plane);
-    let t = dp / (dp - dq);
-    let pos = p.pos + (q.pos - p.pos) * t;
+    // In f64: for an edge 10⁸ viewports long, the distances to a guard-band plane are about 10⁸
+    // and `f32` rounds the crossing's parameter by about 10⁻⁷ of the edge, some ten viewports:
+    // the clipped piece then missed half of a frame it covers. `f64` holds to edges of some
+    // 10¹⁵ viewports. (Clipped edges only: the all-inside path never gets here.)
+    let (pp, qq) = (p.pos.as_dvec4(), q.pos.as_dvec4());
+    let dp = plane_distance_f64(pp, plane);
+    let dq = plane_distance_f64(qq, plane);
+    let t = (dp / (dp - dq)).clamp(0.0, 1.0);
+    let pos = (pp + (qq - pp) * t).as_vec4();
     // The barycentric weights belong to each triangle, so lerp them with the same t (the positions
     // are shared, the weights are not).
-    let bary = if swapped {
-        b.bary + (a.bary - b.bary) * t
+    let (from, to) = if swapped {
+        (b.bary, a.bary)
     } else {
-        a.bary + (b.bary - a.bary) * t
+        (a.bary, b.bary)
     };
+    let (from, to) = (from.as_dvec3(), to.as_dvec3());
+    let bary = (from + (to - from) * t).as_vec3();
     let mut pos = pos;
     // Put the point exactly on the plane it was clipped to, so later planes see it inside.
     match plane {
