@@ -2,6 +2,11 @@
 
 use glam::{Vec2, Vec3};
 
+/// The most segments along each parameter of [`uv_sphere`], [`height_field`] and [`torus`]
+/// (larger counts are clamped): 8192² cells are 2²⁷ triangles, as many as a loaded scene may
+/// hold, and their vertex indices fit `u32`.
+pub const MAX_SEGMENTS: u32 = 8192;
+
 /// An indexed triangle mesh: positions and counter-clockwise (front-facing) index triples.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
@@ -19,8 +24,16 @@ impl Mesh {
     }
 
     /// Appends another mesh.
+    ///
+    /// # Panics
+    /// If the two meshes' vertices together do not fit `u32` indices.
     pub fn append(&mut self, other: &Mesh) {
-        let base = self.positions.len() as u32;
+        let base = u32::try_from(self.positions.len())
+            .ok()
+            .filter(|&b| {
+                u32::try_from(other.positions.len()).is_ok_and(|n| b.checked_add(n).is_some())
+            })
+            .expect("more vertices than u32 indices can name");
         self.positions.extend_from_slice(&other.positions);
         self.indices
             .extend(other.indices.iter().map(|t| t.map(|i| i + base)));
@@ -28,11 +41,11 @@ impl Mesh {
 }
 
 /// A closed UV sphere with `stacks ≥ 2` latitude bands and `slices ≥ 3` longitude segments
-/// (`2·slices·(stacks − 1)` triangles).
+/// (`2·slices·(stacks − 1)` triangles; both clamped to [`MAX_SEGMENTS`]).
 #[must_use]
 pub fn uv_sphere(center: Vec3, radius: f32, stacks: u32, slices: u32) -> Mesh {
-    let stacks = stacks.max(2);
-    let slices = slices.max(3);
+    let stacks = stacks.clamp(2, MAX_SEGMENTS);
+    let slices = slices.clamp(3, MAX_SEGMENTS);
     let mut positions = vec![center + Vec3::Y * radius];
     for i in 1..stacks {
         let theta = std::f32::consts::PI * i as f32 / stacks as f32;
@@ -113,10 +126,10 @@ pub fn quad(o: Vec3, u: Vec3, v: Vec3) -> Mesh {
 }
 
 /// A grid of `n × n` cells over `[−size/2, size/2]²` in x–z at height `y = f(x, z)`, facing +Y
-/// (`2·n²` triangles).
+/// (`2·n²` triangles; `n` clamped to `1..=`[`MAX_SEGMENTS`]).
 #[must_use]
 pub fn height_field(n: u32, size: f32, f: impl Fn(f32, f32) -> f32) -> Mesh {
-    let n = n.max(1);
+    let n = n.clamp(1, MAX_SEGMENTS);
     let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
     for i in 0..=n {
         for j in 0..=n {
@@ -145,11 +158,12 @@ pub fn wavy_field(n: u32, size: f32, amplitude: f32) -> Mesh {
     })
 }
 
-/// A closed torus around the y axis (`2·rings·sides` triangles).
+/// A closed torus around the y axis (`2·rings·sides` triangles; both clamped to
+/// `3..=`[`MAX_SEGMENTS`]).
 #[must_use]
 pub fn torus(center: Vec3, major: f32, minor: f32, rings: u32, sides: u32) -> Mesh {
-    let rings = rings.max(3);
-    let sides = sides.max(3);
+    let rings = rings.clamp(3, MAX_SEGMENTS);
+    let sides = sides.clamp(3, MAX_SEGMENTS);
     let mut positions = Vec::new();
     for i in 0..rings {
         let u = std::f32::consts::TAU * i as f32 / rings as f32;
@@ -344,4 +358,24 @@ pub fn lit_mesh_scene(mesh: &Mesh) -> crate::Scene {
     lights.ambient = Vec3::splat(0.1);
     lights.push_point(Vec3::new(-4.0, 6.0, 8.0), Vec3::ONE, Attenuation::None);
     b.build().expect("a mesh scene is valid")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Absurd segment counts are clamped, not multiplied past `u32` (which overflowed the
+    /// vertex count, or asked for gigabytes).
+    #[test]
+    fn segment_counts_are_clamped() {
+        let m = MAX_SEGMENTS as usize;
+        let torus = torus(Vec3::ZERO, 1.0, 0.25, u32::MAX, 3);
+        assert_eq!(torus.triangle_count(), 2 * m * 3);
+        let sphere = uv_sphere(Vec3::ZERO, 1.0, u32::MAX, 0);
+        assert_eq!(sphere.triangle_count(), 2 * 3 * (m - 1));
+        for mesh in [&torus, &sphere] {
+            let n = mesh.positions.len() as u32;
+            assert!(mesh.indices.iter().flatten().all(|&i| i < n));
+        }
+    }
 }
