@@ -47,14 +47,8 @@ impl Rgb8Image {
     /// as for any `Vec`).
     #[must_use]
     pub fn filled(width: u32, height: u32, rgb: [u8; 3]) -> Self {
-        let n = (width as usize)
-            .checked_mul(height as usize)
-            .filter(|n| n.checked_mul(3).is_some())
-            .expect("image too large for memory");
-        let mut data = Vec::with_capacity(n * 3);
-        for _ in 0..n {
-            data.extend_from_slice(&rgb);
-        }
+        // u32 × u32 fits usize; `repeat` checks the bytes (`capacity overflow`).
+        let data = rgb.repeat(width as usize * height as usize);
         Self {
             width,
             height,
@@ -600,8 +594,8 @@ fn paint(img: &mut Rgb8Image, x0: u32, x1: u32, f: impl Fn(Vec2) -> Vec3) {
 }
 
 /// The HSV model picture, `2·size × size` pixels (`size` clamped to
-/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]) on a mid-grey background: left, the hue wheel at V = 1 (hue is the angle counter-clockwise from red at 3 o'clock, S the
-/// distance from the centre); right, the hexcone's vertical section through H = 0° (right half)
+/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]) on a mid-grey background: left, the hue wheel at V = 1
+/// (hue is the angle counter-clockwise from red at 3 o'clock, S the distance from the centre); right, the hexcone's vertical section through H = 0° (right half)
 /// and H = 180° (left half), from black at the bottom apex (V = 0) to the top edge at V = 1 with
 /// white in its middle.
 #[must_use]
@@ -720,9 +714,10 @@ pub fn hsv_model_image(size: u32) -> Rgb8Image {
 }
 
 /// The CMY / RGB mixing picture, `2·size × size` pixels (`size` clamped to
-/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]): left, cyan, magenta and yellow dyes as overlapping circles on white (each dye removes one primary, so
-/// overlaps are blue, red, green, and black where all three meet); right, red, green and blue
-/// lights overlapping on black (overlaps yellow, cyan, magenta and white).
+/// [`MIN_PICTURE`]`..=`[`MAX_PICTURE`]): left, cyan, magenta and yellow dyes as overlapping
+/// circles on white (each dye removes one primary, so overlaps are blue, red, green, and black
+/// where all three meet); right, red, green and blue lights overlapping on black (overlaps
+/// yellow, cyan, magenta and white).
 #[must_use]
 pub fn cmy_model_image(size: u32) -> Rgb8Image {
     let size = size.clamp(MIN_PICTURE, MAX_PICTURE);

@@ -618,7 +618,7 @@ fn plane_distance(p: Vec4, plane: usize) -> f32 {
     }
 }
 
-/// [`plane_distance`] in `f64`, for the crossings of clipped edges.
+/// [`plane_distance`] in `f64`, for the crossings of clipped edges (keep the two in step).
 fn plane_distance_f64(p: glam::DVec4, plane: usize) -> f64 {
     let g = f64::from(GUARD_BAND) * p.w;
     match plane {

@@ -28,12 +28,12 @@ impl Mesh {
     /// # Panics
     /// If the two meshes' vertices together do not fit `u32` indices.
     pub fn append(&mut self, other: &Mesh) {
-        let base = u32::try_from(self.positions.len())
-            .ok()
-            .filter(|&b| {
-                u32::try_from(other.positions.len()).is_ok_and(|n| b.checked_add(n).is_some())
-            })
-            .expect("more vertices than u32 indices can name");
+        let total = self.positions.len() + other.positions.len();
+        assert!(
+            u32::try_from(total).is_ok(),
+            "more vertices than u32 indices can name"
+        );
+        let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
         self.indices
             .extend(other.indices.iter().map(|t| t.map(|i| i + base)));

@@ -9,8 +9,8 @@
 //! it cannot read is skipped and counted ([`LoadStats::material_statements_skipped`]), a library
 //! it cannot read too ([`LoadStats::material_libraries_unread`]). Models without a material, or
 //! whose library cannot be read, get the default grey: `Ka = Kd = 0.8`, `Ks = 0.04`, `n = 32`.
-//! OBJ has no notion of back faces, so nothing is double-sided. Normals come from the file when it has one per vertex, otherwise they
-//! are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
+//! OBJ has no notion of back faces, so nothing is double-sided. Normals come from the file when
+//! it has one per vertex, otherwise they are computed area-weighted. Non-finite positions follow the glTF loader's policy (the triangles
 //! that use them are dropped and counted). Faces' texture-coordinate and normal indices are
 //! checked against the file's elements before `tobj` reads them, since its own checks overflow
 //! on huge or wrapped indices (an error naming the line, not a panic).
@@ -76,14 +76,11 @@ pub fn load(path: &Path) -> Result<Loaded, IoError> {
 /// As [`load`], less the read error.
 pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Loaded, IoError> {
     let file = base_dir.map_or_else(|| PathBuf::from("<memory>"), |b| b.join("<memory>"));
-    match base_dir {
-        Some(base) => load_impl(
-            bytes,
-            &mut |name, limit| read_next_to(base, name, limit),
-            file,
-        ),
-        None => load_impl(bytes, &mut |_, _| Err(ErrorKind::NotFound.into()), file),
-    }
+    let mut read = |name: &Path, limit| match base_dir {
+        Some(base) => read_next_to(base, name, limit),
+        None => Err(ErrorKind::NotFound.into()),
+    };
+    load_impl(bytes, &mut read, file)
 }
 
 /// Loads OBJ text from memory, asking `read_mtl` for the bytes of each `.mtl` library it names
@@ -146,12 +143,11 @@ struct Libraries<'r> {
     read: &'r mut dyn FnMut(&Path, u64) -> std::io::Result<Vec<u8>>,
     /// Every name tried so far: its library, or `None` where it could not be read.
     tried: HashMap<PathBuf, Option<Library>>,
-    /// Names counted in `unread`.
-    unread_names: std::collections::HashSet<PathBuf>,
+    /// Names that could not be read (each counted once in the statistics).
+    unread: std::collections::HashSet<PathBuf>,
     budget: u64,
-    /// Materials handed to `tobj` so far.
+    /// Materials handed to `tobj` so far (at most [`MAX_MTL_MATERIALS`]).
     materials: usize,
-    unread: usize,
     skipped: usize,
 }
 
@@ -160,10 +156,9 @@ impl Libraries<'_> {
         Libraries {
             read,
             tried: HashMap::new(),
-            unread_names: Default::default(),
+            unread: Default::default(),
             budget: MAX_MTL_BYTES,
             materials: 0,
-            unread: 0,
             skipped: 0,
         }
     }
@@ -229,16 +224,14 @@ impl Libraries<'_> {
         }
         self.budget -= bytes.len() as u64;
         let mut library = Library::default();
-        let room = MAX_MTL_MATERIALS - self.materials.min(MAX_MTL_MATERIALS);
+        let room = MAX_MTL_MATERIALS - self.materials;
         self.skipped += parse_mtl(&bytes, &mut library, room);
         Some(library)
     }
 
-    /// Counts `name` as unread, once however often it is named.
+    /// Notes `name` as unread (once however often it is named).
     fn note_unread(&mut self, name: &Path) {
-        if self.unread_names.insert(name.to_path_buf()) {
-            self.unread += 1;
-        }
+        self.unread.insert(name.to_path_buf());
     }
 }
 
@@ -342,7 +335,7 @@ fn load_impl(
 
     let mut scene = Scene::default();
     let mut stats = LoadStats {
-        material_libraries_unread: libraries.unread,
+        material_libraries_unread: libraries.unread.len(),
         material_statements_skipped: libraries.skipped,
         ..LoadStats::default()
     };
